@@ -1,0 +1,142 @@
+//! The render-time lookup (paper 2.2; SPEC steps 4–6): express the view direction in the
+//! vertex's frame, take the 4 corners of its sample cell with bilinear weights, fetch their
+//! (k, exit direction), and group them by k so directions are only interpolated within one
+//! bounce count.
+
+use super::{Table, TableError, TRAPPED};
+use crate::frame::{reflect, Frame};
+use crate::mesh::Mesh;
+use glam::Vec3;
+
+/// One group of the lookup: the samples of one bounce count k.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Group {
+    /// Sum of the bilinear weights of the group's samples: W_g.
+    pub weight: f32,
+    /// The bounce count k (1..=K), or [`TRAPPED`].
+    pub k: u8,
+    /// d_g = normalize(Σ w_i d_i), world space. Zero for a trapped group.
+    pub dir_world: Vec3,
+}
+
+/// The result of one lookup: up to four groups, weights summing to 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookup {
+    groups: [Group; 4],
+    len: u8,
+}
+
+impl Lookup {
+    pub fn groups(&self) -> &[Group] {
+        &self.groups[..self.len as usize]
+    }
+
+    /// True when any corner sample reflects on the object again (k ≥ 2 or trapped).
+    pub fn is_self_reflecting(&self) -> bool {
+        self.groups().iter().any(|g| g.k != 1)
+    }
+
+    /// Radiance: Σ_g W_g L_env(d_g), trapped groups black.
+    #[inline]
+    pub fn radiance(&self, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
+        self.groups().iter().filter(|g| g.k != TRAPPED).map(|g| g.weight * env(g.dir_world)).sum()
+    }
+}
+
+/// A mesh with its table, checked to belong together, and the per-vertex frames the lookup needs.
+#[derive(Clone, Debug)]
+pub struct BakedMesh {
+    pub mesh: Mesh,
+    pub table: Table,
+    frames: Vec<Frame>,
+    /// The exit grid decoded once: index → world direction.
+    exit_dirs: Vec<Vec3>,
+}
+
+impl BakedMesh {
+    /// Pairs `table` with `mesh`.
+    ///
+    /// # Errors
+    /// [`TableError::MeshMismatch`] when the table was baked from different geometry; `table_path`
+    /// names the table in the message.
+    pub fn new(mesh: Mesh, table: Table, table_path: &str) -> Result<BakedMesh, TableError> {
+        let h = &table.header;
+        if h.mesh_fingerprint != mesh.fingerprint() || h.vertex_count as usize != mesh.vertex_count() {
+            return Err(TableError::MeshMismatch {
+                path: table_path.to_string(),
+                mesh: mesh.source().to_string(),
+                table: h.mesh_fingerprint,
+                mesh_fp: mesh.fingerprint(),
+                table_vertices: h.vertex_count,
+                mesh_vertices: mesh.vertex_count(),
+            });
+        }
+        let frames = mesh.normals().iter().map(|&n| Frame::from_normal(n)).collect();
+        let q = h.params.quantizer;
+        let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
+        Ok(BakedMesh { mesh, table, frames, exit_dirs })
+    }
+
+    pub fn frame(&self, vertex: usize) -> &Frame {
+        &self.frames[vertex]
+    }
+
+    /// The paper's lookup at `vertex` for world-space `wo` (unit, toward the viewer); k = 1 uses
+    /// the exact `reflect(−wo, n)` about the vertex normal.
+    pub fn lookup(&self, vertex: usize, wo_world: Vec3) -> Lookup {
+        let n = self.frames[vertex].n;
+        self.lookup_with_k1(vertex, wo_world, reflect(-wo_world, n))
+    }
+
+    /// As [`BakedMesh::lookup`], with the k = 1 direction given by the caller (per-pixel
+    /// evaluation uses the pixel's own reflection, SPEC `table-pixel`).
+    pub fn lookup_with_k1(&self, vertex: usize, wo_world: Vec3, k1_dir_world: Vec3) -> Lookup {
+        let frame = &self.frames[vertex];
+        let corners = self.table.header.params.layout.cell(frame.to_local(wo_world));
+        let k = self.table.k_of(vertex);
+        let exit = self.table.exit_of(vertex);
+        // Group the corners by k: d_g = normalize(Σ w_i d_i), W_g = Σ w_i
+        let mut groups = [Group { weight: 0.0, k: 0, dir_world: Vec3::ZERO }; 4];
+        let mut len = 0usize;
+        for (s, w) in corners {
+            if w <= 0.0 {
+                continue;
+            }
+            let ks = k[s as usize];
+            let d = match ks {
+                TRAPPED => Vec3::ZERO,
+                1 => k1_dir_world,
+                _ => self.exit_dirs[exit[s as usize] as usize],
+            };
+            match groups[..len].iter_mut().find(|g| g.k == ks) {
+                Some(g) => {
+                    g.weight += w;
+                    g.dir_world += w * d;
+                }
+                None => {
+                    groups[len] = Group { weight: w, k: ks, dir_world: w * d };
+                    len += 1;
+                }
+            }
+        }
+        for g in &mut groups[..len] {
+            g.dir_world = g.dir_world.normalize_or_zero();
+        }
+        // k = 1 corners all share one exact direction; a zero sum means opposite exits cancelled:
+        // fall back to the exact reflection, the only direction the group can stand for.
+        for g in &mut groups[..len] {
+            if g.k != TRAPPED && g.dir_world == Vec3::ZERO {
+                g.dir_world = k1_dir_world;
+            }
+        }
+        Lookup { groups, len: len as u8 }
+    }
+
+    /// True when any of `vertex`'s corner samples for `wo_world` has k ≠ 1: self-reflection is
+    /// possible there (the flag `hybrid` uses).
+    pub fn may_self_reflect(&self, vertex: usize, wo_world: Vec3) -> bool {
+        let corners = self.table.header.params.layout.cell(self.frames[vertex].to_local(wo_world));
+        let k = self.table.k_of(vertex);
+        corners.iter().any(|&(s, w)| w > 0.0 && k[s as usize] != 1)
+    }
+}

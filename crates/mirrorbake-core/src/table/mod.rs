@@ -1,0 +1,87 @@
+//! Self-reflection tables (paper 2.1.3): for each vertex and each of its S sample rays, the
+//! reflection count k and, for k ≥ 2, the quantized exit direction. The file format is in
+//! [`format`] and documented field by field in `docs/table-format.md`; [`lookup`] is the
+//! render-time evaluation (paper 2.2).
+
+pub mod format;
+pub mod lookup;
+
+pub use format::{TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, MAGIC};
+pub use lookup::{BakedMesh, Group, Lookup};
+
+use crate::dirs::{ExitQuantizer, SampleLayout};
+
+/// Marks a sample whose path was still on the object after K reflections: it contributes black.
+pub const TRAPPED: u8 = 0;
+
+/// What a bake was run with; stored in the table header.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeParams {
+    pub layout: SampleLayout,
+    /// K: reflections counted on the object, 1..=255.
+    pub max_bounces: u8,
+    pub quantizer: ExitQuantizer,
+    /// Secondary-ray origin offset as a fraction of the mesh's bounding-box diagonal.
+    pub offset_scale: f32,
+}
+
+impl BakeParams {
+    /// The paper's parameters: 257 lat-long samples, K = 8, 32,514 exit directions.
+    pub fn paper() -> BakeParams {
+        BakeParams { layout: SampleLayout::PAPER, max_bounces: 8, quantizer: ExitQuantizer::PAPER, offset_scale: DEFAULT_OFFSET_SCALE }
+    }
+}
+
+/// Default secondary-ray offset: 1e-4 of the bounding-box diagonal (about 3.5e-4 on the teapot,
+/// whose triangles are ~2e-2 across): far above f32 round-off at that scale, far below any
+/// feature the mirror paths resolve.
+pub const DEFAULT_OFFSET_SCALE: f32 = 1e-4;
+
+/// A baked table in memory: per vertex, S reflection counts and S exit indices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    pub header: TableHeader,
+    /// `k[v * S + s]`: 1..=K, or [`TRAPPED`].
+    pub k: Vec<u8>,
+    /// `exit[v * S + s]`: the quantized exit direction for k ≥ 2; 0 otherwise (unused).
+    pub exit: Vec<u16>,
+}
+
+impl Table {
+    pub fn sample_count(&self) -> usize {
+        self.header.params.layout.count()
+    }
+    pub fn vertex_count(&self) -> usize {
+        self.header.vertex_count as usize
+    }
+
+    /// Reflection counts of vertex `v`'s samples.
+    #[inline]
+    pub fn k_of(&self, v: usize) -> &[u8] {
+        let s = self.sample_count();
+        &self.k[v * s..(v + 1) * s]
+    }
+
+    /// Exit indices of vertex `v`'s samples.
+    #[inline]
+    pub fn exit_of(&self, v: usize) -> &[u16] {
+        let s = self.sample_count();
+        &self.exit[v * s..(v + 1) * s]
+    }
+
+    /// Histogram of k: entry 0 counts trapped samples, entry k the samples with k reflections.
+    pub fn k_histogram(&self) -> Vec<u64> {
+        let mut h = vec![0u64; self.header.params.max_bounces as usize + 1];
+        for &k in &self.k {
+            let last = h.len() - 1;
+            h[(k as usize).min(last)] += 1;
+        }
+        h
+    }
+
+    /// Share of samples with k ≥ 2 or trapped (those a table must store).
+    pub fn self_reflecting_share(&self) -> f64 {
+        let n = self.k.iter().filter(|&&k| k != 1).count();
+        n as f64 / self.k.len().max(1) as f64
+    }
+}
