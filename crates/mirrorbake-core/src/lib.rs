@@ -22,6 +22,8 @@ pub mod env;
 pub mod frame;
 pub mod image;
 pub mod mesh;
+pub mod mode;
+pub mod view;
 pub mod table;
 
 pub use glam;
