@@ -1,1 +1,24 @@
-//! placeholder
+//! # mirrorbake-bake
+//!
+//! The precomputation of Nakatani et al. 2006 (paper 2.1): a BVH over the mesh and, for every
+//! vertex, where each of its sample rays leaves the object after bouncing on it.
+//!
+//! ```
+//! use mirrorbake_bake::{bake, BakeOptions};
+//! use mirrorbake_core::{glam::Vec3, mesh::Mesh, table::BakeParams};
+//! // A single triangle never reflects on itself: every sample has k = 1.
+//! let mesh = Mesh::new("tri", vec![Vec3::ZERO, Vec3::X, Vec3::Y], None, vec![[0, 1, 2]]).unwrap();
+//! let out = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap();
+//! assert!(out.table.k.iter().all(|&k| k == 1));
+//! println!("{}", out.report);
+//! ```
+
+pub mod bake;
+pub mod bvh;
+pub mod report;
+pub mod trace;
+
+pub use bake::{bake, BakeError, BakeOptions, BakeOutput, ProgressFn};
+pub use bvh::{Bvh, Hit};
+pub use report::BakeReport;
+pub use trace::{PathEnd, SurfacePoint, Tracer};

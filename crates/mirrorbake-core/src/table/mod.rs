@@ -85,3 +85,11 @@ impl Table {
         n as f64 / self.k.len().max(1) as f64
     }
 }
+
+impl Table {
+    /// Bytes of the encoded file: header, payload, checksum.
+    pub fn encoded_len(&self) -> usize {
+        let n = self.k.len();
+        format::HEADER_BYTES + n + n % 2 + 2 * n + 4
+    }
+}

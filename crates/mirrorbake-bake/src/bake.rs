@@ -1,0 +1,158 @@
+//! The precomputation (paper 2.1; SPEC steps 1–3): for every vertex and each of its S sample
+//! rays, reflect the view ray about the vertex normal, follow the mirror path on the object, and
+//! store its reflection count k and, for k ≥ 2, the quantized exit direction.
+//! Parallel over vertices with rayon; each vertex writes only its own slice, so the table is
+//! the same byte for byte at any thread count.
+
+use crate::bvh::Bvh;
+use crate::report::BakeReport;
+use crate::trace::{PathEnd, Tracer};
+use mirrorbake_core::frame::{reflect, Frame};
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::table::{BakeParams, Table, TableHeader, FORMAT_VERSION, TRAPPED};
+use mirrorbake_core::table::ENCODING_DENSE;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Why a bake could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError {
+    #[error("invalid bake parameter: {0}")]
+    Params(String),
+    #[error("the table would need {needed_mib} MiB but this machine has {available_mib} MiB of memory: use fewer samples")]
+    TooLarge { needed_mib: u64, available_mib: u64 },
+    #[error("could not start {threads} bake threads: {reason}")]
+    Threads { threads: usize, reason: String },
+}
+
+/// Progress callback: (vertices done, vertices in all). Called from worker threads.
+pub type ProgressFn = Arc<dyn Fn(u64, u64) + Send + Sync>;
+
+/// How a bake runs (not what it computes: the table does not depend on these).
+#[derive(Clone, Default)]
+pub struct BakeOptions {
+    /// Worker threads; `None` uses all cores.
+    pub threads: Option<usize>,
+    pub progress: Option<ProgressFn>,
+}
+
+#[derive(Debug)]
+pub struct BakeOutput {
+    pub table: Table,
+    pub report: BakeReport,
+}
+
+/// Bakes the self-reflection table of `mesh`.
+///
+/// # Errors
+/// [`BakeError`] for K = 0, an invalid sample layout, a table larger than the machine's memory,
+/// or a thread pool that cannot start.
+pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<BakeOutput, BakeError> {
+    let start = Instant::now();
+    // Check parameters and the memory the table needs
+    params.layout.validate().map_err(BakeError::Params)?;
+    if params.max_bounces == 0 {
+        return Err(BakeError::Params("--max-bounces must be at least 1 (K counts reflections on the object)".into()));
+    }
+    if !(params.offset_scale.is_finite() && params.offset_scale > 0.0 && params.offset_scale < 0.1) {
+        return Err(BakeError::Params(format!("offset scale {} must lie in (0, 0.1)", params.offset_scale)));
+    }
+    if params.quantizer.count() > u16::MAX as u32 + 1 {
+        return Err(BakeError::Params(format!("{} exit directions do not fit 16 bits", params.quantizer.count())));
+    }
+    if options.threads == Some(0) {
+        return Err(BakeError::Params("--threads must be at least 1".into()));
+    }
+    let s = params.layout.count();
+    let v_count = mesh.vertex_count();
+    let needed = (v_count as u64).saturating_mul(s as u64).saturating_mul(3 + 3);
+    let available = total_memory_bytes();
+    if needed > available / 2 {
+        return Err(BakeError::TooLarge { needed_mib: needed >> 20, available_mib: available >> 20 });
+    }
+
+    // Build the BVH
+    let bvh_start = Instant::now();
+    let bvh = Bvh::build(mesh);
+    let bvh_secs = bvh_start.elapsed().as_secs_f64();
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| BakeError::Threads { threads: options.threads.unwrap_or(0), reason: e.to_string() })?;
+    let threads = pool.current_num_threads();
+
+    // Trace every vertex's samples
+    let trace_start = Instant::now();
+    let tracer = Tracer::with_offset_scale(mesh, &bvh, params.offset_scale);
+    let mut k = vec![0u8; v_count * s];
+    let mut exit = vec![0u16; v_count * s];
+    let rays = AtomicU64::new(0);
+    let done = AtomicU64::new(0);
+    let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
+    const CHUNK: usize = 64;
+    pool.install(|| {
+        k.par_chunks_mut(s * CHUNK).zip(exit.par_chunks_mut(s * CHUNK)).enumerate().for_each(|(chunk, (k_chunk, exit_chunk))| {
+            let mut chunk_rays = 0u64;
+            for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
+                let v = chunk * CHUNK + i;
+                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays);
+            }
+            rays.fetch_add(chunk_rays, Ordering::Relaxed);
+            let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed) + k_chunk.len() as u64 / s as u64;
+            if let Some(p) = &options.progress {
+                p(now, v_count as u64);
+            }
+        });
+    });
+    let trace_secs = trace_start.elapsed().as_secs_f64();
+    let rays_traced = rays.into_inner();
+
+    let header = TableHeader {
+        version: FORMAT_VERSION,
+        encoding: ENCODING_DENSE,
+        mesh_fingerprint: mesh.fingerprint(),
+        vertex_count: v_count as u32,
+        triangle_count: mesh.triangle_count() as u32,
+        params: *params,
+        rays_traced,
+    };
+    let table = Table { header, k, exit };
+    let report = BakeReport::new(mesh, &table, threads, bvh_secs, trace_secs, start.elapsed().as_secs_f64());
+    Ok(BakeOutput { table, report })
+}
+
+/// One vertex: S sample rays, each reflected at the vertex and followed on the object.
+fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_core::glam::Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64) {
+    let p = tracer.mesh.positions()[v];
+    let n = tracer.mesh.normals()[v];
+    let frame = Frame::from_normal(n);
+    // All samples leave from the same point: the vertex offset along its normal (every sample's
+    // reflected ray lies in the normal's hemisphere, so that is the side it leaves from).
+    let origin = p + tracer.offset * n;
+    for (s, wo_local) in sample_dirs.iter().enumerate() {
+        let wo = frame.to_world(*wo_local);
+        let r = reflect(-wo, n);
+        match tracer.follow(origin, r, params.max_bounces, rays) {
+            PathEnd::Exit { k: ks, dir } => {
+                k[s] = ks;
+                exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
+            }
+            PathEnd::Trapped => {
+                k[s] = TRAPPED;
+                exit[s] = 0;
+            }
+        }
+    }
+}
+
+/// Physical memory, from /proc/meminfo where there is one; 16 GiB otherwise.
+fn total_memory_bytes() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("MemTotal:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .map(|kib| kib * 1024)
+        .unwrap_or(16 << 30)
+}

@@ -1,0 +1,91 @@
+//! Mirror paths (SPEC "Material" and "Bounce limit"): reflect about the interpolated shading
+//! normal at every hit, offset each new origin along the geometric normal toward the side the
+//! reflected ray leaves from, and stop when the ray leaves the object or after K reflections.
+
+use crate::bvh::{Bvh, Hit};
+use mirrorbake_core::frame::reflect;
+use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::table::DEFAULT_OFFSET_SCALE;
+
+/// How a mirror path ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PathEnd {
+    /// Left the object after `k` reflections travelling along `dir` (unit).
+    Exit { k: u8, dir: Vec3 },
+    /// Still hitting the object after K reflections: contributes black.
+    Trapped,
+}
+
+/// A mesh with its BVH and the secondary-ray offset: everything a mirror path needs.
+pub struct Tracer<'a> {
+    pub mesh: &'a Mesh,
+    pub bvh: &'a Bvh,
+    /// Origin offset, world units: `offset_scale × bounding-box diagonal`.
+    pub offset: f32,
+}
+
+/// A surface point reached by a ray: position, shading and geometric normal, both facing the
+/// side the ray came from (two-sided mirror).
+#[derive(Clone, Copy, Debug)]
+pub struct SurfacePoint {
+    pub p: Vec3,
+    pub n: Vec3,
+    pub ng: Vec3,
+    pub hit: Hit,
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(mesh: &'a Mesh, bvh: &'a Bvh) -> Tracer<'a> {
+        Tracer::with_offset_scale(mesh, bvh, DEFAULT_OFFSET_SCALE)
+    }
+
+    pub fn with_offset_scale(mesh: &'a Mesh, bvh: &'a Bvh, offset_scale: f32) -> Tracer<'a> {
+        Tracer { mesh, bvh, offset: offset_scale * mesh.extent() }
+    }
+
+    /// Closest hit of the ray, resolved into a surface point whose normals face `-dir`.
+    #[inline]
+    pub fn hit_point(&self, origin: Vec3, dir: Vec3) -> Option<SurfacePoint> {
+        let hit = self.bvh.intersect(origin, dir, f32::INFINITY)?;
+        let t = hit.triangle as usize;
+        let [i0, i1, i2] = self.mesh.triangles()[t];
+        let pos = self.mesh.positions();
+        let p = pos[i0 as usize] * (1.0 - hit.b1 - hit.b2) + pos[i1 as usize] * hit.b1 + pos[i2 as usize] * hit.b2;
+        let mut ng = self.mesh.face_normal(t);
+        let mut n = self.mesh.shading_normal(t, hit.b1, hit.b2);
+        // Two-sided: the side the ray arrives from is the front.
+        if dir.dot(ng) > 0.0 {
+            ng = -ng;
+            n = -n;
+        }
+        Some(SurfacePoint { p, n, ng, hit })
+    }
+
+    /// The origin for a ray leaving `p` along `dir`: offset along `ng` toward dir's side.
+    #[inline]
+    pub fn offset_origin(&self, p: Vec3, ng: Vec3, dir: Vec3) -> Vec3 {
+        let side = if dir.dot(ng) >= 0.0 { 1.0 } else { -1.0 };
+        p + (side * self.offset) * ng
+    }
+
+    /// Follows a path that has just made its first reflection at a surface point: the ray leaves
+    /// `origin` (already offset) along `dir`. `rays` counts the rays traced.
+    pub fn follow(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64) -> PathEnd {
+        let mut k = 1u8;
+        loop {
+            *rays += 1;
+            let Some(sp) = self.hit_point(origin, dir) else {
+                return PathEnd::Exit { k, dir };
+            };
+            if k >= max_bounces {
+                return PathEnd::Trapped;
+            }
+            // Reflect about the shading normal, used even when r points below the surface.
+            let r = reflect(dir, sp.n).normalize();
+            origin = self.offset_origin(sp.p, sp.ng, r);
+            dir = r;
+            k += 1;
+        }
+    }
+}
