@@ -1,0 +1,49 @@
+//! Inputs shared by subcommands: meshes, environments, tables (loaded or baked on the fly).
+
+use crate::progress;
+use anyhow::{Context, Result};
+use mirrorbake_bake::{bake, BakeOptions, BakeOutput};
+use mirrorbake_core::dirs::SampleLayout;
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::table::{BakeParams, Table};
+use std::path::Path;
+use std::sync::Arc;
+
+pub fn load_mesh(spec: &str) -> Result<Mesh> {
+    Ok(mirrorbake_assets::load_mesh(spec)?)
+}
+
+pub fn load_env(spec: Option<&str>) -> Result<mirrorbake_core::env::EnvMap> {
+    Ok(mirrorbake_assets::load_env(spec.unwrap_or(mirrorbake_assets::DEFAULT_ENV))?)
+}
+
+pub fn bake_params(samples: &str, max_bounces: u32) -> Result<BakeParams> {
+    let layout = SampleLayout::parse(samples).map_err(anyhow::Error::msg).context("--samples")?;
+    if max_bounces == 0 || max_bounces > 255 {
+        anyhow::bail!("--max-bounces {max_bounces}: K must lie in 1..=255");
+    }
+    Ok(BakeParams { layout, max_bounces: max_bounces as u8, ..BakeParams::paper() })
+}
+
+/// Bakes with a progress bar on a terminal.
+pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>) -> Result<BakeOutput> {
+    let pb = progress::bar(mesh.vertex_count() as u64, "baking");
+    let pb2 = pb.clone();
+    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))) };
+    let out = bake(mesh, params, &options).with_context(|| format!("baking {}", mesh.source()))?;
+    pb.finish_and_clear();
+    Ok(out)
+}
+
+/// The table at `path`, or one baked now with the bake's defaults when `path` is `None`.
+pub fn table_for(mesh: &Mesh, path: Option<&Path>, max_bounces: u8, threads: Option<usize>) -> Result<(Table, String)> {
+    match path {
+        Some(p) => Ok((Table::read(p)?, p.display().to_string())),
+        None => {
+            let params = BakeParams { max_bounces, ..BakeParams::paper() };
+            let out = bake_with_progress(mesh, &params, threads)?;
+            eprintln!("baked {} in {:.2} s ({} samples per vertex, K = {max_bounces})", mesh.source(), out.report.bake_secs, params.layout.count());
+            Ok((out.table, format!("table baked for {}", mesh.source())))
+        }
+    }
+}

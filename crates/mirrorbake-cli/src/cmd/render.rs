@@ -1,0 +1,234 @@
+//! `mirrorbake render MESH --mode MODE -o OUT`: one image in one mode.
+//!
+//! A view comes from, in increasing priority: automatic framing, a `--scene` file (JSON or
+//! TOML, the same fields as the flags), the flags.
+
+use super::inputs;
+use crate::progress;
+use anyhow::{bail, Context, Result};
+use mirrorbake_core::camera::Camera;
+use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::mode::Mode;
+use mirrorbake_core::view::View;
+use mirrorbake_render::Scene;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Mesh file or built-in name. Default: the scene file's mesh, else the built-in teapot.
+    pub mesh: Option<String>,
+    /// Environment map (EXR, HDR, PNG, JPEG; equirectangular 2:1) or built-in name (city, studio). Default: city.
+    #[arg(long)]
+    pub env: Option<String>,
+    /// envmap, table-vertex, table-pixel, raytrace or hybrid. Default: table-pixel.
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// Output image: .png (tone-mapped sRGB) or .exr (linear).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Baked table. Default: bake one now with the bake's defaults (table modes only).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Also write the coverage mask (1 where a camera ray hits the object) as PNG.
+    #[arg(long)]
+    pub mask: Option<PathBuf>,
+    /// Worker threads. Default: all cores.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Print render statistics as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Camera and image flags, shared by the commands that render.
+#[derive(clap::Args, Clone, Default)]
+pub struct ViewArgs {
+    /// A view file (JSON or TOML) with any of: mesh, env, table, mode, origin, target, up, fov, width, height, spp, max_bounces, exposure, env_rotate (or a scenes.json-style "camera" object).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Camera position X,Y,Z. Default: framed automatically.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub origin: Option<Vec3>,
+    /// Point looked at X,Y,Z. Default: the bounding box centre.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Up vector X,Y,Z. Default: 0,1,0.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<Vec3>,
+    /// Vertical field of view, degrees. Default: 35.
+    #[arg(long)]
+    pub fov: Option<f32>,
+    /// Image size WxH. Default: 512x512.
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Samples per pixel, stratified, box filter. Default: 1.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// K: reflections counted on the object. Default: 8.
+    #[arg(short = 'K', long)]
+    pub max_bounces: Option<u32>,
+    /// Exposure in stops for 8-bit output. Default: 0.
+    #[arg(long, allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// Rotate the environment about +Y, degrees. Default: 0.
+    #[arg(long, allow_hyphen_values = true)]
+    pub env_rotate: Option<f32>,
+}
+
+/// The fields of a `--scene` file. Every field is optional.
+#[derive(Deserialize, Default, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub mesh: Option<String>,
+    pub env: Option<String>,
+    pub table: Option<PathBuf>,
+    pub mode: Option<String>,
+    pub origin: Option<[f32; 3]>,
+    pub target: Option<[f32; 3]>,
+    pub up: Option<[f32; 3]>,
+    pub fov: Option<f32>,
+    pub camera: Option<SceneCamera>,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub spp: Option<u32>,
+    #[serde(alias = "max_reflections")]
+    pub max_bounces: Option<u32>,
+    pub exposure: Option<f32>,
+    pub env_rotate: Option<f32>,
+    /// Ignored: lets a scenes.json entry be used as is.
+    pub name: Option<String>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct SceneCamera {
+    pub origin: [f32; 3],
+    pub target: [f32; 3],
+    pub up: [f32; 3],
+    #[serde(alias = "fov")]
+    pub vfov: f32,
+}
+
+pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("'{s}': expected X,Y,Z"));
+    }
+    let mut v = [0.0f32; 3];
+    for (i, p) in parts.iter().enumerate() {
+        v[i] = p.trim().parse().map_err(|_| format!("'{s}': '{p}' is not a number"))?;
+        if !v[i].is_finite() {
+            return Err(format!("'{s}': '{p}' is not finite"));
+        }
+    }
+    Ok(Vec3::from(v))
+}
+
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 512x512"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("'{s}': width '{w}' is not a whole number"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("'{s}': height '{h}' is not a whole number"))?;
+    if w == 0 || h == 0 {
+        return Err(format!("'{s}': the image must be at least 1x1"));
+    }
+    if w > 16384 || h > 16384 {
+        return Err(format!("'{s}': at most 16384 pixels a side"));
+    }
+    Ok((w, h))
+}
+
+impl SceneFile {
+    pub fn read(path: &Path) -> Result<SceneFile> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the scene file", path.display()))?;
+        let is_toml = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        if is_toml {
+            toml::from_str(&text).with_context(|| format!("{}: not a valid TOML scene", path.display()))
+        } else {
+            serde_json::from_str(&text).with_context(|| format!("{}: not a valid JSON scene", path.display()))
+        }
+    }
+}
+
+impl ViewArgs {
+    pub fn scene_file(&self) -> Result<SceneFile> {
+        match &self.scene {
+            Some(p) => SceneFile::read(p),
+            None => Ok(SceneFile::default()),
+        }
+    }
+
+    /// The view: flags over the scene file over automatic framing of `mesh`.
+    pub fn resolve(&self, file: &SceneFile, mesh: &mirrorbake_core::mesh::Mesh) -> Result<View> {
+        let fov = self.fov.or(file.camera.as_ref().map(|c| c.vfov)).or(file.fov).unwrap_or(35.0);
+        let auto = mirrorbake_render::auto_camera(mesh, fov);
+        let from_file = |a: Option<[f32; 3]>, c: Option<[f32; 3]>| a.or(c).map(Vec3::from);
+        let cam = file.camera.as_ref();
+        let camera = Camera {
+            origin: self.origin.or(from_file(file.origin, cam.map(|c| c.origin))).unwrap_or(auto.origin),
+            target: self.target.or(from_file(file.target, cam.map(|c| c.target))).unwrap_or(auto.target),
+            up: self.up.or(from_file(file.up, cam.map(|c| c.up))).unwrap_or(Vec3::Y),
+            fov_y_deg: fov,
+        };
+        let (width, height) = self.size.unwrap_or((file.width.unwrap_or(512), file.height.unwrap_or(512)));
+        if width == 0 || height == 0 {
+            bail!("image size {width}x{height}: the image must be at least 1x1");
+        }
+        let max_bounces = self.max_bounces.or(file.max_bounces).unwrap_or(8);
+        if max_bounces == 0 || max_bounces > 255 {
+            bail!("--max-bounces {max_bounces}: K must lie in 1..=255");
+        }
+        let view = View {
+            camera,
+            width,
+            height,
+            spp: self.spp.or(file.spp).unwrap_or(1),
+            max_bounces: max_bounces as u8,
+            exposure: self.exposure.or(file.exposure).unwrap_or(0.0),
+            env_rotate_deg: self.env_rotate.or(file.env_rotate).unwrap_or(0.0),
+        };
+        view.camera.try_build(width, height)?;
+        if view.spp == 0 {
+            bail!("--spp must be at least 1");
+        }
+        Ok(view)
+    }
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let file = a.view.scene_file()?;
+    let mode: Mode = a.mode.as_deref().or(file.mode.as_deref()).unwrap_or("table-pixel").parse().map_err(anyhow::Error::msg)?;
+    let ext = a.output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    if ext != "png" && ext != "exr" {
+        bail!("{}: the output must end in .png or .exr", a.output.display());
+    }
+    let mesh = inputs::load_mesh(a.mesh.as_deref().or(file.mesh.as_deref()).unwrap_or("teapot"))?;
+    let env = inputs::load_env(a.env.as_deref().or(file.env.as_deref()))?;
+    let view = a.view.resolve(&file, &mesh)?;
+    let table_path = a.table.clone().or(file.table.clone());
+    let table = if mode.needs_table() { Some(inputs::table_for(&mesh, table_path.as_deref(), view.max_bounces, a.threads)?) } else { None };
+    let (table, table_name) = match table {
+        Some((t, n)) => (Some(t), n),
+        None => (None, String::new()),
+    };
+    let mut scene = Scene::with_table_name(mesh, table, env, &table_name)?;
+    scene.threads = a.threads;
+    let pb = progress::bar(view.height as u64, mode.name());
+    let pb2 = pb.clone();
+    scene.progress = Some(Arc::new(move |done, _| pb2.set_position(done as u64)));
+    let out = scene.render(mode, &view)?;
+    pb.finish_and_clear();
+    mirrorbake_assets::write_image(&a.output, &out.image, view.exposure)?;
+    if let Some(mask) = &a.mask {
+        mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&out.stats)?);
+    } else {
+        eprintln!("{} {}x{} at {} spp in {:.1} ms -> {}", mode, view.width, view.height, view.spp, out.stats.render_ms, a.output.display());
+    }
+    Ok(())
+}

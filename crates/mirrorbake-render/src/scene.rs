@@ -1,0 +1,171 @@
+//! A scene: the mesh with its BVH, its table when there is one, and the environment. Rendering
+//! a [`View`] in a [`Mode`] gives an image, a coverage mask and statistics.
+
+use crate::film::{render_film, PixelShader};
+use crate::modes::{self, Shading};
+use mirrorbake_bake::{Bvh, Tracer};
+use mirrorbake_core::camera::CameraError;
+use mirrorbake_core::env::EnvMap;
+use mirrorbake_core::image::RgbImage;
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::mode::Mode;
+use mirrorbake_core::table::{BakedMesh, Table, TableError};
+use mirrorbake_core::view::View;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Why a render could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("mode {0} needs a baked table, and this scene has none")]
+    NoTable(Mode),
+    #[error("the table was baked with K = {table}, but the render asks for K = {view}: bake again with --max-bounces {view}")]
+    BounceMismatch { table: u8, view: u8 },
+    #[error(transparent)]
+    Table(#[from] TableError),
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    #[error("spp must be at least 1 and at most 65536 (got {0})")]
+    Spp(u32),
+    #[error("max bounces must be at least 1")]
+    ZeroBounces,
+}
+
+/// Per-render counts: how much work each mode did.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct RenderStats {
+    pub mode: String,
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub render_ms: f64,
+    /// Camera samples that hit the object.
+    pub object_samples: u64,
+    /// Secondary rays traced (raytrace, hybrid).
+    pub secondary_rays: u64,
+    /// Object samples that were ray traced (hybrid: the flagged share; raytrace: all).
+    pub traced_samples: u64,
+}
+
+impl RenderStats {
+    /// Share of the object's samples that were ray traced.
+    pub fn traced_share(&self) -> f64 {
+        self.traced_samples as f64 / self.object_samples.max(1) as f64
+    }
+}
+
+pub struct RenderOutput {
+    pub image: RgbImage,
+    /// Per-pixel fraction of samples whose camera ray hit the object.
+    pub mask: Vec<f32>,
+    pub stats: RenderStats,
+}
+
+/// How `table-vertex` interpolates across a triangle (the paper leaves it open).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum VertexInterp {
+    /// Gouraud: the per-vertex radiance Σ_g W_g L(d_g), blended barycentrically.
+    #[default]
+    Radiance,
+    /// The per-vertex exit direction, interpolated and looked up per pixel where the three
+    /// vertices agree on one bounce count; Gouraud radiance elsewhere.
+    Direction,
+}
+
+/// Progress callback: (rows done, rows in all).
+pub type RowProgress = Arc<dyn Fn(u32, u32) + Send + Sync>;
+
+pub struct Scene {
+    mesh: Mesh,
+    bvh: Bvh,
+    baked: Option<BakedMesh>,
+    env: EnvMap,
+    pub vertex_interp: VertexInterp,
+    /// Hybrid: how many neighbouring sample cells the self-reflection flag also checks (0 = only
+    /// the cell around the view direction).
+    pub hybrid_dilation: u32,
+    pub progress: Option<RowProgress>,
+    /// Worker threads; `None` uses all cores.
+    pub threads: Option<usize>,
+}
+
+impl Scene {
+    /// # Errors
+    /// [`RenderError::Table`] when `table` was baked from another mesh.
+    pub fn new(mesh: Mesh, table: Option<Table>, env: EnvMap) -> Result<Scene, RenderError> {
+        Scene::with_table_name(mesh, table, env, "table")
+    }
+
+    /// As [`Scene::new`]; `table_name` names the table in a mismatch error.
+    pub fn with_table_name(mesh: Mesh, table: Option<Table>, env: EnvMap, table_name: &str) -> Result<Scene, RenderError> {
+        let bvh = Bvh::build(&mesh);
+        let baked = table.map(|t| BakedMesh::new(mesh.clone(), t, table_name)).transpose()?;
+        Ok(Scene { mesh, bvh, baked, env, vertex_interp: VertexInterp::default(), hybrid_dilation: 1, progress: None, threads: None })
+    }
+
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+    pub fn baked(&self) -> Option<&BakedMesh> {
+        self.baked.as_ref()
+    }
+    pub fn env(&self) -> &EnvMap {
+        &self.env
+    }
+    pub fn set_env(&mut self, env: EnvMap) {
+        self.env = env;
+    }
+    pub fn tracer(&self) -> Tracer<'_> {
+        let scale = self.baked.as_ref().map(|b| b.table.header.params.offset_scale).unwrap_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE);
+        Tracer::with_offset_scale(&self.mesh, &self.bvh, scale)
+    }
+
+    /// Renders `view` in `mode`.
+    ///
+    /// # Errors
+    /// A [`RenderError`] for a bad camera or image size, a table mode without a table, or a table
+    /// baked for another K.
+    pub fn render(&self, mode: Mode, view: &View) -> Result<RenderOutput, RenderError> {
+        let start = Instant::now();
+        let rays = view.camera.try_build(view.width, view.height)?;
+        if view.spp == 0 || view.spp > 65_536 {
+            return Err(RenderError::Spp(view.spp));
+        }
+        if view.max_bounces == 0 {
+            return Err(RenderError::ZeroBounces);
+        }
+        let baked = if mode.needs_table() {
+            let b = self.baked.as_ref().ok_or(RenderError::NoTable(mode))?;
+            if b.table.header.params.max_bounces != view.max_bounces {
+                return Err(RenderError::BounceMismatch { table: b.table.header.params.max_bounces, view: view.max_bounces });
+            }
+            Some(b)
+        } else {
+            None
+        };
+        let env = self.env.clone().with_rotation_deg(view.env_rotate_deg);
+        let shading = Shading { tracer: self.tracer(), env: &env, baked, max_bounces: view.max_bounces };
+        let shader: Box<dyn PixelShader + '_> = match mode {
+            Mode::Envmap => Box::new(modes::envmap::Envmap { s: &shading }),
+            Mode::Raytrace => Box::new(modes::raytrace::Raytrace { s: &shading }),
+            Mode::TablePixel => Box::new(modes::table_pixel::TablePixel { s: &shading }),
+            Mode::TableVertex => Box::new(modes::table_vertex::TableVertex::prepare(&shading, rays.origin, self.vertex_interp)),
+            Mode::Hybrid => Box::new(modes::hybrid::Hybrid { s: &shading, dilation: self.hybrid_dilation }),
+        };
+        let (image, mask, counts) = render_film(&shading, shader.as_ref(), &rays, view, self.threads, self.progress.as_ref());
+        let stats = RenderStats {
+            mode: mode.name().to_string(),
+            width: view.width,
+            height: view.height,
+            spp: view.spp,
+            render_ms: start.elapsed().as_secs_f64() * 1e3,
+            object_samples: counts.object_samples,
+            secondary_rays: counts.secondary_rays,
+            traced_samples: counts.traced_samples,
+        };
+        Ok(RenderOutput { image, mask, stats })
+    }
+}
