@@ -17,9 +17,12 @@
 //! assert!((out.image.get(8, 8) - Vec3::ONE).length() < 1e-5 && out.mask[8 * 16 + 8] == 1.0);
 //! ```
 
+pub mod compare;
+pub mod figure;
 pub mod film;
 pub mod framing;
 pub mod modes;
+pub mod plot;
 pub mod scene;
 
 pub use framing::auto_camera;
