@@ -1,0 +1,77 @@
+//! glTF 2.0 (`.gltf` with external or data-URI buffers, `.glb`) through the `gltf` crate: every
+//! `TRIANGLES` primitive reachable from the default scene (else the first scene; else every mesh,
+//! untransformed) is merged into one mesh, with its node's world transform applied to positions
+//! and the inverse transpose to normals. Mirroring transforms (negative determinant) flip the
+//! winding so triangles stay counter-clockwise from outside. Other primitive modes are skipped.
+
+use super::MeshBuilder;
+use crate::error::{read_bytes, AssetError};
+use mirrorbake_core::glam::{Mat3, Mat4, Vec3};
+use mirrorbake_core::mesh::Mesh;
+use std::path::Path;
+
+pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
+    let file = path.display().to_string();
+    let bytes = read_bytes(path)?;
+    let gltf = ::gltf::Gltf::from_slice(&bytes).map_err(|e| AssetError::parse(&file, format!("not a valid glTF file: {e}")))?;
+    let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let ::gltf::Gltf { document, blob } = gltf;
+    let buffers = ::gltf::import_buffers(&document, Some(base), blob)
+        .map_err(|e| AssetError::parse(&file, format!("cannot load its buffers: {e}")))?;
+
+    // Collect (mesh, world transform) pairs from the scene graph
+    let mut instances: Vec<(::gltf::Mesh, Mat4)> = Vec::new();
+    match document.default_scene().or_else(|| document.scenes().next()) {
+        Some(scene) => {
+            for node in scene.nodes() {
+                collect(&node, Mat4::IDENTITY, &mut instances, 0);
+            }
+        }
+        None => instances.extend(document.meshes().map(|m| (m, Mat4::IDENTITY))),
+    }
+
+    let mut builder = MeshBuilder::default();
+    for (mesh, world) in instances {
+        let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+        let mirrored = Mat3::from_mat4(world).determinant() < 0.0;
+        for primitive in mesh.primitives() {
+            if primitive.mode() != ::gltf::mesh::Mode::Triangles {
+                continue;
+            }
+            let what = format!("mesh {} ({:?}) primitive {}: ", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
+            let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let positions: Vec<Vec3> = reader
+                .read_positions()
+                .ok_or_else(|| AssetError::parse(&file, format!("{what}has no POSITION attribute")))?
+                .map(|p| world.transform_point3(Vec3::from_array(p)))
+                .collect();
+            let normals = reader
+                .read_normals()
+                .map(|n| n.map(|n| (normal_matrix * Vec3::from_array(n)).normalize_or_zero()).collect::<Vec<_>>());
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            let triangles = indices
+                .chunks_exact(3)
+                .map(|t| if mirrored { [t[0], t[2], t[1]] } else { [t[0], t[1], t[2]] })
+                .collect();
+            builder.add(&file, &what, positions, normals, triangles)?;
+        }
+    }
+    builder.finish(&file)
+}
+
+/// Depth-first walk accumulating node transforms (depth-limited against malformed cycles).
+fn collect<'a>(node: &::gltf::Node<'a>, parent: Mat4, out: &mut Vec<(::gltf::Mesh<'a>, Mat4)>, depth: usize) {
+    if depth > 256 {
+        return;
+    }
+    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if let Some(mesh) = node.mesh() {
+        out.push((mesh, world));
+    }
+    for child in node.children() {
+        collect(&child, world, out, depth + 1);
+    }
+}
