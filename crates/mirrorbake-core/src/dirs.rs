@@ -23,6 +23,15 @@ pub enum SampleLayout {
     LatLong { azimuths: u32, rings: u32 },
 }
 
+/// Where a direction falls in the lat-long sample grid (see `SampleLayout::cell_coords`).
+#[derive(Clone, Copy, Debug)]
+struct CellCoords {
+    r0: i32,
+    fr: f32,
+    a0: u32,
+    fa: f32,
+}
+
 /// Up to four sample indices and their bilinear weights (summing to 1).
 pub type SampleWeights = [(u32, f32); 4];
 
@@ -62,33 +71,66 @@ impl SampleLayout {
     pub fn cell(&self, wo_local: Vec3) -> SampleWeights {
         match *self {
             SampleLayout::LatLong { azimuths, rings } => {
-                let w = wo_local.normalize_or(Vec3::Z);
-                let theta = w.z.clamp(0.0, 1.0).acos();
-                let phi = w.y.atan2(w.x).rem_euclid(TAU);
-                // Ring coordinate: −1 at the zenith, r at ring r, rings − 1 at the horizon.
-                let c = (theta / (FRAC_PI_2 / rings as f32) - 1.0).clamp(-1.0, rings as f32 - 1.0);
-                let r0 = c.floor().min(rings as f32 - 2.0).max(-1.0);
-                let fr = (c - r0).clamp(0.0, 1.0);
-                let a = phi / (TAU / azimuths as f32);
-                let a0f = a.floor();
-                let fa = a - a0f;
-                let a0 = (a0f as i64).rem_euclid(azimuths as i64) as u32;
-                let a1 = (a0 + 1) % azimuths;
-                let index = |ring: f32, az: u32| if ring < 0.0 { 0 } else { 1 + ring as u32 * azimuths + az };
-                let r1 = r0 + 1.0;
+                let c = self.cell_coords(wo_local);
+                let index = |ring: i32, az: u32| if ring < 0 { 0 } else { 1 + ring as u32 * azimuths + az };
+                let a1 = (c.a0 + 1) % azimuths;
                 if rings == 1 {
-                    // Only the zenith and the horizon: θ interpolates between them.
-                    let fr = (theta / FRAC_PI_2).clamp(0.0, 1.0);
-                    return [(0, (1.0 - fr) * (1.0 - fa)), (0, (1.0 - fr) * fa), (index(0.0, a0), fr * (1.0 - fa)), (index(0.0, a1), fr * fa)];
+                    // Only the zenith and the horizon ring.
+                    return [(0, (1.0 - c.fr) * (1.0 - c.fa)), (0, (1.0 - c.fr) * c.fa), (index(0, c.a0), c.fr * (1.0 - c.fa)), (index(0, a1), c.fr * c.fa)];
                 }
                 [
-                    (index(r0, a0), (1.0 - fr) * (1.0 - fa)),
-                    (index(r0, a1), (1.0 - fr) * fa),
-                    (index(r1, a0), fr * (1.0 - fa)),
-                    (index(r1, a1), fr * fa),
+                    (index(c.r0, c.a0), (1.0 - c.fr) * (1.0 - c.fa)),
+                    (index(c.r0, a1), (1.0 - c.fr) * c.fa),
+                    (index(c.r0 + 1, c.a0), c.fr * (1.0 - c.fa)),
+                    (index(c.r0 + 1, a1), c.fr * c.fa),
                 ]
             }
         }
+    }
+
+    /// Calls `f` with every sample index of the cell around `wo_local` grown by `dilation` cells
+    /// on every side (0 gives the cell's own corners). Indices may repeat near the zenith.
+    pub fn for_each_near(&self, wo_local: Vec3, dilation: u32, mut f: impl FnMut(u32)) {
+        match *self {
+            SampleLayout::LatLong { azimuths, rings } => {
+                let c = self.cell_coords(wo_local);
+                let d = dilation as i32;
+                let lo = (c.r0 - d).max(-1);
+                let hi = (c.r0 + 1 + d).min(rings as i32 - 1);
+                let az_span = (2 + 2 * dilation).min(azimuths);
+                for ring in lo..=hi {
+                    if ring < 0 {
+                        f(0);
+                        continue;
+                    }
+                    for i in 0..az_span {
+                        let az = (c.a0 as i64 - d as i64 + i as i64).rem_euclid(azimuths as i64) as u32;
+                        f(1 + ring as u32 * azimuths + az);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Grid coordinates of `wo_local`: upper ring r0 (−1 = the zenith) with the fraction fr
+    /// toward ring r0 + 1, and azimuth a0 with the fraction fa toward a0 + 1. Directions below
+    /// the horizon are clamped onto it.
+    fn cell_coords(&self, wo_local: Vec3) -> CellCoords {
+        let SampleLayout::LatLong { azimuths, rings } = *self;
+        let w = wo_local.normalize_or(Vec3::Z);
+        let theta = w.z.clamp(0.0, 1.0).acos();
+        let phi = w.y.atan2(w.x).rem_euclid(TAU);
+        let a = phi / (TAU / azimuths as f32);
+        let a0f = a.floor();
+        let fa = a - a0f;
+        let a0 = (a0f as i64).rem_euclid(azimuths as i64) as u32;
+        if rings == 1 {
+            return CellCoords { r0: -1, fr: (theta / FRAC_PI_2).clamp(0.0, 1.0), a0, fa };
+        }
+        // Ring coordinate: −1 at the zenith, r at ring r, rings − 1 at the horizon.
+        let c = (theta / (FRAC_PI_2 / rings as f32) - 1.0).clamp(-1.0, rings as f32 - 1.0);
+        let r0 = c.floor().min(rings as f32 - 2.0).max(-1.0);
+        CellCoords { r0: r0 as i32, fr: (c - r0).clamp(0.0, 1.0), a0, fa }
     }
 
     /// Parses `paper`, `latlong:AxR` (azimuths × rings) or a preset name.
@@ -237,6 +279,23 @@ mod tests {
                     assert!(angle < 0.41, "corner {j} is {angle} rad from {d}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn neighbourhood_contains_the_cell_and_grows() {
+        let l = SampleLayout::PAPER;
+        for i in 0..200 {
+            let mut d = fib(i, 200);
+            d.z = d.z.abs();
+            let mut near0 = vec![];
+            l.for_each_near(d, 0, |j| near0.push(j));
+            for (j, w) in l.cell(d) {
+                assert!(w == 0.0 || near0.contains(&j), "{d}: corner {j} not in {near0:?}");
+            }
+            let mut near1 = vec![];
+            l.for_each_near(d, 1, |j| near1.push(j));
+            assert!(near0.iter().all(|j| near1.contains(j)) && near1.len() > near0.len());
         }
     }
 

@@ -65,10 +65,12 @@ pub struct RenderOutput {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum VertexInterp {
     /// Gouraud: the per-vertex radiance Σ_g W_g L(d_g), blended barycentrically.
-    #[default]
     Radiance,
     /// The per-vertex exit direction, interpolated and looked up per pixel where the three
-    /// vertices agree on one bounce count; Gouraud radiance elsewhere.
+    /// vertices agree on one bounce count; Gouraud radiance elsewhere. The default: measured
+    /// 2.3–7.5 dB closer to `raytrace` than `Radiance` (teapot × studio 19.1 vs 16.7 dB, teapot
+    /// spout × city 22.9 vs 20.6, bunny × city 22.9 vs 15.3; 512², 16 spp).
+    #[default]
     Direction,
 }
 

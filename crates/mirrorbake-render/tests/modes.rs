@@ -105,12 +105,14 @@ fn on_a_sphere_every_mode_gives_the_same_image() {
     let v = view(cam, 48, 48);
     let reference = scene.render(Mode::Envmap, &v).unwrap();
     assert!(reference.mask.iter().filter(|&&m| m > 0.0).count() > 500);
-    for mode in [Mode::TablePixel, Mode::Raytrace, Mode::Hybrid] {
+    for mode in [Mode::TablePixel, Mode::TableVertex, Mode::Raytrace, Mode::Hybrid] {
         let img = scene.render(mode, &v).unwrap().image;
         let worst = img.pixels.iter().zip(&reference.image.pixels).map(|(a, b)| (*a - *b).abs().max_element()).fold(0.0, f32::max);
         assert!(worst < 1e-5, "{mode}: max difference {worst}");
     }
-    // table-vertex interpolates per-vertex radiance: close, not exact.
+    // table-vertex with Gouraud radiance blurs the reflection across triangles: close, not exact.
+    let mut scene = scene;
+    scene.vertex_interp = mirrorbake_render::VertexInterp::Radiance;
     let img = scene.render(Mode::TableVertex, &v).unwrap().image;
     let mean = img.pixels.iter().zip(&reference.image.pixels).map(|(a, b)| (*a - *b).abs().max_element()).sum::<f32>() / img.pixels.len() as f32;
     assert!(mean < 0.02, "table-vertex mean difference {mean}");

@@ -1,7 +1,18 @@
 //! `mirrorbake bake MESH -o TABLE`: the paper's precomputation, with a report.
+//!
+//! Presets (`--preset`; `docs/table-format.md` has the measurements behind them). All three
+//! bake the paper's parameters (257 lat-long samples, K = 8, 32,514 exit directions) unless
+//! `--samples` / `-K` say otherwise; they differ only in how the table is stored:
+//!
+//! | preset | encoding | what it is |
+//! | --- | --- | --- |
+//! | `paper` | `dense+latlong16+raw+full` | the paper's table exactly: every sample's k and 16-bit exit index |
+//! | `compact` (default) | `sparse+latlong16+zstd+full` | the same table, lossless: only k ≠ 1 samples, zstd |
+//! | `flags` | `dense+latlong16+zstd+flag-only` | 1 bit per sample (k ≠ 1), zstd: for `hybrid` only |
 
 use super::inputs;
 use anyhow::{Context, Result};
+use mirrorbake_core::table::{Encoding, FORMAT_VERSION};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -11,6 +22,12 @@ pub struct Args {
     /// Output table. Default: the mesh's name with extension .mbt in the current folder.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// What to bake and how to store it: paper (dense, 9.9 MB for the teapot), compact (sparse + zstd, the same table losslessly) or flags (1 bit per sample, hybrid only). All use the paper's sample layout. Default: compact.
+    #[arg(long, default_value = "compact")]
+    pub preset: String,
+    /// Storage, overriding the preset's: a preset name or parts joined by '+' from dense|sparse, latlong16|oct16, raw|zstd, full|flag-only (e.g. sparse+oct16+zstd). Default: the preset's.
+    #[arg(long)]
+    pub encoding: Option<String>,
     /// Sample rays per vertex: a preset (paper = 16×16+1 = 257, coarse = 65, fine = 1025) or latlong:AZIMUTHSxRINGS.
     #[arg(long, default_value = "paper")]
     pub samples: String,
@@ -25,19 +42,48 @@ pub struct Args {
     pub json: bool,
 }
 
+/// The encoding of a `--preset` name.
+pub fn preset_encoding(preset: &str) -> Result<Encoding> {
+    match preset {
+        "paper" => Ok(Encoding::DENSE),
+        "compact" => Ok(Encoding::COMPACT),
+        "flags" => Ok(Encoding::FLAGS),
+        other => anyhow::bail!("--preset {other}: expected paper, compact or flags"),
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
+    let mut encoding = preset_encoding(&a.preset)?;
+    if let Some(spec) = &a.encoding {
+        encoding = Encoding::parse(spec).map_err(anyhow::Error::msg).context("--encoding")?;
+    }
     let mesh = inputs::load_mesh(&a.mesh)?;
     let params = inputs::bake_params(&a.samples, a.max_bounces)?;
     let output = a.output.unwrap_or_else(|| {
         let stem = std::path::Path::new(&a.mesh).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "table".into());
         PathBuf::from(format!("{stem}.mbt"))
     });
-    let out = inputs::bake_with_progress(&mesh, &params, a.threads)?;
-    out.table.write(&output).with_context(|| format!("writing {}", output.display()))?;
+    let mut out = inputs::bake_with_progress(&mesh, &params, a.threads)?;
+    // Store with the chosen encoding
+    let encode_start = std::time::Instant::now();
+    let mut table = out.table;
+    if encoding.contents == mirrorbake_core::table::Contents::FlagOnly {
+        table = table.to_flag_only();
+    }
+    table.header.version = FORMAT_VERSION;
+    table.header.encoding = encoding.to_bits();
+    let bytes = table.to_bytes();
+    let encode_secs = encode_start.elapsed().as_secs_f64();
+    mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("writing {}", output.display()))?;
+    out.report.table_bytes = bytes.len() as u64;
     if a.json {
-        println!("{}", serde_json::to_string(&out.report)?);
+        let mut v = serde_json::to_value(&out.report)?;
+        v["encoding"] = serde_json::Value::String(encoding.to_string());
+        v["encode_secs"] = serde_json::json!(encode_secs);
+        println!("{v}");
     } else {
         println!("{}", out.report);
+        println!("encoding       {encoding} ({:.3} s to encode)", encode_secs);
         println!("wrote          {}", output.display());
     }
     Ok(())

@@ -1,5 +1,142 @@
-//! placeholder
-use anyhow::Result;
+//! `mirrorbake bench`: medians over repeated runs, and ratios measured in the same run (these
+//! machines are shared and noisy; a single timing means little).
+//!
+//! - `bench bake`: rays per second of the teapot and bunny bakes, and the whole `mirrorbake bake
+//!   teapot` process (start to table written) as a subprocess.
+//! - `bench render`: milliseconds per frame of every CPU mode at 1 spp, with ratios to `envmap`.
+
+use super::inputs;
+use anyhow::{Context, Result};
+use mirrorbake_bake::{bake, BakeOptions};
+use mirrorbake_core::mode::Mode;
+use mirrorbake_core::table::BakeParams;
+use mirrorbake_core::view::View;
+use mirrorbake_render::Scene;
+use std::path::PathBuf;
+use std::time::Instant;
+
 #[derive(clap::Args)]
-pub struct Args {}
-pub fn run(_a: Args) -> Result<()> { anyhow::bail!("not yet") }
+pub struct Args {
+    #[command(subcommand)]
+    pub what: What,
+}
+
+#[derive(clap::Subcommand)]
+pub enum What {
+    /// Bake throughput (rays/s) and the teapot bake's wall time, process start to table written.
+    Bake {
+        /// Meshes to bake. Default: the built-in teapot and ../shared/assets/mesh/bunny.obj when present.
+        #[arg(long)]
+        mesh: Vec<String>,
+        /// Repetitions; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Worker threads. Default: all cores.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Milliseconds per frame of every CPU mode at 1 spp.
+    Render {
+        /// Mesh file or built-in name.
+        #[arg(long, default_value = "teapot")]
+        mesh: String,
+        /// Environment map. Default: city.
+        #[arg(long)]
+        env: Option<String>,
+        /// Image size WxH.
+        #[arg(long, default_value = "512x512", value_parser = super::render::parse_size)]
+        size: (u32, u32),
+        /// Repetitions; the median is reported.
+        #[arg(long, default_value_t = 7)]
+        repeat: usize,
+    },
+}
+
+pub fn run(a: Args) -> Result<()> {
+    match a.what {
+        What::Bake { mesh, repeat, threads } => bench_bake(mesh, repeat.max(1), threads),
+        What::Render { mesh, env, size, repeat } => bench_render(&mesh, env.as_deref(), size, repeat.max(1)),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Result<()> {
+    let meshes = if meshes.is_empty() {
+        let mut m = vec!["teapot".to_string()];
+        let bunny = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/mesh/bunny.obj");
+        if bunny.exists() {
+            m.push(bunny.display().to_string());
+        } else {
+            eprintln!("note: {} not found; benchmarking the teapot only", bunny.display());
+        }
+        m
+    } else {
+        meshes
+    };
+    println!("| mesh | vertices | rays | median bake (s) | median rays/s | threads |\n|---|---|---|---|---|---|");
+    for spec in &meshes {
+        let mesh = inputs::load_mesh(spec)?;
+        let mut secs = vec![];
+        let mut rate = vec![];
+        let mut rays = 0;
+        let mut used_threads = 0;
+        for _ in 0..repeat {
+            let out = bake(&mesh, &BakeParams::paper(), &BakeOptions { threads, progress: None })?;
+            secs.push(out.report.bake_secs);
+            rate.push(out.report.rays_per_sec);
+            rays = out.report.rays_traced;
+            used_threads = out.report.threads;
+        }
+        println!("| {} | {} | {} | {:.3} | {:.2} M | {} |", spec, mesh.vertex_count(), rays, median(secs), median(rate) / 1e6, used_threads);
+    }
+    // The whole command, as a user runs it
+    let exe = std::env::current_exe().context("locating the mirrorbake binary")?;
+    let dir = std::env::temp_dir().join(format!("mirrorbake-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut walls = vec![];
+    for _ in 0..repeat {
+        let start = Instant::now();
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.args(["bake", "teapot", "-o"]).arg(dir.join("teapot.mbt"));
+        if let Some(t) = threads {
+            cmd.args(["--threads", &t.to_string()]);
+        }
+        let status = cmd.stdout(std::process::Stdio::null()).status()?;
+        anyhow::ensure!(status.success(), "mirrorbake bake teapot failed");
+        walls.push(start.elapsed().as_secs_f64());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("\n`mirrorbake bake teapot` (paper preset), process start to table written: median {:.3} s over {repeat} runs", median(walls));
+    Ok(())
+}
+
+fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize) -> Result<()> {
+    let mesh = inputs::load_mesh(mesh)?;
+    let env = inputs::load_env(env)?;
+    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())?.table;
+    let camera = if mesh.source() == "teapot" { super::demo::demo_camera() } else { mirrorbake_render::auto_camera(&mesh, 35.0) };
+    let scene = Scene::new(mesh, Some(table), env)?;
+    let view = View { camera, width: size.0, height: size.1, spp: 1, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
+    let modes = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace];
+    // Interleave modes within each repetition so load changes hit all of them alike
+    let mut times: Vec<Vec<f64>> = vec![vec![]; modes.len()];
+    let mut traced = vec![0.0; modes.len()];
+    for _ in 0..repeat {
+        for (i, &m) in modes.iter().enumerate() {
+            let out = scene.render(m, &view)?;
+            times[i].push(out.stats.render_ms);
+            traced[i] = out.stats.traced_share();
+        }
+    }
+    let medians: Vec<f64> = times.into_iter().map(median).collect();
+    println!("{} {}×{} at 1 spp, median of {repeat}:\n", scene.mesh().source(), size.0, size.1);
+    println!("| mode | ms | × envmap | traced share |\n|---|---|---|---|");
+    for (i, m) in modes.iter().enumerate() {
+        println!("| {} | {:.1} | {:.2} | {:.1} % |", m.name(), medians[i], medians[i] / medians[0], 100.0 * traced[i]);
+    }
+    Ok(())
+}

@@ -1,7 +1,7 @@
-//! `mirrorbake info TABLE`: header and statistics.
+//! `mirrorbake info TABLE`: header, encoding, a per-part size breakdown and statistics.
 
 use anyhow::Result;
-use mirrorbake_core::table::{BakedMesh, Table};
+use mirrorbake_core::table::{BakedMesh, Contents, Table};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -14,23 +14,44 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let table = Table::read(&a.table)?;
+    let (table, parts) = Table::read_with_parts(&a.table)?;
     let h = &table.header;
+    let enc = h.encoding();
+    let total: u64 = parts.iter().map(|p| p.stored_bytes).sum();
     println!("table          {}", a.table.display());
-    println!("format         version {}, encoding {} (dense: k as u8, exit as u16)", h.version, h.encoding);
+    println!("format         version {}, encoding {} (word {:#x})", h.version, enc, h.encoding);
+    println!(
+        "contents       {}",
+        match enc.contents {
+            Contents::Full => "full: k and exit directions (every mode)",
+            Contents::FlagOnly => "flag-only: 1 bit per sample, k ≠ 1 (hybrid only)",
+        }
+    );
     println!("mesh           fingerprint {:016x}, {} vertices, {} triangles", h.mesh_fingerprint, h.vertex_count, h.triangle_count);
     println!("samples        {} ({} per vertex)", h.params.layout, h.params.layout.count());
     println!("max bounces    K = {}", h.params.max_bounces);
     println!("exit grid      {} × {} + 2 = {} directions (max error {:.2}°)", h.params.quantizer.azimuths, h.params.quantizer.rings, h.params.quantizer.count(), h.params.quantizer.max_error_rad().to_degrees());
     println!("offset scale   {:e} × bounding-box diagonal", h.params.offset_scale);
     println!("rays traced    {}", h.rays_traced);
-    println!("bytes          {} ({:.2} MB)", table.encoded_len(), table.encoded_len() as f64 / 1e6);
-    let hist = table.k_histogram();
-    let total = table.k.len().max(1) as f64;
-    for (k, &count) in hist.iter().enumerate().skip(1) {
-        println!("k = {k:<3}        {count:>10}  {:6.2} %", 100.0 * count as f64 / total);
+    println!("bytes          {total} ({:.3} MB)", total as f64 / 1e6);
+    for p in &parts {
+        if p.raw_bytes == p.stored_bytes {
+            println!("  {:<12} {:>10}", p.name, p.stored_bytes);
+        } else {
+            println!("  {:<12} {:>10}  (raw {}, {:.1} %)", p.name, p.stored_bytes, p.raw_bytes, 100.0 * p.stored_bytes as f64 / p.raw_bytes.max(1) as f64);
+        }
     }
-    println!("trapped        {:>10}  {:6.2} %", hist[0], 100.0 * hist[0] as f64 / total);
+    let samples = table.k.len().max(1) as f64;
+    if table.is_flag_only() {
+        let flagged = table.k.iter().filter(|&&k| k != 1).count();
+        println!("k ≠ 1          {flagged:>10}  {:6.2} %", 100.0 * flagged as f64 / samples);
+    } else {
+        let hist = table.k_histogram();
+        for (k, &count) in hist.iter().enumerate().skip(1) {
+            println!("k = {k:<3}        {count:>10}  {:6.2} %", 100.0 * count as f64 / samples);
+        }
+        println!("trapped        {:>10}  {:6.2} %", hist[0], 100.0 * hist[0] as f64 / samples);
+    }
     if let Some(spec) = a.mesh {
         let mesh = mirrorbake_assets::load_mesh(&spec)?;
         BakedMesh::new(mesh, table, &a.table.display().to_string())?;

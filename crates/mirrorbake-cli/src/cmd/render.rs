@@ -10,7 +10,7 @@ use mirrorbake_core::camera::Camera;
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::view::View;
-use mirrorbake_render::Scene;
+use mirrorbake_render::{Scene, VertexInterp};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -42,6 +42,12 @@ pub struct Args {
     /// Print render statistics as JSON.
     #[arg(long)]
     pub json: bool,
+    /// table-vertex: interpolate the per-vertex exit direction where the corners agree on one bounce count (direction), or the per-vertex radiance (radiance).
+    #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
+    pub vertex_interp: String,
+    /// hybrid: also flag self-reflection found this many sample cells around the view direction.
+    #[arg(long, default_value_t = 1)]
+    pub hybrid_dilation: u32,
 }
 
 /// Camera and image flags, shared by the commands that render.
@@ -100,6 +106,7 @@ pub struct SceneFile {
     pub exposure: Option<f32>,
     pub env_rotate: Option<f32>,
     /// Ignored: lets a scenes.json entry be used as is.
+    #[allow(dead_code)]
     pub name: Option<String>,
 }
 
@@ -216,6 +223,8 @@ pub fn run(a: Args) -> Result<()> {
     };
     let mut scene = Scene::with_table_name(mesh, table, env, &table_name)?;
     scene.threads = a.threads;
+    scene.vertex_interp = if a.vertex_interp == "radiance" { VertexInterp::Radiance } else { VertexInterp::Direction };
+    scene.hybrid_dilation = a.hybrid_dilation;
     let pb = progress::bar(view.height as u64, mode.name());
     let pb2 = pb.clone();
     scene.progress = Some(Arc::new(move |done, _| pb2.set_position(done as u64)));

@@ -139,4 +139,36 @@ impl BakedMesh {
         let k = self.table.k_of(vertex);
         corners.iter().any(|&(s, w)| w > 0.0 && k[s as usize] != 1)
     }
+
+    /// As [`BakedMesh::may_self_reflect`], checking also the samples up to `dilation` cells
+    /// around the view direction's cell: conservative against self-reflection that falls
+    /// between samples.
+    pub fn may_self_reflect_dilated(&self, vertex: usize, wo_world: Vec3, dilation: u32) -> bool {
+        let k = self.table.k_of(vertex);
+        let mut any = false;
+        self.table.header.params.layout.for_each_near(self.frames[vertex].to_local(wo_world), dilation, |s| any |= k[s as usize] != 1);
+        any
+    }
+
+    /// `table-pixel`'s blend: Σ_v w_v Σ_g W_g L(d_g) over the given (vertex, weight) corners.
+    /// Every corner's k = 1 group points along the same exact `k1_dir_world`, so they are
+    /// summed first and the environment is read once for all of them: where no corner
+    /// self-reflects this costs one lookup, like `envmap`.
+    pub fn blend_radiance(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
+        let mut k1_weight = 0.0;
+        let mut sum = Vec3::ZERO;
+        for &(v, w) in corners {
+            for g in self.lookup_with_k1(v, wo_world, k1_dir_world).groups() {
+                match g.k {
+                    1 => k1_weight += w * g.weight,
+                    TRAPPED => {}
+                    _ => sum += (w * g.weight) * env(g.dir_world),
+                }
+            }
+        }
+        if k1_weight > 0.0 {
+            sum += k1_weight * env(k1_dir_world);
+        }
+        sum
+    }
 }

@@ -1,18 +1,26 @@
 //! Self-reflection tables (paper 2.1.3): for each vertex and each of its S sample rays, the
 //! reflection count k and, for k ≥ 2, the quantized exit direction. The file format is in
 //! [`format`] and documented field by field in `docs/table-format.md`; [`lookup`] is the
-//! render-time evaluation (paper 2.2).
+//! render-time evaluation (paper 2.2); [`encoding`] and [`octahedral`] are the version-2 storage choices.
 
+pub mod encoding;
 pub mod format;
 pub mod lookup;
+pub mod octahedral;
 
-pub use format::{TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, MAGIC};
+pub use encoding::{Compression, Contents, Encoding, ExitEncoding, Storage};
+pub use format::{Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC};
 pub use lookup::{BakedMesh, Group, Lookup};
 
 use crate::dirs::{ExitQuantizer, SampleLayout};
 
 /// Marks a sample whose path was still on the object after K reflections: it contributes black.
 pub const TRAPPED: u8 = 0;
+
+/// What a flag-only table ([`Table::is_flag_only`]) holds for a sample with k ≠ 1: it knows
+/// self-reflection happens there, not how. The trapped value, so a renderer that ignored
+/// [`Table::is_flag_only`] would show black there rather than a wrong direction.
+pub const FLAGGED: u8 = TRAPPED;
 
 /// What a bake was run with; stored in the table header.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,13 +91,5 @@ impl Table {
     pub fn self_reflecting_share(&self) -> f64 {
         let n = self.k.iter().filter(|&&k| k != 1).count();
         n as f64 / self.k.len().max(1) as f64
-    }
-}
-
-impl Table {
-    /// Bytes of the encoded file: header, payload, checksum.
-    pub fn encoded_len(&self) -> usize {
-        let n = self.k.len();
-        format::HEADER_BYTES + n + n % 2 + 2 * n + 4
     }
 }

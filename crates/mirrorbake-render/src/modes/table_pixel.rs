@@ -19,8 +19,6 @@ impl PixelShader for TablePixel<'_> {
             // The tables hold the front hemisphere only: the back of a surface gets envmap.
             return self.s.env.radiance(hit.r);
         }
-        let wo = -hit.d;
-        let env = |d: Vec3| self.s.env.radiance(d);
-        hit.corners(baked).iter().map(|&(v, w)| w * baked.lookup_with_k1(v, wo, hit.r).radiance(env)).sum()
+        baked.blend_radiance(&hit.corners(baked), -hit.d, hit.r, |d| self.s.env.radiance(d))
     }
 }
