@@ -27,6 +27,8 @@ enum Command {
     Demo(cmd::demo::Args),
     /// Benchmarks: bake throughput, render time per mode.
     Bench(cmd::bench::Args),
+    /// The accuracy study: every mode and table variant against ray tracing, with plots.
+    Study(cmd::study::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -38,6 +40,7 @@ fn main() -> std::process::ExitCode {
         Command::Compare(a) => cmd::compare::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Study(a) => cmd::study::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -29,6 +29,8 @@ pub enum RenderError {
     Spp(u32),
     #[error("max bounces must be at least 1")]
     ZeroBounces,
+    #[error("mode {0} needs exit directions, but this is a flag-only table (it can only drive hybrid): bake with --preset paper or compact")]
+    FlagOnly(Mode),
 }
 
 /// Per-render counts: how much work each mode did.
@@ -141,6 +143,9 @@ impl Scene {
         }
         let baked = if mode.needs_table() {
             let b = self.baked.as_ref().ok_or(RenderError::NoTable(mode))?;
+            if b.table.is_flag_only() && mode != Mode::Hybrid {
+                return Err(RenderError::FlagOnly(mode));
+            }
             if b.table.header.params.max_bounces != view.max_bounces {
                 return Err(RenderError::BounceMismatch { table: b.table.header.params.max_bounces, view: view.max_bounces });
             }

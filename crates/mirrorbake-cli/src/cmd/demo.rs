@@ -13,7 +13,8 @@ use mirrorbake_render::compare::{compare, flip_heatmap, Metrics};
 use mirrorbake_render::figure::{side_by_side, to_base64_png, FigureStyle, RgbImage8};
 use mirrorbake_render::{RenderOutput, Scene};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use super::write_text;
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -123,9 +124,6 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
-fn write_text(path: &Path, text: &str) -> Result<()> {
-    mirrorbake_core::table::format::write_atomic(path, text.as_bytes()).with_context(|| format!("{}: cannot write", path.display()))
-}
 
 fn report_markdown(report: &mirrorbake_bake::BakeReport, results: &[ModeResult], view: &View, env: &str, total_secs: f64) -> String {
     let mut s = String::new();

@@ -7,3 +7,12 @@ pub mod demo;
 pub mod info;
 pub mod inputs;
 pub mod render;
+pub mod study;
+
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// Writes a text file atomically (temp file, then rename).
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    mirrorbake_core::table::format::write_atomic(path, text.as_bytes()).with_context(|| format!("{}: cannot write", path.display()))
+}

@@ -1,0 +1,202 @@
+//! `mirrorbake study`: every number of the accuracy study, re-runnable. For each study scene it
+//! renders `raytrace` as the truth and every other mode with every table variant (sample layout ×
+//! file encoding), all with the same pixel samples, and writes a markdown and JSON table, plots
+//! (error vs table bytes, error vs render time) and FLIP heatmaps to `out/study/`.
+
+use super::inputs;
+use crate::progress;
+use anyhow::{Context, Result};
+use mirrorbake_core::camera::Camera;
+use mirrorbake_core::dirs::SampleLayout;
+use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::mode::Mode;
+use mirrorbake_core::table::encoding::Encoding;
+use mirrorbake_core::table::{BakeParams, Table};
+use mirrorbake_core::view::View;
+use mirrorbake_render::compare::{compare, flip_heatmap};
+use mirrorbake_render::plot::{plot, PlotOptions, Series};
+use mirrorbake_render::Scene;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Output folder.
+    #[arg(short, long, default_value = "out/study")]
+    pub out: PathBuf,
+    /// Samples per pixel for every render (the figures use 256).
+    #[arg(long, default_value_t = 64)]
+    pub spp: u32,
+    /// Image size WxH.
+    #[arg(long, default_value = "512x512", value_parser = super::render::parse_size)]
+    pub size: (u32, u32),
+    /// Sample layouts to bake (comma-separated presets or latlong:AxR).
+    #[arg(long, default_value = "coarse,paper,fine", value_delimiter = ',')]
+    pub layouts: Vec<String>,
+    /// File encodings to measure (comma-separated; see `mirrorbake bake --help`).
+    #[arg(long, default_value = "paper,compact,sparse+oct16+zstd,flags", value_delimiter = ',')]
+    pub encodings: Vec<String>,
+    /// Hybrid: neighbour-cell dilations of the self-reflection flag to measure.
+    #[arg(long, default_value = "0,1", value_delimiter = ',')]
+    pub hybrid_dilations: Vec<u32>,
+    /// Only these scenes (teapot_studio, teapot_spout_city, bunny_city). Default: all.
+    #[arg(long, value_delimiter = ',')]
+    pub scenes: Vec<String>,
+}
+
+/// One study scene: the shared reference scenes' cameras (`../shared/reference/scenes.json`).
+struct StudyScene {
+    name: &'static str,
+    mesh: &'static str,
+    env: &'static str,
+    camera: Camera,
+}
+
+fn study_scenes() -> Vec<StudyScene> {
+    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/mesh/bunny.obj");
+    let cam = |o: [f32; 3], t: [f32; 3], fov: f32| Camera { origin: Vec3::from(o), target: Vec3::from(t), up: Vec3::Y, fov_y_deg: fov };
+    let mut s = vec![
+        StudyScene { name: "teapot_studio", mesh: "teapot", env: "studio", camera: cam([2.6, 1.6, 4.2], [0.0, 0.0, 0.0], 35.0) },
+        StudyScene { name: "teapot_spout_city", mesh: "teapot", env: "city", camera: cam([2.2, 0.5, 1.2], [0.9, 0.1, 0.0], 30.0) },
+    ];
+    if shared.exists() {
+        let path: &'static str = Box::leak(shared.display().to_string().into_boxed_str());
+        s.push(StudyScene { name: "bunny_city", mesh: path, env: "city", camera: cam([0.0, 0.6, 4.5], [0.0, 0.0, 0.0], 35.0) });
+    } else {
+        eprintln!("note: {} not found; the bunny scene is skipped", shared.display());
+    }
+    s
+}
+
+#[derive(Serialize, Clone)]
+struct Row {
+    scene: String,
+    mode: String,
+    layout: String,
+    encoding: String,
+    table_bytes: u64,
+    bake_secs: f64,
+    render_ms: f64,
+    psnr_masked_db: f64,
+    flip_masked: f64,
+    traced_share: f64,
+    secondary_rays: u64,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    std::fs::create_dir_all(a.out.join("heatmaps")).with_context(|| format!("{}: cannot create the output folder", a.out.display()))?;
+    let encodings: Vec<(String, Encoding)> =
+        a.encodings.iter().map(|e| Encoding::parse(e).map(|enc| (e.clone(), enc)).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
+    let layouts: Vec<SampleLayout> = a.layouts.iter().map(|l| SampleLayout::parse(l).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
+    let mut rows: Vec<Row> = vec![];
+    for sc in study_scenes().into_iter().filter(|s| a.scenes.is_empty() || a.scenes.iter().any(|n| n == s.name)) {
+        let mesh = inputs::load_mesh(sc.mesh)?;
+        let env = inputs::load_env(Some(sc.env))?;
+        let view = View { camera: sc.camera, width: a.size.0, height: a.size.1, spp: a.spp, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
+        let mut scene = Scene::new(mesh.clone(), None, env.clone())?;
+        let pb = progress::bar(view.height as u64, "raytrace");
+        let pb2 = pb.clone();
+        scene.progress = Some(std::sync::Arc::new(move |d, _| pb2.set_position(d as u64)));
+        let truth = scene.render(Mode::Raytrace, &view)?;
+        pb.finish_and_clear();
+        let envmap = scene.render(Mode::Envmap, &view)?;
+        let m = compare(&envmap.image, &truth.image, Some(&truth.mask), 0.0)?;
+        eprintln!("{}: raytrace {:.0} ms, envmap {:.2} dB", sc.name, truth.stats.render_ms, m.psnr_masked_db.unwrap_or(f64::NAN));
+        let base = |mode: &str, layout: &str, encoding: &str| Row {
+            scene: sc.name.into(),
+            mode: mode.into(),
+            layout: layout.into(),
+            encoding: encoding.into(),
+            table_bytes: 0,
+            bake_secs: 0.0,
+            render_ms: 0.0,
+            psnr_masked_db: f64::NAN,
+            flip_masked: f64::NAN,
+            traced_share: 0.0,
+            secondary_rays: 0,
+        };
+        rows.push(Row { render_ms: truth.stats.render_ms, psnr_masked_db: 100.0, flip_masked: 0.0, traced_share: 1.0, secondary_rays: truth.stats.secondary_rays, ..base("raytrace", "-", "-") });
+        rows.push(Row { render_ms: envmap.stats.render_ms, psnr_masked_db: m.psnr_masked_db.unwrap_or(f64::NAN), flip_masked: m.flip_masked.unwrap_or(f64::NAN), ..base("envmap", "-", "-") });
+        heatmap(&a.out, sc.name, "envmap", &envmap.image, &truth.image)?;
+        for layout in &layouts {
+            let baked = inputs::bake_with_progress(&mesh, &BakeParams { layout: *layout, ..BakeParams::paper() }, None)?;
+            for (enc_name, enc) in &encodings {
+                let bytes = baked.table.encode(*enc);
+                let table = Table::from_bytes(enc_name, &bytes)?;
+                let mut scene = Scene::new(mesh.clone(), Some(table.clone()), env.clone())?;
+                let mut runs: Vec<(Mode, u32)> = vec![];
+                if !table.is_flag_only() {
+                    runs.extend([(Mode::TableVertex, 0), (Mode::TablePixel, 0)]);
+                }
+                runs.extend(a.hybrid_dilations.iter().map(|&d| (Mode::Hybrid, d)));
+                for (mode, dilation) in runs {
+                    scene.hybrid_dilation = dilation;
+                    let label = if mode == Mode::Hybrid { format!("hybrid d={dilation}") } else { mode.name().to_string() };
+                    let out = scene.render(mode, &view)?;
+                    let m = compare(&out.image, &truth.image, Some(&truth.mask), 0.0)?;
+                    eprintln!("  {:<12} {:<14} {:<20} {:>9} B  {:6.2} dB  FLIP {:.4}  {:7.0} ms  traced {:4.1} %", label, layout.to_string(), enc_name, bytes.len(), m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN), out.stats.render_ms, 100.0 * out.stats.traced_share());
+                    if *layout == SampleLayout::PAPER && enc_name == "paper" {
+                        heatmap(&a.out, sc.name, &label.replace([' ', '='], ""), &out.image, &truth.image)?;
+                    }
+                    rows.push(Row {
+                        table_bytes: bytes.len() as u64,
+                        bake_secs: baked.report.bake_secs,
+                        render_ms: out.stats.render_ms,
+                        psnr_masked_db: m.psnr_masked_db.unwrap_or(f64::NAN),
+                        flip_masked: m.flip_masked.unwrap_or(f64::NAN),
+                        traced_share: out.stats.traced_share(),
+                        secondary_rays: out.stats.secondary_rays,
+                        ..base(&label, &layout.to_string(), enc_name)
+                    });
+                }
+            }
+        }
+    }
+    write_outputs(&a, &rows)
+}
+
+fn heatmap(out: &std::path::Path, scene: &str, mode: &str, image: &mirrorbake_core::image::RgbImage, truth: &mirrorbake_core::image::RgbImage) -> Result<()> {
+    let map = flip_heatmap(image, truth, 0.0)?;
+    mirrorbake_assets::write_png_rgb8(&out.join(format!("heatmaps/{scene}_{mode}.png")), map.width, map.height, &map.data)?;
+    Ok(())
+}
+
+fn write_outputs(a: &Args, rows: &[Row]) -> Result<()> {
+    let mut md = String::new();
+    let _ = writeln!(md, "# mirrorbake study\n\n{}×{}, {} spp for every mode (the same pixel samples), K = 8; errors against `raytrace` inside the object's mask. Re-run: `mirrorbake study --spp {}`.\n", a.size.0, a.size.1, a.spp, a.spp);
+    let _ = writeln!(md, "| scene | mode | layout | encoding | table bytes | bake s | render ms | masked PSNR dB | FLIP | traced |\n|---|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.2} | {:.0} | {:.2} | {:.4} | {:.1} % |",
+            r.scene, r.mode, r.layout, r.encoding, r.table_bytes, r.bake_secs, r.render_ms, r.psnr_masked_db, r.flip_masked, 100.0 * r.traced_share
+        );
+    }
+    super::write_text(&a.out.join("study.md"), &md)?;
+    super::write_text(&a.out.join("study.json"), &serde_json::to_string_pretty(rows)?)?;
+    // Plots: one series per scene × mode
+    let mut keys: Vec<(String, String)> = rows.iter().filter(|r| r.table_bytes > 0).map(|r| (r.scene.clone(), r.mode.clone())).collect();
+    keys.dedup();
+    keys.sort();
+    keys.dedup();
+    let series = |x: &dyn Fn(&Row) -> f64| -> Vec<Series> {
+        keys.iter()
+            .map(|(s, m)| Series { label: format!("{s} {m}"), points: rows.iter().filter(|r| &r.scene == s && &r.mode == m && r.table_bytes > 0).map(|r| (x(r), r.psnr_masked_db)).collect() })
+            .collect()
+    };
+    let opts = PlotOptions { width: 1000, height: 600, log_x: true, ..PlotOptions::default() };
+    let p = plot("Error vs table size", "table bytes", "masked PSNR vs raytrace (dB)", &series(&|r| r.table_bytes as f64), &opts);
+    mirrorbake_assets::write_png_rgb8(&a.out.join("psnr_vs_bytes.png"), p.width, p.height, &p.data)?;
+    let mut timed = series(&|r| r.render_ms);
+    for s in ["envmap", "raytrace"] {
+        for scene in rows.iter().map(|r| r.scene.clone()).collect::<std::collections::BTreeSet<_>>() {
+            timed.push(Series { label: format!("{scene} {s}"), points: rows.iter().filter(|r| r.scene == scene && r.mode == s).map(|r| (r.render_ms, r.psnr_masked_db.min(60.0))).collect() });
+        }
+    }
+    let p = plot("Error vs render time", "render ms", "masked PSNR vs raytrace (dB; raytrace drawn at 60)", &timed, &opts);
+    mirrorbake_assets::write_png_rgb8(&a.out.join("psnr_vs_time.png"), p.width, p.height, &p.data)?;
+    println!("{md}");
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}

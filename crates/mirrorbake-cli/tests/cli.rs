@@ -1,0 +1,298 @@
+//! The `mirrorbake` binary end to end: help for every subcommand, bake → info → render round
+//! trips, reproducibility (`--scene` file = flags, any thread count = the same table), and every
+//! bad input: a non-zero exit, a message on stderr naming the file or the flag at fault, no
+//! panic, and no output file written (an existing one left as it was).
+//!
+//! The built-in `corner` (75 vertices) keeps each bake to milliseconds.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mirrorbake"));
+    // No colour, no progress bars: plain stderr to match against.
+    c.env("NO_COLOR", "1").env_remove("CLICOLOR_FORCE");
+    c
+}
+
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    bin().current_dir(dir).args(args).output().expect("the mirrorbake binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[track_caller]
+fn assert_ok(o: &Output, what: &str) {
+    assert!(o.status.success(), "{what}: exit {:?}\nstdout:\n{}\nstderr:\n{}", o.status, String::from_utf8_lossy(&o.stdout), stderr(o));
+}
+
+/// A bad-input run: non-zero exit, no panic, and stderr names `needle` (case-insensitive).
+#[track_caller]
+fn assert_rejected(o: &Output, what: &str, needle: &str) {
+    let err = stderr(o);
+    assert!(!o.status.success(), "{what}: exited 0\nstderr:\n{err}");
+    assert!(o.status.code().is_some(), "{what}: killed by a signal\nstderr:\n{err}");
+    assert!(!err.contains("panicked"), "{what}: panicked\nstderr:\n{err}");
+    assert!(!err.contains("RUST_BACKTRACE"), "{what}: panicked\nstderr:\n{err}");
+    assert!(err.to_lowercase().contains(&needle.to_lowercase()), "{what}: stderr does not name {needle:?}\nstderr:\n{err}");
+}
+
+/// The files in `dir`, sorted: a failed command must leave exactly the inputs there (no output,
+/// no temporary file from an interrupted atomic write).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// Tables baked once for all tests: corner at K = 8 (the render default) and K = 4, sphere at
+/// K = 8, all with the coarse layout. Kept in a directory no test writes to.
+struct Fixtures {
+    _dir: tempfile::TempDir,
+    corner: PathBuf,
+    corner_k4: PathBuf,
+    sphere: PathBuf,
+}
+
+fn fixtures() -> &'static Fixtures {
+    static F: OnceLock<Fixtures> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path();
+        for (mesh, out, k) in [("corner", "corner.mbt", "8"), ("corner", "corner-k4.mbt", "4"), ("sphere", "sphere.mbt", "8")] {
+            let o = run_in(p, &["bake", mesh, "--samples", "coarse", "-K", k, "-o", out]);
+            assert_ok(&o, &format!("bake {mesh} -K {k}"));
+        }
+        Fixtures { corner: p.join("corner.mbt"), corner_k4: p.join("corner-k4.mbt"), sphere: p.join("sphere.mbt"), _dir: dir }
+    })
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Help, round trips, reproducibility
+
+#[test]
+fn every_subcommand_has_help() {
+    let top = bin().arg("--help").output().unwrap();
+    assert_ok(&top, "--help");
+    let text = String::from_utf8_lossy(&top.stdout).into_owned();
+    for sub in ["bake", "info", "render", "compare", "demo", "bench"] {
+        assert!(text.contains(sub), "top-level help does not list {sub}:\n{text}");
+        let o = bin().args([sub, "--help"]).output().unwrap();
+        assert_ok(&o, &format!("{sub} --help"));
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(help.contains("Usage:") && help.contains(&format!("mirrorbake {sub}")), "{sub} --help:\n{help}");
+    }
+}
+
+#[test]
+fn baked_table_is_described_by_info() {
+    let f = fixtures();
+    let o = bin().args(["info", s(&f.corner), "--mesh", "corner"]).output().unwrap();
+    assert_ok(&o, "info corner.mbt");
+    let out = String::from_utf8_lossy(&o.stdout);
+    // corner: 3 squares × 25 vertices, 3 × 32 triangles; coarse = 8 × 8 + 1 samples; K = 8.
+    for needle in ["75 vertices", "96 triangles", "latlong:8x8", "65 per vertex", "K = 8"] {
+        assert!(out.contains(needle), "info does not say {needle:?}:\n{out}");
+    }
+    let o = bin().args(["info", s(&f.corner_k4)]).output().unwrap();
+    assert_ok(&o, "info corner-k4.mbt");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("K = 4"));
+}
+
+#[test]
+fn render_writes_a_decodable_png_in_every_mode() {
+    let f = fixtures();
+    let dir = tempfile::tempdir().unwrap();
+    for mode in ["envmap", "table-vertex", "table-pixel", "raytrace", "hybrid"] {
+        let out = dir.path().join(format!("{mode}.png"));
+        let mask = dir.path().join(format!("{mode}-mask.png"));
+        let o = bin()
+            .args(["render", "sphere", "--table", s(&f.sphere), "--mode", mode, "--size", "32x24", "-o", s(&out), "--mask", s(&mask)])
+            .output()
+            .unwrap();
+        assert_ok(&o, &format!("render --mode {mode}"));
+        let img = mirrorbake_assets::read_image(&out).unwrap_or_else(|e| panic!("{mode}: {e}"));
+        assert_eq!((img.width, img.height), (32, 24), "{mode}");
+        // Auto-framed: the sphere covers the middle and the environment the corners, and a mirror
+        // sphere under `city` is not black.
+        let (w, h, m) = mirrorbake_assets::read_mask(&mask).unwrap();
+        assert_eq!((w, h), (32, 24));
+        assert_eq!(m[(12 * 32 + 16) as usize], 1.0, "{mode}: the centre pixel misses the sphere");
+        assert_eq!(m[0], 0.0, "{mode}: the corner pixel hits the sphere");
+        assert!(img.get(16, 12).max_element() > 0.0, "{mode}: the sphere is black");
+    }
+}
+
+#[test]
+fn scene_file_and_flags_give_identical_images() {
+    let f = fixtures();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let scene = p.join("view.json");
+    std::fs::write(
+        &scene,
+        format!(
+            r#"{{"mesh": "corner", "table": {:?}, "mode": "table-pixel", "origin": [5.0, 4.0, 6.0], "target": [1.0, 1.0, 1.0],
+               "up": [0.0, 1.0, 0.0], "fov": 40.0, "width": 40, "height": 30, "spp": 2, "max_bounces": 8, "exposure": 0.5, "env_rotate": 30.0}}"#,
+            s(&f.corner)
+        ),
+    )
+    .unwrap();
+    assert_ok(&run_in(p, &["render", "--scene", "view.json", "-o", "from-file.png"]), "render --scene");
+    let flags = [
+        "render", "corner", "--table", s(&f.corner), "--mode", "table-pixel", "--origin", "5,4,6", "--target", "1,1,1", "--up", "0,1,0",
+        "--fov", "40", "--size", "40x30", "--spp", "2", "-K", "8", "--exposure", "0.5", "--env-rotate", "30", "-o", "from-flags.png",
+    ];
+    assert_ok(&run_in(p, &flags), "render with flags");
+    let a = std::fs::read(p.join("from-file.png")).unwrap();
+    let b = std::fs::read(p.join("from-flags.png")).unwrap();
+    assert!(a == b, "the --scene render and the flag render differ");
+    // And the view matters: a different camera gives a different image (the comparison is live).
+    let mut other = flags.to_vec();
+    other[7] = "5,4.5,6";
+    *other.last_mut().unwrap() = "other.png";
+    assert_ok(&run_in(p, &other), "render with another origin");
+    assert!(std::fs::read(p.join("other.png")).unwrap() != a, "moving the camera did not change the image");
+}
+
+#[test]
+fn bake_is_byte_identical_at_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    for t in ["1", "2"] {
+        let out = format!("sphere-t{t}.mbt");
+        assert_ok(&run_in(p, &["bake", "sphere", "--samples", "coarse", "--threads", t, "-o", &out]), &format!("bake --threads {t}"));
+    }
+    let a = std::fs::read(p.join("sphere-t1.mbt")).unwrap();
+    let b = std::fs::read(p.join("sphere-t2.mbt")).unwrap();
+    assert!(!a.is_empty() && a == b, "the 1- and 2-thread bakes differ ({} vs {} bytes)", a.len(), b.len());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input
+
+/// Writes `files` into a fresh directory, runs `args` there, and checks the run is rejected
+/// naming `needle`, and that the directory holds only the inputs afterwards.
+#[track_caller]
+fn rejects(what: &str, files: &[(&str, &[u8])], args: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bytes) in files {
+        std::fs::write(dir.path().join(name), bytes).unwrap();
+    }
+    let before = listing(dir.path());
+    let o = run_in(dir.path(), args);
+    assert_rejected(&o, what, needle);
+    assert_eq!(listing(dir.path()), before, "{what}: the failed run left files behind");
+}
+
+/// The bad mesh files, each with what its message must name.
+const BAD_MESHES: &[(&str, &str, &[u8], &str)] = &[
+    ("garbage OBJ", "garbage.obj", b"\x00\x01\x02 this is not an OBJ file\nv 1 2\nf x y z\n", "garbage.obj"),
+    ("OBJ with a NaN coordinate", "nan.obj", b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n", "nan.obj"),
+    ("OBJ with an out-of-range index", "index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "index.obj"),
+    ("OBJ with no faces", "nofaces.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "nofaces.obj"),
+];
+
+#[test]
+fn bad_meshes_are_rejected_by_bake_and_render() {
+    rejects("bake of a missing mesh file", &[], &["bake", "missing.obj", "-o", "t.mbt"], "missing.obj");
+    rejects("render of a missing mesh file", &[], &["render", "missing.obj", "--mode", "envmap", "--size", "8x8", "-o", "o.png"], "missing.obj");
+    for (what, name, bytes, needle) in BAD_MESHES {
+        rejects(&format!("bake of a {what}"), &[(name, bytes)], &["bake", name, "-o", "t.mbt"], needle);
+        rejects(&format!("render of a {what}"), &[(name, bytes)], &["render", name, "--mode", "envmap", "--size", "8x8", "-o", "o.png"], needle);
+    }
+}
+
+#[test]
+fn bad_bake_parameters_are_rejected() {
+    rejects("--samples latlong:0x4", &[], &["bake", "corner", "--samples", "latlong:0x4", "-o", "t.mbt"], "azimuths");
+    rejects("-K 0", &[], &["bake", "corner", "-K", "0", "-o", "t.mbt"], "max-bounces");
+    // 4096 × 4096 + 1 samples × 2,562 sphere vertices × 3 bytes ≈ 120 GiB: the bake must refuse
+    // before allocating, on any machine this runs on.
+    rejects("--samples latlong:4096x4096", &[], &["bake", "sphere", "--samples", "latlong:4096x4096", "-o", "t.mbt"], "samples");
+    rejects("render -K 0", &[], &["render", "corner", "--mode", "envmap", "-K", "0", "--size", "8x8", "-o", "o.png"], "max-bounces");
+}
+
+#[test]
+fn bad_render_options_are_rejected() {
+    let base = ["render", "corner", "--mode", "envmap", "--size", "8x8"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> { base.iter().copied().chain(extra.iter().copied()).collect() };
+    rejects("an unknown mode", &[], &["render", "corner", "--mode", "phong", "-o", "o.png"], "phong");
+    rejects("a zero-size image", &[], &["render", "corner", "--mode", "envmap", "--size", "0x10", "-o", "o.png"], "0x10");
+    rejects("an origin equal to the target", &[], &with(&["--origin", "1,1,1", "--target", "1,1,1", "-o", "o.png"]), "origin");
+    rejects("an up vector parallel to the view", &[], &with(&["--origin", "0,9,0", "--target", "0,0,0", "--up", "0,1,0", "-o", "o.png"]), "up");
+    rejects("an output with an unknown extension", &[], &with(&["-o", "o.bmp"]), "o.bmp");
+}
+
+#[test]
+fn environment_map_that_is_not_two_to_one_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let env = dir.path().join("square.png");
+    mirrorbake_assets::write_png_rgb8(&env, 3, 3, &[128u8; 27]).unwrap();
+    let before = listing(dir.path());
+    let o = run_in(dir.path(), &["render", "corner", "--mode", "envmap", "--env", "square.png", "--size", "8x8", "-o", "o.png"]);
+    assert_rejected(&o, "a 3×3 environment map", "square.png");
+    assert_rejected(&o, "a 3×3 environment map", "2 × height");
+    assert_eq!(listing(dir.path()), before);
+}
+
+#[test]
+fn damaged_or_foreign_tables_are_rejected() {
+    let f = fixtures();
+    let good = std::fs::read(&f.corner).unwrap();
+    let render = |table: &'static str, mesh: &'static str| -> Vec<&'static str> {
+        vec!["render", mesh, "--table", table, "--mode", "table-pixel", "--size", "8x8", "-o", "o.png"]
+    };
+    // The file itself reads and renders: the failures below are the damage's.
+    let ok = {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("t.mbt"), &good).unwrap();
+        run_in(dir.path(), &render("t.mbt", "corner"))
+    };
+    assert_ok(&ok, "render with the undamaged table");
+
+    for cut in [0, 7, 16, good.len() / 2, good.len() - 1] {
+        rejects(&format!("a table truncated to {cut} of {} bytes", good.len()), &[("t.mbt", &good[..cut])], &render("t.mbt", "corner"), "t.mbt");
+    }
+    // A flipped byte anywhere, header or payload, is caught (magic, fields or checksum).
+    let n = good.len();
+    for at in [0, 9, 20, 40, n / 3, n / 2, n - 5, n - 1] {
+        let mut bad = good.clone();
+        bad[at] ^= 0x10;
+        rejects(&format!("a table with byte {at} of {n} flipped"), &[("t.mbt", &bad)], &render("t.mbt", "corner"), "t.mbt");
+    }
+    let sphere = std::fs::read(&f.sphere).unwrap();
+    rejects("a table baked for another mesh", &[("corner.mbt", &good)], &render("corner.mbt", "sphere"), "corner.mbt");
+    rejects("a table baked for another mesh (info --mesh)", &[("sphere.mbt", &sphere)], &["info", "sphere.mbt", "--mesh", "corner"], "sphere.mbt");
+    let k4 = std::fs::read(&f.corner_k4).unwrap();
+    rejects("a table baked with K = 4 used at K = 8", &[("k4.mbt", &k4)], &render("k4.mbt", "corner"), "K = 4");
+}
+
+#[test]
+fn failed_render_leaves_an_existing_output_untouched() {
+    let f = fixtures();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let old = b"not really a PNG, but the user's file".to_vec();
+    std::fs::write(p.join("o.png"), &old).unwrap();
+    std::fs::write(p.join("k4.mbt"), std::fs::read(&f.corner_k4).unwrap()).unwrap();
+    let before = listing(p);
+    // Fails late, after loading everything: the table's K differs from the render's.
+    let o = run_in(p, &["render", "corner", "--table", "k4.mbt", "--mode", "hybrid", "--size", "8x8", "-o", "o.png"]);
+    assert_rejected(&o, "render with a K = 4 table at K = 8", "K = 4");
+    // Fails early: a bad camera.
+    let o = run_in(p, &["render", "corner", "--mode", "envmap", "--origin", "1,1,1", "--target", "1,1,1", "--size", "8x8", "-o", "o.png"]);
+    assert_rejected(&o, "render with origin = target", "origin");
+    assert_eq!(std::fs::read(p.join("o.png")).unwrap(), old, "the failed render changed the existing output");
+    assert_eq!(listing(p), before);
+    // And the same output is overwritten by a render that succeeds (the file was writable).
+    assert_ok(&run_in(p, &["render", "corner", "--mode", "envmap", "--size", "8x8", "-o", "o.png"]), "render over o.png");
+    assert!(std::fs::read(p.join("o.png")).unwrap() != old);
+}
