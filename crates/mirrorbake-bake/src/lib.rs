@@ -15,6 +15,7 @@
 
 pub mod bake;
 pub mod bvh;
+pub mod first_hit;
 pub mod report;
 pub mod trace;
 

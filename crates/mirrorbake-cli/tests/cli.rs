@@ -98,7 +98,7 @@ fn baked_table_is_described_by_info() {
     assert_ok(&o, "info corner.mbt");
     let out = String::from_utf8_lossy(&o.stdout);
     // corner: 3 squares × 25 vertices, 3 × 32 triangles; coarse = 8 × 8 + 1 samples; K = 8.
-    for needle in ["75 vertices", "96 triangles", "latlong:8x8", "65 per vertex", "K = 8"] {
+    for needle in ["75 vertices", "96 triangles", "latlong:8x8", "65 per vertex", "K = 8", "corner: matches"] {
         assert!(out.contains(needle), "info does not say {needle:?}:\n{out}");
     }
     let o = bin().args(["info", s(&f.corner_k4)]).output().unwrap();
@@ -227,7 +227,7 @@ fn bad_render_options_are_rejected() {
     rejects("an unknown mode", &[], &["render", "corner", "--mode", "phong", "-o", "o.png"], "phong");
     rejects("a zero-size image", &[], &["render", "corner", "--mode", "envmap", "--size", "0x10", "-o", "o.png"], "0x10");
     rejects("an origin equal to the target", &[], &with(&["--origin", "1,1,1", "--target", "1,1,1", "-o", "o.png"]), "origin");
-    rejects("an up vector parallel to the view", &[], &with(&["--origin", "0,9,0", "--target", "0,0,0", "--up", "0,1,0", "-o", "o.png"]), "up");
+    rejects("an up vector parallel to the view", &[], &with(&["--origin", "0,9,0", "--target", "0,0,0", "--up", "0,1,0", "-o", "o.png"]), "parallel");
     rejects("an output with an unknown extension", &[], &with(&["-o", "o.bmp"]), "o.bmp");
 }
 

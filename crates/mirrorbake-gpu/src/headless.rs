@@ -140,7 +140,7 @@ impl GpuRenderer {
             return Err(GpuError::ImageTooLarge { width, height, reason: format!("max_texture_dimension_2d is {}", limits.max_texture_dimension_2d) });
         }
         let bytes = width as u64 * height as u64 * 16;
-        if bytes > limits.max_storage_buffer_binding_size as u64 || bytes > limits.max_buffer_size {
+        if bytes > limits.max_storage_buffer_binding_size || bytes > limits.max_buffer_size {
             return Err(GpuError::ImageTooLarge { width, height, reason: format!("{bytes} bytes of float RGBA exceed the storage binding limit") });
         }
         Ok(())

@@ -396,7 +396,7 @@ fn check_table(mesh: &Mesh, table: &Table, limits: &wgpu::Limits, adapter: &str)
         return Err(mismatch(format!("{} k and {} exit entries for {} vertices × {s} samples", table.k.len(), table.exit.len(), mesh.vertex_count())));
     }
     let bytes = expected as u64 * 4;
-    let limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+    let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
     if bytes > limit {
         return Err(GpuError::TableTooLarge { bytes, limit, adapter: adapter.to_string() });
     }

@@ -86,11 +86,15 @@ pub struct Scene {
     env: EnvMap,
     pub vertex_interp: VertexInterp,
     /// Hybrid: how many neighbouring sample cells the self-reflection flag also checks (0 = only
-    /// the cell around the view direction).
+    /// the cell around the view direction, the default: with the paper's 257 samples, 1 traced
+    /// 45 % more pixels for < 0.2 dB on the study scenes).
     pub hybrid_dilation: u32,
     pub progress: Option<RowProgress>,
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
+    /// Experimental: per-sample first-hit triangles. When set, `table-pixel` chains tables
+    /// ([`modes::table_chain`]) instead of interpolating exit directions.
+    pub first_hits: Option<Vec<u32>>,
 }
 
 impl Scene {
@@ -104,7 +108,7 @@ impl Scene {
     pub fn with_table_name(mesh: Mesh, table: Option<Table>, env: EnvMap, table_name: &str) -> Result<Scene, RenderError> {
         let bvh = Bvh::build(&mesh);
         let baked = table.map(|t| BakedMesh::new(mesh.clone(), t, table_name)).transpose()?;
-        Ok(Scene { mesh, bvh, baked, env, vertex_interp: VertexInterp::default(), hybrid_dilation: 1, progress: None, threads: None })
+        Ok(Scene { mesh, bvh, baked, env, vertex_interp: VertexInterp::default(), hybrid_dilation: 0, progress: None, threads: None, first_hits: None })
     }
 
     pub fn mesh(&self) -> &Mesh {
@@ -121,6 +125,14 @@ impl Scene {
     }
     pub fn set_env(&mut self, env: EnvMap) {
         self.env = env;
+    }
+
+    /// Records the first-hit triangle of every table sample, switching `table-pixel` to chained
+    /// tables (the experiment of [`modes::table_chain`]).
+    pub fn enable_chained_tables(&mut self) {
+        if let Some(b) = &self.baked {
+            self.first_hits = Some(mirrorbake_bake::first_hit::first_hits(&self.tracer(), &b.table.header.params));
+        }
     }
     pub fn tracer(&self) -> Tracer<'_> {
         let scale = self.baked.as_ref().map(|b| b.table.header.params.offset_scale).unwrap_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE);
@@ -158,7 +170,10 @@ impl Scene {
         let shader: Box<dyn PixelShader + '_> = match mode {
             Mode::Envmap => Box::new(modes::envmap::Envmap { s: &shading }),
             Mode::Raytrace => Box::new(modes::raytrace::Raytrace { s: &shading }),
-            Mode::TablePixel => Box::new(modes::table_pixel::TablePixel { s: &shading }),
+            Mode::TablePixel => match &self.first_hits {
+                Some(first_hit) => Box::new(modes::table_chain::TableChain { s: &shading, first_hit }),
+                None => Box::new(modes::table_pixel::TablePixel { s: &shading }),
+            },
             Mode::TableVertex => Box::new(modes::table_vertex::TableVertex::prepare(&shading, rays.origin, self.vertex_interp)),
             Mode::Hybrid => Box::new(modes::hybrid::Hybrid { s: &shading, dilation: self.hybrid_dilation }),
         };

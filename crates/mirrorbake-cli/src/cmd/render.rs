@@ -46,7 +46,7 @@ pub struct Args {
     #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
     pub vertex_interp: String,
     /// hybrid: also flag self-reflection found this many sample cells around the view direction.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 0)]
     pub hybrid_dilation: u32,
 }
 

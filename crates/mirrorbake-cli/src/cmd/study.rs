@@ -40,6 +40,9 @@ pub struct Args {
     /// Hybrid: neighbour-cell dilations of the self-reflection flag to measure.
     #[arg(long, default_value = "0,1", value_delimiter = ',')]
     pub hybrid_dilations: Vec<u32>,
+    /// Also measure the chained-table experiment (table-pixel re-deriving the first reflections).
+    #[arg(long)]
+    pub chain: bool,
     /// Only these scenes (teapot_studio, teapot_spout_city, bunny_city). Default: all.
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
@@ -128,11 +131,21 @@ pub fn run(a: Args) -> Result<()> {
                 let mut runs: Vec<(Mode, u32)> = vec![];
                 if !table.is_flag_only() {
                     runs.extend([(Mode::TableVertex, 0), (Mode::TablePixel, 0)]);
+                    if a.chain {
+                        runs.push((Mode::TablePixel, u32::MAX));
+                    }
                 }
                 runs.extend(a.hybrid_dilations.iter().map(|&d| (Mode::Hybrid, d)));
                 for (mode, dilation) in runs {
+                    // u32::MAX marks the chained-table experiment
+                    let chained = dilation == u32::MAX;
+                    if chained {
+                        scene.enable_chained_tables();
+                    } else {
+                        scene.first_hits = None;
+                    }
                     scene.hybrid_dilation = dilation;
-                    let label = if mode == Mode::Hybrid { format!("hybrid d={dilation}") } else { mode.name().to_string() };
+                    let label = if mode == Mode::Hybrid { format!("hybrid d={dilation}") } else if chained { "table-chain".to_string() } else { mode.name().to_string() };
                     let out = scene.render(mode, &view)?;
                     let m = compare(&out.image, &truth.image, Some(&truth.mask), 0.0)?;
                     eprintln!("  {:<12} {:<14} {:<20} {:>9} B  {:6.2} dB  FLIP {:.4}  {:7.0} ms  traced {:4.1} %", label, layout.to_string(), enc_name, bytes.len(), m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN), out.stats.render_ms, 100.0 * out.stats.traced_share());

@@ -43,7 +43,7 @@ pub enum Contents {
 }
 
 /// The zstd level of compressed tables. Fixed: the same table gives the same bytes.
-pub const ZSTD_LEVEL: i32 = 19;
+pub const ZSTD_LEVEL: i32 = 9;
 
 /// The table file encoding (format v2's encoding word).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -103,7 +103,7 @@ pub fn synthetic_table(mesh: &Mesh) -> Table {
             let wo = frame.to_world(wo_local);
             let r = reflect(-wo, n);
             let band = wo_local.x > 0.2 && wo_local.z < 0.8;
-            let trapped = band && (v + s as usize) % 17 == 0;
+            let trapped = band && (v + s as usize).is_multiple_of(17);
             if trapped {
                 k.push(TRAPPED);
                 exit.push(0);

@@ -4,6 +4,7 @@
 pub mod envmap;
 pub mod hybrid;
 pub mod raytrace;
+pub mod table_chain;
 pub mod table_pixel;
 pub mod table_vertex;
 
