@@ -10,7 +10,6 @@ use anyhow::{Context, Result};
 use mirrorbake_bake::{bake, BakeOptions};
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::table::BakeParams;
-use mirrorbake_core::view::View;
 use mirrorbake_render::Scene;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -49,13 +48,16 @@ pub enum What {
         /// Repetitions; the median is reported.
         #[arg(long, default_value_t = 7)]
         repeat: usize,
+        /// A view file (as for `render --scene`); its mesh, env and camera replace the defaults.
+        #[arg(long)]
+        scene: Option<PathBuf>,
     },
 }
 
 pub fn run(a: Args) -> Result<()> {
     match a.what {
         What::Bake { mesh, repeat, threads } => bench_bake(mesh, repeat.max(1), threads),
-        What::Render { mesh, env, size, repeat } => bench_render(&mesh, env.as_deref(), size, repeat.max(1)),
+        What::Render { mesh, env, size, repeat, scene } => bench_render(&mesh, env.as_deref(), size, repeat.max(1), scene),
     }
 }
 
@@ -114,13 +116,17 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Res
     Ok(())
 }
 
-fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize) -> Result<()> {
-    let mesh = inputs::load_mesh(mesh)?;
-    let env = inputs::load_env(env)?;
-    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())?.table;
-    let camera = if mesh.source() == "teapot" { super::demo::demo_camera() } else { mirrorbake_render::auto_camera(&mesh, 35.0) };
+fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, scene_file: Option<PathBuf>) -> Result<()> {
+    let view_args = super::render::ViewArgs { scene: scene_file, size: Some(size), spp: Some(1), ..Default::default() };
+    let file = view_args.scene_file()?;
+    let mesh = inputs::load_mesh(file.mesh.as_deref().unwrap_or(mesh))?;
+    let env = inputs::load_env(file.env.as_deref().or(env))?;
+    let mut view = view_args.resolve(&file, &mesh)?;
+    if view_args.scene.is_none() && mesh.source() == "teapot" {
+        view.camera = super::demo::demo_camera();
+    }
+    let table = bake(&mesh, &BakeParams { max_bounces: view.max_bounces, ..BakeParams::paper() }, &BakeOptions::default())?.table;
     let scene = Scene::new(mesh, Some(table), env)?;
-    let view = View { camera, width: size.0, height: size.1, spp: 1, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
     let modes = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace];
     // Interleave modes within each repetition so load changes hit all of them alike
     let mut times: Vec<Vec<f64>> = vec![vec![]; modes.len()];
