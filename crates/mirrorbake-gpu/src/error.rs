@@ -25,6 +25,10 @@ pub enum GpuError {
     EnvTooLarge { width: usize, height: usize, limit: u32 },
     #[error("image {width}×{height} exceeds this device's limits ({reason})")]
     ImageTooLarge { width: u32, height: u32, reason: String },
+    #[error("the table was baked with K = {table}, but the render asks for K = {view}: bake again with --max-bounces {view}")]
+    BounceMismatch { table: u8, view: u8 },
+    #[error("spp must be at least 1 and at most 65536 (got {0})")]
+    Spp(u32),
     #[error("bad camera: {0}")]
     Camera(#[from] CameraError),
     #[error("the GPU device was lost: {0}")]

@@ -150,12 +150,11 @@ impl GpuRenderer {
     /// stratified sub-pixel passes averaged (the CPU's box filter).
     ///
     /// # Errors
-    /// A mode the GPU does not run or that lacks a table, a bad camera, an image beyond the
-    /// device's limits, a lost device or a validation error.
+    /// A mode the GPU does not run or that lacks a table, a table baked for another K, a bad
+    /// camera or spp, an image beyond the device's limits, a lost device or a validation error.
     pub fn render(&self, mode: Mode, view: &View) -> Result<RgbImage, GpuError> {
-        self.check_mode(mode)?;
+        self.check_view(mode, view)?;
         let (width, height) = (view.width, view.height);
-        view.camera.try_build(width, height)?;
         self.check_size(width, height)?;
         let device = &self.ctx.device;
         let queue = &self.ctx.queue;

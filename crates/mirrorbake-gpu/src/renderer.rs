@@ -89,6 +89,8 @@ pub struct GpuRenderer {
     /// x: S, y: azimuths, z: rings, w: vertex count.
     table_params: [u32; 4],
     has_table: bool,
+    /// K of the table (0 without one).
+    table_max_bounces: u8,
     bounds_centre: Vec3,
     bounds_radius: f32,
     stats: SceneStats,
@@ -234,6 +236,7 @@ impl GpuRenderer {
             pipelines: Mutex::new(Vec::new()),
             table_params,
             has_table: table.is_some(),
+            table_max_bounces: table.map_or(0, |t| t.header.params.max_bounces),
             bounds_centre: (lo + hi) * 0.5,
             bounds_radius: (hi - lo).length() * 0.5,
             stats,
@@ -278,6 +281,24 @@ impl GpuRenderer {
         if mode.needs_table() && !self.has_table {
             return Err(GpuError::NoTable(mode));
         }
+        Ok(())
+    }
+
+    /// Whether `view` can be rendered in `mode`: the mode is available, spp is in 1..=65536 and,
+    /// for table modes, the view's K is the table's (as the CPU renderer requires).
+    ///
+    /// # Errors
+    /// [`GpuError::UnsupportedMode`], [`GpuError::NoTable`], [`GpuError::Spp`],
+    /// [`GpuError::BounceMismatch`] or a bad camera.
+    pub fn check_view(&self, mode: Mode, view: &View) -> Result<(), GpuError> {
+        self.check_mode(mode)?;
+        if view.spp == 0 || view.spp > 65_536 {
+            return Err(GpuError::Spp(view.spp));
+        }
+        if mode.needs_table() && view.max_bounces != self.table_max_bounces {
+            return Err(GpuError::BounceMismatch { table: self.table_max_bounces, view: view.max_bounces });
+        }
+        view.camera.try_build(view.width, view.height)?;
         Ok(())
     }
 

@@ -298,3 +298,107 @@ pub fn write_failure_images(name: &str, actual: &RgbImage, reference: &RgbImage)
     save("diff", &diff);
     eprintln!("wrote {} (and -reference, -diff)", p.display());
 }
+
+/// xorshift64*: deterministic randoms without a dependency.
+pub struct Rng(pub u64);
+impl Rng {
+    pub fn next_f32(&mut self) -> f32 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32) / (1u64 << 24) as f32
+    }
+    pub fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = Vec3::new(self.next_f32(), self.next_f32(), self.next_f32()) * 2.0 - 1.0;
+            let l = v.length_squared();
+            if l > 1e-4 && l <= 1.0 {
+                return v / l.sqrt();
+            }
+        }
+    }
+}
+
+/// How the WGSL lookup compared with the core's on random queries.
+pub struct LookupStats {
+    pub queries: usize,
+    /// Lookups with more than one group.
+    pub multi_group: usize,
+    /// Lookups with a k ≠ 1 group.
+    pub self_reflecting: usize,
+    pub worst_weight: f32,
+    pub worst_dir: f32,
+    /// Worst |ΔL| relative to max(L, 0.05).
+    pub worst_radiance: f32,
+    pub failures: Vec<String>,
+}
+
+impl std::fmt::Display for LookupStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} queries ({} multi-group, {} self-reflecting): worst |ΔW| {:.2e}, |Δd| {:.2e}, relative ΔL {:.2e}, {} mismatches",
+            self.queries,
+            self.multi_group,
+            self.self_reflecting,
+            self.worst_weight,
+            self.worst_dir,
+            self.worst_radiance,
+            self.failures.len()
+        )
+    }
+}
+
+/// Runs `n` random (vertex, wo) lookups on the GPU (`probe_lookup`) and on the CPU
+/// (`BakedMesh::lookup_with_k1`, k1 the exact reflection) and compares them per bounce count:
+/// W_g within 1e-4, d_g within 1e-4 where W_g > 1e-3 (a lighter group's direction is ill-defined
+/// only in float round-off). One query in ten keeps wo below the vertex's horizon (the clamp).
+pub fn compare_lookups(renderer: &GpuRenderer, baked: &BakedMesh, env: &EnvMap, n: usize, seed: u64) -> LookupStats {
+    use mirrorbake_gpu::uniforms::ProbeQuery;
+    let mesh = &baked.mesh;
+    let mut rng = Rng(seed);
+    let queries: Vec<ProbeQuery> = (0..n)
+        .map(|i| {
+            let vertex = (rng.next_f32() * mesh.vertex_count() as f32) as u32 % mesh.vertex_count() as u32;
+            let normal = baked.frame(vertex as usize).n;
+            let mut wo = rng.unit();
+            if i % 10 != 0 && wo.dot(normal) < 0.0 {
+                wo = reflect(wo, normal);
+            }
+            let k1 = reflect(-wo, normal);
+            ProbeQuery { wo_world: wo.to_array(), vertex, k1_dir_world: k1.to_array(), _pad: 0 }
+        })
+        .collect();
+    let results = renderer.probe_lookup(&queries, 0.0).expect("probe");
+    let max_k = baked.table.header.params.max_bounces;
+    let mut s = LookupStats { queries: n, multi_group: 0, self_reflecting: 0, worst_weight: 0.0, worst_dir: 0.0, worst_radiance: 0.0, failures: Vec::new() };
+    for (q, r) in queries.iter().zip(&results) {
+        let cpu = baked.lookup_with_k1(q.vertex as usize, Vec3::from_array(q.wo_world), Vec3::from_array(q.k1_dir_world));
+        s.multi_group += (cpu.groups().len() > 1) as usize;
+        s.self_reflecting += cpu.is_self_reflecting() as usize;
+        let gpu: Vec<(u8, f32, Vec3)> =
+            (0..r.len as usize).map(|g| (r.k[g] as u8, r.weight[g], Vec3::new(r.dir_world[g][0], r.dir_world[g][1], r.dir_world[g][2]))).collect();
+        for k in 0..=max_k {
+            let c = cpu.groups().iter().find(|g| g.k == k);
+            let g = gpu.iter().find(|g| g.0 == k);
+            let (cw, gw) = (c.map_or(0.0, |c| c.weight), g.map_or(0.0, |g| g.1));
+            s.worst_weight = s.worst_weight.max((cw - gw).abs());
+            if (cw - gw).abs() > 1e-4 {
+                s.failures.push(format!("vertex {} wo {:?}: k = {k}: W cpu {cw} gpu {gw}", q.vertex, q.wo_world));
+            }
+            if let (Some(c), Some(g)) = (c, g) {
+                if c.weight > 1e-3 {
+                    let e = (c.dir_world - g.2).length();
+                    s.worst_dir = s.worst_dir.max(e);
+                    if e > 1e-4 {
+                        s.failures.push(format!("vertex {} wo {:?}: k = {k}: d cpu {} gpu {}", q.vertex, q.wo_world, c.dir_world, g.2));
+                    }
+                }
+            }
+        }
+        let l_cpu = cpu.radiance(|d| env.radiance(d));
+        let l_gpu = Vec3::new(r.radiance[0], r.radiance[1], r.radiance[2]);
+        s.worst_radiance = s.worst_radiance.max((l_cpu - l_gpu).abs().max_element() / l_cpu.max_element().max(0.05));
+    }
+    s
+}

@@ -1,0 +1,86 @@
+//! Headless GPU renders against mirrorbake-render's CPU renderer (`Scene::render`) on the
+//! built-in teapot with a real bake and the built-in `city` environment, rotated: masked PSNR
+//! (mirrorbake-render's `compare`, tone-mapped 8-bit) ≥ 40 dB per GPU mode, the SPEC's bar.
+
+mod common;
+
+use mirrorbake_bake::{bake, BakeOptions};
+use mirrorbake_core::{dirs::SampleLayout, env::EnvMap, mesh::Mesh, mode::Mode, table::BakeParams, table::Table, view::View};
+use std::sync::OnceLock;
+
+/// The teapot baked once per test binary. A coarse 8 × 8 sample layout keeps the bake to
+/// seconds; the lookup code paths are the same as with the paper's 16 × 16.
+fn scene() -> &'static (Mesh, Table, EnvMap) {
+    static SCENE: OnceLock<(Mesh, Table, EnvMap)> = OnceLock::new();
+    SCENE.get_or_init(|| {
+        let mesh = mirrorbake_assets::builtin_mesh("teapot").expect("built-in teapot");
+        let params = BakeParams { layout: SampleLayout::LatLong { azimuths: 8, rings: 8 }, ..BakeParams::paper() };
+        let table = bake(&mesh, &params, &BakeOptions::default()).expect("bake").table;
+        let env = mirrorbake_assets::load_env("city").expect("built-in city");
+        (mesh, table, env)
+    })
+}
+
+fn check(mode: Mode, spp: u32) {
+    let name = format!("teapot_{}_{spp}spp_matches_cpu_renderer", mode.name().replace('-', "_"));
+    let (mesh, table, env) = scene();
+    let Some(gpu) = common::renderer_or_skip(&name, mesh, Some(table), env) else {
+        return;
+    };
+    let cpu = mirrorbake_render::Scene::new(mesh.clone(), Some(table.clone()), env.clone()).expect("scene");
+    let view = View {
+        camera: mirrorbake_render::auto_camera(mesh, 40.0),
+        width: 128,
+        height: 128,
+        spp,
+        max_bounces: table.header.params.max_bounces,
+        exposure: 0.0,
+        env_rotate_deg: 30.0,
+    };
+    let reference = cpu.render(mode, &view).expect("cpu render");
+    let image = gpu.render(mode, &view).expect("gpu render");
+    let metrics = mirrorbake_render::compare::compare(&image, &reference.image, Some(&reference.mask), view.exposure).expect("compare");
+    let masked = metrics.psnr_masked_db.expect("the teapot covers pixels");
+    let pass = masked >= 40.0;
+    println!("{name}: masked PSNR {masked:.1} dB, whole {:.1} dB: {}", metrics.psnr_db, if pass { "PASS" } else { "FAIL" });
+    if !pass {
+        common::write_failure_images(&name, &image, &reference.image);
+    }
+    assert!(pass, "{name}: masked PSNR {masked:.1} dB < 40 dB");
+}
+
+#[test]
+fn envmap_matches_cpu_renderer_on_the_teapot() {
+    check(Mode::Envmap, 1);
+}
+
+#[test]
+fn table_vertex_matches_cpu_renderer_on_the_teapot() {
+    check(Mode::TableVertex, 1);
+}
+
+#[test]
+fn table_pixel_matches_cpu_renderer_on_the_teapot() {
+    check(Mode::TablePixel, 1);
+}
+
+#[test]
+fn table_pixel_with_3_spp_matches_cpu_renderer_on_the_teapot() {
+    // 3 spp: a partial last row of strata (View::pixel_offsets)
+    check(Mode::TablePixel, 3);
+}
+
+#[test]
+fn real_table_lookup_matches_the_core() {
+    // The WGSL lookup on the real bake: every group and its radiance, at random views
+    let (mesh, table, env) = scene();
+    let Some(gpu) = common::renderer_or_skip("real_table_lookup_matches_the_core", mesh, Some(table), env) else {
+        return;
+    };
+    let baked = mirrorbake_core::table::BakedMesh::new(mesh.clone(), table.clone(), "teapot bake").expect("fits");
+    let stats = common::compare_lookups(&gpu, &baked, env, 20_000, 0x5eed);
+    println!("real table: {stats}");
+    assert!(stats.self_reflecting > 100, "the teapot must self-reflect somewhere: {stats}");
+    assert!(stats.failures.is_empty(), "{} mismatches, first: {:#?}", stats.failures.len(), &stats.failures[..stats.failures.len().min(10)]);
+    assert!(stats.worst_radiance < 2e-3, "{stats}");
+}
