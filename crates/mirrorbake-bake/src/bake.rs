@@ -4,7 +4,7 @@
 //! Parallel over vertices with rayon; each vertex writes only its own slice, so the table is
 //! the same byte for byte at any thread count.
 
-use crate::bvh::Bvh;
+use crate::bvh::{Bvh, LeafSkip};
 use crate::report::BakeReport;
 use crate::trace::{PathEnd, Tracer};
 use mirrorbake_core::frame::{reflect, Frame};
@@ -96,9 +96,10 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
     pool.install(|| {
         k.par_chunks_mut(s * CHUNK).zip(exit.par_chunks_mut(s * CHUNK)).enumerate().for_each(|(chunk, (k_chunk, exit_chunk))| {
             let mut chunk_rays = 0u64;
+            let mut skip = LeafSkip::default();
             for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
                 let v = chunk * CHUNK + i;
-                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays);
+                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut skip);
             }
             rays.fetch_add(chunk_rays, Ordering::Relaxed);
             let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed) + k_chunk.len() as u64 / s as u64;
@@ -125,17 +126,21 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
 }
 
 /// One vertex: S sample rays, each reflected at the vertex and followed on the object.
-fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_core::glam::Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64) {
+#[allow(clippy::too_many_arguments)]
+fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_core::glam::Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64, skip: &mut LeafSkip) {
     let p = tracer.mesh.positions()[v];
     let n = tracer.mesh.normals()[v];
     let frame = Frame::from_normal(n);
     // All samples leave from the same point: the vertex offset along its normal (every sample's
     // reflected ray lies in the normal's hemisphere, so that is the side it leaves from).
     let origin = p + tracer.offset * n;
+    // Every first ray r has r · n ≥ 0 (up to round-off on the horizon ring) and starts
+    // `offset` above the tangent plane: leaves wholly below the plane halfway up can be skipped.
+    tracer.bvh.leaves_below(origin, n, p.dot(n) + 0.5 * tracer.offset, skip);
     for (s, wo_local) in sample_dirs.iter().enumerate() {
         let wo = frame.to_world(*wo_local);
         let r = reflect(-wo, n);
-        match tracer.follow(origin, r, params.max_bounces, rays) {
+        match tracer.follow_skipping(origin, r, params.max_bounces, rays, skip) {
             PathEnd::Exit { k: ks, dir } => {
                 k[s] = ks;
                 exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };

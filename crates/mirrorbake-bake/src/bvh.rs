@@ -61,6 +61,21 @@ struct Tri4 {
     id: [u32; W],
 }
 
+/// Leaves a traversal does not test: see [`Bvh::leaves_below`].
+#[derive(Clone, Debug, Default)]
+pub struct LeafSkip {
+    leaves: Vec<u32>,
+}
+
+impl LeafSkip {
+    pub fn len(&self) -> usize {
+        self.leaves.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.leaves.is_empty()
+    }
+}
+
 pub struct Bvh {
     nodes: Vec<Node>,
     leaves: Vec<Tri4>,
@@ -107,10 +122,16 @@ impl Bvh {
     /// Closest hit along `origin + t·dir`, t in (0, t_max).
     #[inline]
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Option<Hit> {
+        self.intersect_skipping(origin, dir, t_max, &LeafSkip::default())
+    }
+
+    /// As [`Bvh::intersect`], not testing the leaves in `skip` (see [`Bvh::leaves_below`]).
+    #[inline]
+    pub fn intersect_skipping(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &LeafSkip) -> Option<Hit> {
         let (slot, t) = if self.stack_need <= STACK {
-            self.closest(origin, dir, t_max, &mut [const { MaybeUninit::uninit() }; STACK])
+            self.closest(origin, dir, t_max, &skip.leaves, &mut [const { MaybeUninit::uninit() }; STACK])
         } else {
-            self.closest(origin, dir, t_max, &mut vec![MaybeUninit::uninit(); self.stack_need])
+            self.closest(origin, dir, t_max, &skip.leaves, &mut vec![MaybeUninit::uninit(); self.stack_need])
         };
         if slot == u32::MAX {
             return None;
@@ -119,6 +140,40 @@ impl Bvh {
         let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, t_max);
         let bary = self.tris[slot as usize].compute_barycentric(&ray);
         Some(Hit { triangle: slot, t, b1: bary.x, b2: bary.y })
+    }
+
+    /// The leaves that no ray from `origin` with `dir · n ≥ 0` can hit, among those whose box
+    /// contains `origin` (every ray from there tests those): the leaves whose triangles lie
+    /// wholly below the plane `x · n = plane` (taken some margin below `origin · n`, far above
+    /// the round-off of the test and of `dir · n ≥ 0` on the horizon). The bake's sample rays all
+    /// leave one vertex into its normal's hemisphere, and on convex parts of a mesh the leaves
+    /// around the vertex are such leaves: skipping them saves most of a first ray's triangle tests.
+    pub fn leaves_below(&self, origin: Vec3, n: Vec3, plane: f32, skip: &mut LeafSkip) {
+        skip.leaves.clear();
+        let mut stack = vec![self.root];
+        while let Some(cur) = stack.pop() {
+            if cur & LEAF == 0 {
+                let node = &self.nodes[cur as usize];
+                for slot in 0..W {
+                    let inside = node.valid & (1 << slot) != 0
+                        && (0..3).all(|a| node.b[2 * a][slot] <= origin[a] && origin[a] <= node.b[2 * a + 1][slot]);
+                    if inside {
+                        stack.push(node.child[slot]);
+                    }
+                }
+            } else {
+                let leaf = &self.leaves[(cur & !LEAF) as usize];
+                let below = (0..W).all(|l| {
+                    let v0 = Vec3::new(leaf.v0[0][l], leaf.v0[1][l], leaf.v0[2][l]);
+                    let e1 = Vec3::new(leaf.e1[0][l], leaf.e1[1][l], leaf.e1[2][l]);
+                    let e2 = Vec3::new(leaf.e2[0][l], leaf.e2[1][l], leaf.e2[2][l]);
+                    [v0, v0 - e1, v0 + e2].iter().all(|x| x.dot(n) < plane)
+                });
+                if below {
+                    skip.leaves.push(cur);
+                }
+            }
+        }
     }
 
     /// Whether anything is hit along `origin + t·dir`, t in (0, t_max).
@@ -135,7 +190,7 @@ impl Bvh {
     #[inline(always)]
     /// `stack` needs `stack_need` entries; it is not initialised (it is large: zeroing it would
     /// cost more than a short ray's traversal), only entries below the stack pointer are read.
-    fn closest(&self, origin: Vec3, dir: Vec3, t_max: f32, stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
+    fn closest(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
         let r = RayData::new(origin, dir);
         let mut best_t = t_max;
         let mut best = u32::MAX;
@@ -146,54 +201,69 @@ impl Bvh {
             while cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
                 let (mask, tn) = r.boxes(node, best_t);
-                match mask.count_ones() {
-                    0 => {
-                        // Pop the next node not already farther than the closest hit
-                        loop {
-                            if sp == 0 {
-                                break 'walk;
-                            }
-                            sp -= 1;
-                            // SAFETY: entries below sp were written by the pushes below
-                            let (c, t) = unsafe { stack[sp].assume_init() };
-                            if t <= best_t {
-                                cur = c;
-                                continue 'walk;
-                            }
+                if mask == 0 {
+                    // Pop the next node not already farther than the closest hit
+                    loop {
+                        if sp == 0 {
+                            break 'walk;
                         }
-                    }
-                    1 => cur = node.child[mask.trailing_zeros() as usize],
-                    _ => {
-                        // Sort the hit children by entry distance, push all but the nearest
-                        let mut order = [(0u32, 0f32); W];
-                        let mut n = 0;
-                        let mut m = mask;
-                        while m != 0 {
-                            let i = m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            let e = (node.child[i], tn[i]);
-                            let mut j = n;
-                            // descending by distance: the farthest first
-                            while j > 0 && order[j - 1].1 < e.1 {
-                                order[j] = order[j - 1];
-                                j -= 1;
-                            }
-                            order[j] = e;
-                            n += 1;
+                        sp -= 1;
+                        // SAFETY: entries below sp were written by the pushes below
+                        let (c, t) = unsafe { stack[sp].assume_init() };
+                        if t <= best_t {
+                            cur = c;
+                            continue 'walk;
                         }
-                        for &e in &order[..n - 1] {
-                            stack[sp].write(e);
-                            sp += 1;
-                        }
-                        cur = order[n - 1].0;
                     }
                 }
+                let i0 = mask.trailing_zeros() as usize;
+                let rest = mask & (mask - 1);
+                if rest == 0 {
+                    cur = node.child[i0];
+                    continue;
+                }
+                let tn = tn.to_array();
+                let i1 = rest.trailing_zeros() as usize;
+                let rest = rest & (rest - 1);
+                let (mut near, mut far) = ((node.child[i0], tn[i0]), (node.child[i1], tn[i1]));
+                if far.1 < near.1 {
+                    std::mem::swap(&mut near, &mut far);
+                }
+                if rest == 0 {
+                    stack[sp].write(far);
+                    sp += 1;
+                    cur = near.0;
+                    continue;
+                }
+                // Three or four hits: sort them, farthest pushed first
+                let mut order = [far, near, (0, 0.0), (0, 0.0)];
+                let mut n = 2;
+                let mut m = rest;
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let e = (node.child[i], tn[i]);
+                    let mut j = n;
+                    while j > 0 && order[j - 1].1 < e.1 {
+                        order[j] = order[j - 1];
+                        j -= 1;
+                    }
+                    order[j] = e;
+                    n += 1;
+                }
+                for &e in &order[..n - 1] {
+                    stack[sp].write(e);
+                    sp += 1;
+                }
+                cur = order[n - 1].0;
             }
             // A leaf: four triangles at once
-            let leaf = &self.leaves[(cur & !LEAF) as usize];
-            if let Some((lane, t)) = r.triangles(leaf, best_t) {
-                best_t = t;
-                best = leaf.id[lane];
+            if !skip.contains(&cur) {
+                let leaf = &self.leaves[(cur & !LEAF) as usize];
+                if let Some((lane, t)) = r.triangles(leaf, best_t) {
+                    best_t = t;
+                    best = leaf.id[lane];
+                }
             }
             loop {
                 if sp == 0 {
@@ -375,16 +445,17 @@ impl RayData {
     /// Slab test against a node's four child boxes over t in [0, t_max]: the hit mask and the
     /// entry distances.
     #[inline(always)]
-    fn boxes(&self, node: &Node, t_max: f32) -> (u32, [f32; W]) {
+    fn boxes(&self, node: &Node, t_max: f32) -> (u32, F4) {
         let mut tn = F4::splat(0.0);
         let mut tf = F4::splat(t_max);
         for a in 0..3 {
-            let n = F4::load(&node.b[2 * a + self.near[a]]);
-            let f = F4::load(&node.b[2 * a + 1 - self.near[a]]);
+            // SAFETY: near[a] is 0 or 1, so both indices are below 6
+            let (n, f) = unsafe { (node.b.get_unchecked(2 * a + self.near[a]), node.b.get_unchecked(2 * a + 1 - self.near[a])) };
+            let (n, f) = (F4::load(n), F4::load(f));
             tn = tn.max((n - self.o[a]) * self.inv[a]);
             tf = tf.min((f - self.o[a]) * self.inv[a]);
         }
-        (tn.le(tf).mask() & node.valid, tn.to_array())
+        (tn.le(tf).mask() & node.valid, tn)
     }
 
     /// The edge-tolerant Möller–Trumbore test of obvhs's triangle layout on four triangles; the

@@ -2,7 +2,7 @@
 //! normal at every hit, offset each new origin along the geometric normal toward the side the
 //! reflected ray leaves from, and stop when the ray leaves the object or after K reflections.
 
-use crate::bvh::{Bvh, Hit};
+use crate::bvh::{Bvh, Hit, LeafSkip};
 use mirrorbake_core::frame::reflect;
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mesh::Mesh;
@@ -47,7 +47,13 @@ impl<'a> Tracer<'a> {
     /// Closest hit of the ray, resolved into a surface point whose normals face `-dir`.
     #[inline]
     pub fn hit_point(&self, origin: Vec3, dir: Vec3) -> Option<SurfacePoint> {
-        let hit = self.bvh.intersect(origin, dir, f32::INFINITY)?;
+        self.hit_point_skipping(origin, dir, &LeafSkip::default())
+    }
+
+    /// As [`Tracer::hit_point`], not testing the leaves in `skip`.
+    #[inline]
+    pub fn hit_point_skipping(&self, origin: Vec3, dir: Vec3, skip: &LeafSkip) -> Option<SurfacePoint> {
+        let hit = self.bvh.intersect_skipping(origin, dir, f32::INFINITY, skip)?;
         let t = hit.triangle as usize;
         let [i0, i1, i2] = self.mesh.triangles()[t];
         let pos = self.mesh.positions();
@@ -71,11 +77,19 @@ impl<'a> Tracer<'a> {
 
     /// Follows a path that has just made its first reflection at a surface point: the ray leaves
     /// `origin` (already offset) along `dir`. `rays` counts the rays traced.
-    pub fn follow(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64) -> PathEnd {
+    pub fn follow(&self, origin: Vec3, dir: Vec3, max_bounces: u8, rays: &mut u64) -> PathEnd {
+        self.follow_skipping(origin, dir, max_bounces, rays, &LeafSkip::default())
+    }
+
+    /// As [`Tracer::follow`], the first ray not testing the leaves in `first_skip` (which it
+    /// cannot hit: see [`Bvh::leaves_below`]); the later rays test everything.
+    pub fn follow_skipping(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip) -> PathEnd {
         let mut k = 1u8;
+        let none = LeafSkip::default();
+        let mut skip = first_skip;
         loop {
             *rays += 1;
-            let Some(sp) = self.hit_point(origin, dir) else {
+            let Some(sp) = self.hit_point_skipping(origin, dir, skip) else {
                 return PathEnd::Exit { k, dir };
             };
             if k >= max_bounces {
@@ -86,6 +100,7 @@ impl<'a> Tracer<'a> {
             origin = self.offset_origin(sp.p, sp.ng, r);
             dir = r;
             k += 1;
+            skip = &none;
         }
     }
 }

@@ -19,8 +19,8 @@ use std::time::Instant;
 pub enum RenderError {
     #[error("mode {0} needs a baked table, and this scene has none")]
     NoTable(Mode),
-    #[error("the table was baked with K = {table}, but the render asks for K = {view}: bake again with --max-bounces {view}")]
-    BounceMismatch { table: u8, view: u8 },
+    #[error("{name}: the table was baked with K = {table}, but the render asks for K = {view}: bake again with --max-bounces {view}")]
+    BounceMismatch { name: String, table: u8, view: u8 },
     #[error(transparent)]
     Table(#[from] TableError),
     #[error(transparent)]
@@ -92,6 +92,8 @@ pub struct Scene {
     pub progress: Option<RowProgress>,
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
+    /// Names the table in messages (its path, usually).
+    table_name: String,
     /// Experimental: per-sample first-hit triangles. When set, `table-pixel` chains tables
     /// ([`modes::table_chain`]) instead of interpolating exit directions.
     pub first_hits: Option<Vec<u32>>,
@@ -108,7 +110,7 @@ impl Scene {
     pub fn with_table_name(mesh: Mesh, table: Option<Table>, env: EnvMap, table_name: &str) -> Result<Scene, RenderError> {
         let bvh = Bvh::build(&mesh);
         let baked = table.map(|t| BakedMesh::new(mesh.clone(), t, table_name)).transpose()?;
-        Ok(Scene { mesh, bvh, baked, env, vertex_interp: VertexInterp::default(), hybrid_dilation: 0, progress: None, threads: None, first_hits: None })
+        Ok(Scene { mesh, bvh, baked, env, vertex_interp: VertexInterp::default(), hybrid_dilation: 0, progress: None, threads: None, table_name: table_name.to_string(), first_hits: None })
     }
 
     pub fn mesh(&self) -> &Mesh {
@@ -159,7 +161,7 @@ impl Scene {
                 return Err(RenderError::FlagOnly(mode));
             }
             if b.table.header.params.max_bounces != view.max_bounces {
-                return Err(RenderError::BounceMismatch { table: b.table.header.params.max_bounces, view: view.max_bounces });
+                return Err(RenderError::BounceMismatch { name: self.table_name.clone(), table: b.table.header.params.max_bounces, view: view.max_bounces });
             }
             Some(b)
         } else {
