@@ -4,9 +4,12 @@
 //! box and triangle tests (SSE2 on x86-64, which every x86-64 CPU has; plain arrays elsewhere).
 //! Closest-hit queries return the triangle, its barycentrics and the distance.
 //!
-//! Measured with `mirrorbake bench bake`: about 2.5× the rays/s of obvhs's CWBVH traversal on
-//! the teapot (whose quantized u8 child boxes cost more to decode on the CPU than f32 boxes cost
-//! to load), with identical tables.
+//! Measured with `mirrorbake bench bake` and callgrind: about 1.75× the rays/s of obvhs's CWBVH
+//! traversal on the teapot (its quantized u8 child boxes cost more to decode on the CPU than f32
+//! boxes cost to load), with byte-identical teapot and bunny tables. On the flat `mirrors` and
+//! `corner` scenes it finds hits the CWBVH missed (rays with a ~1e-8 direction component, where
+//! obvhs clamps the reciprocal to 1/f32::EPSILON): checked against brute force over every
+//! triangle, the closest hits now agree on every first ray of those scenes.
 
 use mirrorbake_core::glam::{Vec3, Vec3A};
 use mirrorbake_core::mesh::Mesh;

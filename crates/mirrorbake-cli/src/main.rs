@@ -29,6 +29,8 @@ enum Command {
     Bench(cmd::bench::Args),
     /// The accuracy study: every mode and table variant against ray tracing, with plots.
     Study(cmd::study::Args),
+    /// Open the interactive GPU viewer (orbit, zoom, modes, environments, split view).
+    View(cmd::view::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -41,6 +43,7 @@ fn main() -> std::process::ExitCode {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Study(a) => cmd::study::run(a),
+        Command::View(a) => cmd::view::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -10,7 +10,7 @@
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::shaders;
-use crate::uniforms::{depth_range, FrameUniforms, MeshVertex, OutputEncoding};
+use crate::uniforms::{depth_range, FrameUniforms, MeshVertex, OutputEncoding, VertexInterp};
 use glam::Vec3;
 use mirrorbake_core::{
     dirs::SampleLayout,
@@ -94,6 +94,8 @@ pub struct GpuRenderer {
     bounds_centre: Vec3,
     bounds_radius: f32,
     stats: SceneStats,
+    /// How `table-vertex` interpolates (default as the CPU renderer's).
+    pub vertex_interp: VertexInterp,
     pub(crate) headless: Mutex<Option<crate::headless::Offscreen>>,
 }
 
@@ -124,7 +126,7 @@ impl GpuRenderer {
         };
 
         // Layouts
-        let layouts = Layouts::new(device, ctx.float32_filterable());
+        let layouts = Layouts::new(device);
 
         // Frame uniforms and environment
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -192,7 +194,7 @@ impl GpuRenderer {
         });
         let radiance_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vertex radiance"),
-            size: (mesh.vertex_count().max(1) * 16) as u64,
+            size: (mesh.vertex_count().max(1) * 32) as u64,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
@@ -240,6 +242,7 @@ impl GpuRenderer {
             bounds_centre: (lo + hi) * 0.5,
             bounds_radius: (hi - lo).length() * 0.5,
             stats,
+            vertex_interp: VertexInterp::default(),
             headless: Mutex::new(None),
             ctx,
         };
@@ -316,7 +319,7 @@ impl GpuRenderer {
     pub fn write_frame(&self, view: &View, width: u32, height: u32, offset: (f32, f32), output: OutputEncoding) -> Result<(), GpuError> {
         let rays = view.camera.try_build(width, height)?;
         let depth = depth_range(&rays, self.bounds_centre, self.bounds_radius);
-        let u = FrameUniforms::new(&rays, view.camera.fov_y_deg, width, height, offset, depth, self.env_rotation_rad(view), self.table_params, output);
+        let u = FrameUniforms::new(&rays, view.camera.fov_y_deg, width, height, offset, depth, self.env_rotation_rad(view), self.table_params, output, self.vertex_interp);
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         Ok(())
     }
@@ -537,7 +540,7 @@ fn storage_entry(binding: u32, visibility: wgpu::ShaderStages, read_only: bool) 
 }
 
 impl Layouts {
-    fn new(device: &wgpu::Device, _float32_filterable: bool) -> Layouts {
+    fn new(device: &wgpu::Device) -> Layouts {
         let all = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
@@ -568,7 +571,7 @@ impl Layouts {
         });
         let radiance_read = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vertex radiance (read)"),
-            entries: &[storage_entry(0, wgpu::ShaderStages::VERTEX, true)],
+            entries: &[storage_entry(0, wgpu::ShaderStages::FRAGMENT, true)],
         });
         let radiance_write = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vertex radiance (write)"),
@@ -643,7 +646,7 @@ impl ModePipelines {
             format,
             background: build(&shaders::BACKGROUND, "vs_background", "fs_background", false),
             envmap: build(&shaders::ENVMAP, "vs_mesh", "fs_envmap", true),
-            table_vertex: build(&shaders::TABLE_VERTEX, "vs_gouraud", "fs_gouraud", true),
+            table_vertex: build(&shaders::TABLE_VERTEX, "vs_mesh", "fs_table_vertex", true),
             table_pixel: build(&shaders::TABLE_PIXEL, "vs_mesh", "fs_table_pixel", true),
         }
     }

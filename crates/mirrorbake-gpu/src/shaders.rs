@@ -30,7 +30,7 @@ pub const VERTEX_RADIANCE: ShaderSource = ShaderSource {
     ),
 };
 
-/// `table-vertex`, Gouraud shading: `vs_gouraud` + `fs_gouraud`.
+/// `table-vertex`, shading from the per-vertex lookups: `vs_mesh` + `fs_table_vertex`.
 pub const TABLE_VERTEX: ShaderSource = ShaderSource {
     name: "table_vertex",
     wgsl: concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/mesh.wgsl"), include_str!("shaders/table_vertex.wgsl")),

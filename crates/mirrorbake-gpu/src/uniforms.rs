@@ -25,6 +25,21 @@ pub struct FrameUniforms {
     pub env: [f32; 4],
     /// x: S, y: azimuths, z: rings of the sample layout; w: vertex count.
     pub table: [u32; 4],
+    /// x: `table-vertex` interpolation (0 [`VertexInterp::Radiance`], 1 [`VertexInterp::Direction`]).
+    pub options: [u32; 4],
+}
+
+/// How `table-vertex` interpolates across a triangle; the same choice as mirrorbake-render's
+/// `VertexInterp`, with the same default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum VertexInterp {
+    /// Gouraud: the per-vertex radiance Σ_g W_g L(d_g), blended barycentrically.
+    Radiance,
+    /// Where the three vertices each formed one group of the same k: k = 1 reads the pixel's
+    /// exact reflection, trapped is black, k ≥ 2 reads the blended exit direction; Gouraud
+    /// elsewhere.
+    #[default]
+    Direction,
 }
 
 /// How a pass writes its colour.
@@ -92,6 +107,7 @@ impl FrameUniforms {
         env_rotation_rad: f32,
         table: [u32; 4],
         output: OutputEncoding,
+        vertex_interp: VertexInterp,
     ) -> FrameUniforms {
         let (w, h) = (width as f32, height as f32);
         let tan_half = (fov_y_deg.to_radians() * 0.5).tan();
@@ -111,6 +127,7 @@ impl FrameUniforms {
             sample: [offset.0, offset.1, output.scale, if output.encode_srgb { 1.0 } else { 0.0 }],
             env: [env_rotation_rad.cos(), env_rotation_rad.sin(), 0.0, 0.0],
             table,
+            options: [(vertex_interp == VertexInterp::Direction) as u32, 0, 0, 0],
         }
     }
 }
@@ -126,7 +143,7 @@ mod tests {
         let (w, h) = (160u32, 90u32);
         let rays = camera.try_build(w, h).unwrap();
         for offset in [(0.5, 0.5), (0.25, 0.75)] {
-            let u = FrameUniforms::new(&rays, camera.fov_y_deg, w, h, offset, (0.1, 100.0), 0.0, [0; 4], OutputEncoding::LINEAR);
+            let u = FrameUniforms::new(&rays, camera.fov_y_deg, w, h, offset, (0.1, 100.0), 0.0, [0; 4], OutputEncoding::LINEAR, VertexInterp::default());
             let m = Mat4::from_cols_array_2d(&u.view_proj);
             for (px, py) in [(10.25f32, 20.5f32), (80.0, 45.0), (150.5, 3.25)] {
                 // A point along the ray through (px, py) must land where the rasterizer samples

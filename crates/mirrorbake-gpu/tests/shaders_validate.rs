@@ -28,7 +28,7 @@ fn every_module_has_its_entry_points() {
         ("background", &["vs_background", "fs_background"]),
         ("envmap", &["vs_mesh", "fs_envmap"]),
         ("vertex_radiance", &["cs_vertex_radiance"]),
-        ("table_vertex", &["vs_gouraud", "fs_gouraud"]),
+        ("table_vertex", &["vs_mesh", "fs_table_vertex"]),
         ("table_pixel", &["vs_mesh", "fs_table_pixel"]),
         ("accumulate", &["cs_accumulate"]),
         ("lookup_probe", &["cs_probe"]),

@@ -52,12 +52,25 @@ pub enum What {
         #[arg(long)]
         scene: Option<PathBuf>,
     },
+    /// Milliseconds per GPU frame of every GPU mode at 512×512 and 1920×1080, with ratios to envmap.
+    Gpu {
+        /// Mesh file or built-in name.
+        #[arg(long, default_value = "teapot")]
+        mesh: String,
+        /// Environment map. Default: city.
+        #[arg(long)]
+        env: Option<String>,
+        /// Frames per mode and size; the median is reported.
+        #[arg(long, default_value_t = 60)]
+        frames: usize,
+    },
 }
 
 pub fn run(a: Args) -> Result<()> {
     match a.what {
         What::Bake { mesh, repeat, threads } => bench_bake(mesh, repeat.max(1), threads),
         What::Render { mesh, env, size, repeat, scene } => bench_render(&mesh, env.as_deref(), size, repeat.max(1), scene),
+        What::Gpu { mesh, env, frames } => bench_gpu(&mesh, env.as_deref(), frames.max(3)),
     }
 }
 
@@ -143,6 +156,20 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
     println!("| mode | ms | × envmap | traced share |\n|---|---|---|---|");
     for (i, m) in modes.iter().enumerate() {
         println!("| {} | {:.1} | {:.2} | {:.1} % |", m.name(), medians[i], medians[i] / medians[0], 100.0 * traced[i]);
+    }
+    Ok(())
+}
+
+fn bench_gpu(mesh: &str, env: Option<&str>, frames: usize) -> Result<()> {
+    let mesh = inputs::load_mesh(mesh)?;
+    let env = inputs::load_env(env)?;
+    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())?.table;
+    println!("adapter: {}", mirrorbake_gpu::adapter_info()?);
+    let rows = mirrorbake_gpu::bench(&mesh, Some(&table), &env, &[(512, 512), (1920, 1080)], frames)?;
+    println!("{} on the GPU, median of {frames} frames:\n", mesh.source());
+    println!("| mode | size | ms per frame | × envmap |\n|---|---|---|---|");
+    for r in rows {
+        println!("| {} | {}×{} | {:.3} | {:.2} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap);
     }
     Ok(())
 }

@@ -8,6 +8,7 @@ pub mod info;
 pub mod inputs;
 pub mod render;
 pub mod study;
+pub mod view;
 
 use anyhow::{Context, Result};
 use std::path::Path;

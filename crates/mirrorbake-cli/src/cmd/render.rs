@@ -45,6 +45,9 @@ pub struct Args {
     /// table-vertex: interpolate the per-vertex exit direction where the corners agree on one bounce count (direction), or the per-vertex radiance (radiance).
     #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
     pub vertex_interp: String,
+    /// Render on the GPU (wgpu) instead of the CPU; falls back to the CPU, saying so, when there is no adapter or the mode has no GPU path.
+    #[arg(long)]
+    pub gpu: bool,
     /// hybrid: also flag self-reflection found this many sample cells around the view direction.
     #[arg(long, default_value_t = 0)]
     pub hybrid_dilation: u32,
@@ -221,6 +224,22 @@ pub fn run(a: Args) -> Result<()> {
         Some((t, n)) => (Some(t), n),
         None => (None, String::new()),
     };
+    if a.gpu {
+        match render_gpu(&mesh, table.as_ref(), &env, mode, &view) {
+            Ok(image) => {
+                mirrorbake_assets::write_image(&a.output, &image, view.exposure)?;
+                if let Some(mask) = &a.mask {
+                    // Coverage comes from the CPU's primary visibility, the same camera rays.
+                    let scene = Scene::new(mesh, None, env)?;
+                    let out = scene.render(Mode::Envmap, &View { spp: view.spp, ..view })?;
+                    mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
+                }
+                eprintln!("{mode} {}x{} at {} spp on the GPU -> {}", view.width, view.height, view.spp, a.output.display());
+                return Ok(());
+            }
+            Err(e) => eprintln!("note: GPU render unavailable ({e}); rendering on the CPU instead"),
+        }
+    }
     let mut scene = Scene::with_table_name(mesh, table, env, &table_name)?;
     scene.threads = a.threads;
     scene.vertex_interp = if a.vertex_interp == "radiance" { VertexInterp::Radiance } else { VertexInterp::Direction };
@@ -240,4 +259,16 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("{} {}x{} at {} spp in {:.1} ms -> {}", mode, view.width, view.height, view.spp, out.stats.render_ms, a.output.display());
     }
     Ok(())
+}
+
+/// One frame on the GPU; an error means "use the CPU" (no adapter, mode without a GPU path).
+fn render_gpu(
+    mesh: &mirrorbake_core::mesh::Mesh,
+    table: Option<&mirrorbake_core::table::Table>,
+    env: &mirrorbake_core::env::EnvMap,
+    mode: Mode,
+    view: &View,
+) -> Result<mirrorbake_core::image::RgbImage, mirrorbake_gpu::GpuError> {
+    let renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
+    renderer.render(mode, view)
 }

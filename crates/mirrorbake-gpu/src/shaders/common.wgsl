@@ -10,6 +10,8 @@
 const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
 const HALF_PI: f32 = 1.57079632679490;
+// k of a sample still on the object after K reflections (TRAPPED in mirrorbake-core)
+const TRAPPED_K: u32 = 0u;
 
 struct FrameUniforms {
     view_proj: mat4x4<f32>,
@@ -25,6 +27,8 @@ struct FrameUniforms {
     env: vec4<f32>,
     // x: S, y: azimuths, z: rings, w: vertex count
     table: vec4<u32>,
+    // x: table-vertex interpolation (0 radiance, 1 direction)
+    options: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

@@ -12,8 +12,6 @@
 @group(1) @binding(2) var<storage, read> vertex_normals: array<vec4<f32>>;
 @group(1) @binding(3) var<storage, read> vertex_positions: array<vec4<f32>>;
 
-const TRAPPED: u32 = 0u;
-
 // The 4 corners of a sample-grid cell and their bilinear weights.
 struct Cell {
     index: vec4<u32>,
@@ -96,7 +94,7 @@ fn table_lookup(vertex: u32, wo_world: vec3<f32>, k1_dir: vec3<f32>) -> Lookup {
         var d = vec3<f32>(0.0);
         if (ks == 1u) {
             d = k1_dir;
-        } else if (ks != TRAPPED) {
+        } else if (ks != TRAPPED_K) {
             d = exit_dirs[packed & 0xffffu].xyz;
         }
         var found = false;
@@ -119,7 +117,7 @@ fn table_lookup(vertex: u32, wo_world: vec3<f32>, k1_dir: vec3<f32>) -> Lookup {
     // exact reflection, the only direction the group can stand for
     for (var g = 0u; g < out.len; g = g + 1u) {
         var d = normalize_or(out.dir[g], vec3<f32>(0.0));
-        if (out.k[g] != TRAPPED && all(d == vec3<f32>(0.0))) {
+        if (out.k[g] != TRAPPED_K && all(d == vec3<f32>(0.0))) {
             d = k1_dir;
         }
         out.dir[g] = d;
@@ -132,7 +130,7 @@ fn lookup_radiance(l: Lookup) -> vec3<f32> {
     var groups = l;
     var sum = vec3<f32>(0.0);
     for (var g = 0u; g < groups.len; g = g + 1u) {
-        if (groups.k[g] != TRAPPED) {
+        if (groups.k[g] != TRAPPED_K) {
             sum = sum + groups.weight[g] * env_radiance(groups.dir[g]);
         }
     }

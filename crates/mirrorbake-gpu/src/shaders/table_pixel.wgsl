@@ -12,9 +12,23 @@ fn fs_table_pixel(in: MeshVarying, @builtin(front_facing) front_facing: bool) ->
         // The tables hold the front hemisphere only: the back of a surface gets envmap (as the CPU)
         return encode_output(env_radiance(k1));
     }
+    // Σ_v b_v Σ_g W_g L(d_g) (BakedMesh::blend_radiance): every k = 1 group points along k1,
+    // so their weights are summed and the environment read once, as envmap does
     var sum = vec3<f32>(0.0);
+    var k1_weight = 0.0;
     for (var j = 0u; j < 3u; j = j + 1u) {
-        sum = sum + in.bary[j] * lookup_radiance(table_lookup(in.ids[j], wo, k1));
+        var l = table_lookup(in.ids[j], wo, k1);
+        for (var g = 0u; g < l.len; g = g + 1u) {
+            let w = in.bary[j] * l.weight[g];
+            if (l.k[g] == 1u) {
+                k1_weight = k1_weight + w;
+            } else if (l.k[g] != TRAPPED_K) {
+                sum = sum + w * env_radiance(l.dir[g]);
+            }
+        }
+    }
+    if (k1_weight > 0.0) {
+        sum = sum + k1_weight * env_radiance(k1);
     }
     return encode_output(sum);
 }

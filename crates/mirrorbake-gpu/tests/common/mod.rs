@@ -228,14 +228,22 @@ pub fn cpu_reference(mesh: &Mesh, baked: Option<&BakedMesh>, env: &EnvMap, mode:
                         (0..3).map(|j| bary[j] * baked.lookup_with_k1(ids[j] as usize, -d, r).radiance(l)).sum()
                     }
                     Mode::TableVertex => {
+                        // VertexInterp::Direction (mirrorbake-render's default)
                         let baked = baked.expect("table");
-                        (0..3)
-                            .map(|j| {
-                                let v = ids[j] as usize;
-                                let wo = (rays.origin - mesh.positions()[v]).normalize_or(mesh.normals()[v]);
-                                bary[j] * baked.lookup(v, wo).radiance(l)
-                            })
-                            .sum()
+                        let lookups = ids.map(|v| {
+                            let v = v as usize;
+                            baked.lookup(v, (rays.origin - mesh.positions()[v]).normalize_or(baked.frame(v).n))
+                        });
+                        let groups = lookups.map(|l| l.groups().to_vec());
+                        if groups.iter().all(|g| g.len() == 1 && g[0].k == groups[0][0].k) {
+                            match groups[0][0].k {
+                                1 => l(r),
+                                TRAPPED => Vec3::ZERO,
+                                _ => l((0..3).map(|j| bary[j] * groups[j][0].dir_world).sum::<Vec3>().normalize_or(r)),
+                            }
+                        } else {
+                            (0..3).map(|j| bary[j] * lookups[j].radiance(l)).sum()
+                        }
                     }
                     _ => unimplemented!("{mode}"),
                 };
