@@ -116,7 +116,7 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Res
     for _ in 0..repeat {
         let start = Instant::now();
         let mut cmd = std::process::Command::new(&exe);
-        cmd.args(["bake", "teapot", "-o"]).arg(dir.join("teapot.mbt"));
+        cmd.args(["bake", "teapot", "--preset", "paper", "-o"]).arg(dir.join("teapot.mbt"));
         if let Some(t) = threads {
             cmd.args(["--threads", &t.to_string()]);
         }
