@@ -51,6 +51,8 @@ pub struct BakedMesh {
     frames: Vec<Frame>,
     /// The exit grid decoded once: index → world direction.
     exit_dirs: Vec<Vec3>,
+    /// Per vertex: every sample has k = 1, so any lookup there is exact environment mapping.
+    never_self_reflects: Vec<bool>,
 }
 
 impl BakedMesh {
@@ -74,7 +76,13 @@ impl BakedMesh {
         let frames = mesh.normals().iter().map(|&n| Frame::from_normal(n)).collect();
         let q = h.params.quantizer;
         let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
-        Ok(BakedMesh { mesh, table, frames, exit_dirs })
+        let never_self_reflects = (0..table.vertex_count()).map(|v| table.k_of(v).iter().all(|&k| k == 1)).collect();
+        Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects })
+    }
+
+    /// True when every sample of `vertex` has k = 1: its lookups are exact environment mapping.
+    pub fn never_self_reflects(&self, vertex: usize) -> bool {
+        self.never_self_reflects[vertex]
     }
 
     pub fn frame(&self, vertex: usize) -> &Frame {
@@ -144,6 +152,9 @@ impl BakedMesh {
     /// around the view direction's cell: conservative against self-reflection that falls
     /// between samples.
     pub fn may_self_reflect_dilated(&self, vertex: usize, wo_world: Vec3, dilation: u32) -> bool {
+        if self.never_self_reflects[vertex] {
+            return false;
+        }
         let k = self.table.k_of(vertex);
         let mut any = false;
         self.table.header.params.layout.for_each_near(self.frames[vertex].to_local(wo_world), dilation, |s| any |= k[s as usize] != 1);
@@ -158,6 +169,10 @@ impl BakedMesh {
         let mut k1_weight = 0.0;
         let mut sum = Vec3::ZERO;
         for &(v, w) in corners {
+            if self.never_self_reflects[v] {
+                k1_weight += w;
+                continue;
+            }
             for g in self.lookup_with_k1(v, wo_world, k1_dir_world).groups() {
                 match g.k {
                     1 => k1_weight += w * g.weight,
