@@ -181,6 +181,7 @@ impl App {
         let device = &renderer.context().device;
         let depth_view = depth_view(device, config.width, config.height);
         let egui_ctx = egui::Context::default();
+        egui_ctx.set_fonts(panel_fonts());
         let egui_state = egui_winit::State::new(egui_ctx, egui::ViewportId::ROOT, &window, Some(window.scale_factor() as f32), None, None);
         let egui_renderer = egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
         renderer.context().check()?;
@@ -511,4 +512,16 @@ pub fn write_png_atomic(path: &Path, rgb: &[u8], width: u32, height: u32) -> Res
         let _ = std::fs::remove_file(&tmp);
         io(e.to_string())
     })
+}
+
+/// The panel's fonts: egui 0.38 embeds none (see Cargo.toml), so Ubuntu-Light for text and Hack
+/// for monospace come from epaint_default_fonts 0.37.
+fn panel_fonts() -> egui::FontDefinitions {
+    use std::sync::Arc;
+    let mut fonts = egui::FontDefinitions::empty();
+    fonts.font_data.insert("ubuntu-light".into(), Arc::new(egui::FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT)));
+    fonts.font_data.insert("hack".into(), Arc::new(egui::FontData::from_static(epaint_default_fonts::HACK_REGULAR)));
+    fonts.families.insert(egui::FontFamily::Proportional, vec!["ubuntu-light".into(), "hack".into()]);
+    fonts.families.insert(egui::FontFamily::Monospace, vec!["hack".into(), "ubuntu-light".into()]);
+    fonts
 }
