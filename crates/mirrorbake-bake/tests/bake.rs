@@ -9,30 +9,9 @@ use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::table::{BakeParams, Table, TableError, TRAPPED};
 
-/// A UV sphere of radius 1 with exact radial normals.
-fn sphere(rings: u32, segments: u32) -> Mesh {
-    let mut p = vec![Vec3::Y];
-    for r in 1..rings {
-        let theta = std::f32::consts::PI * r as f32 / rings as f32;
-        for s in 0..segments {
-            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            p.push(Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()));
-        }
-    }
-    p.push(Vec3::NEG_Y);
-    let idx = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
-    let last = p.len() as u32 - 1;
-    let mut t = Vec::new();
-    for s in 0..segments {
-        t.push([0, idx(1, s + 1), idx(1, s)]);
-        t.push([last, idx(rings - 1, s), idx(rings - 1, s + 1)]);
-        for r in 1..rings - 1 {
-            t.push([idx(r, s), idx(r, s + 1), idx(r + 1, s)]);
-            t.push([idx(r, s + 1), idx(r + 1, s + 1), idx(r + 1, s)]);
-        }
-    }
-    let n = p.clone();
-    Mesh::new("sphere", p, Some(n), t).unwrap()
+/// The built-in icosphere: radius 1, exact radial normals.
+fn sphere() -> Mesh {
+    mirrorbake_assets::builtin_mesh("sphere").unwrap()
 }
 
 /// A square grid in a plane: `corner + i·step·u + j·step·v` for i, j in 0..=cells, normal `n`.
@@ -88,7 +67,7 @@ fn angle_deg(a: Vec3, b: Vec3) -> f32 {
 
 #[test]
 fn sphere_never_self_reflects() {
-    let mesh = sphere(24, 48);
+    let mesh = sphere();
     let out = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap();
     assert!(out.table.k.iter().all(|&k| k == 1), "histogram {:?}", out.table.k_histogram());
     assert_eq!(out.table.header.rays_traced, out.table.k.len() as u64);

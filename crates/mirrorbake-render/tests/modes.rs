@@ -69,31 +69,9 @@ fn env_rotation_turns_the_background() {
     assert!((rotated - expected).length() < 1e-3, "{rotated} vs {expected}");
 }
 
-/// A UV sphere of radius 1 with exact radial normals.
+/// The built-in icosphere: radius 1, exact radial normals.
 fn sphere() -> Mesh {
-    let (rings, segments) = (32u32, 64u32);
-    let mut p = vec![Vec3::Y];
-    for r in 1..rings {
-        let theta = std::f32::consts::PI * r as f32 / rings as f32;
-        for s in 0..segments {
-            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            p.push(Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()));
-        }
-    }
-    p.push(Vec3::NEG_Y);
-    let idx = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
-    let last = p.len() as u32 - 1;
-    let mut t = Vec::new();
-    for s in 0..segments {
-        t.push([0, idx(1, s + 1), idx(1, s)]);
-        t.push([last, idx(rings - 1, s), idx(rings - 1, s + 1)]);
-        for r in 1..rings - 1 {
-            t.push([idx(r, s), idx(r, s + 1), idx(r + 1, s)]);
-            t.push([idx(r, s + 1), idx(r + 1, s + 1), idx(r + 1, s)]);
-        }
-    }
-    let n = p.clone();
-    Mesh::new("sphere", p, Some(n), t).unwrap()
+    mirrorbake_assets::builtin_mesh("sphere").unwrap()
 }
 
 #[test]
