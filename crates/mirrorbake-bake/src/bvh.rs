@@ -557,7 +557,7 @@ mod simd {
         pub fn gt(self, o: F4) -> M4 {
             unsafe { M4(_mm_cmpgt_ps(self.0, o.0)) }
         }
-        /// Ordered not-equal: false for NaN, like `!=` would not be; here used on finite values.
+        /// Not-equal (`_mm_cmpneq_ps`, unordered: true where either is NaN, like `!=`); used on finite values.
         #[inline(always)]
         pub fn ne(self, o: F4) -> M4 {
             unsafe { M4(_mm_cmpneq_ps(self.0, o.0)) }

@@ -72,6 +72,17 @@ fn study_scenes() -> Vec<StudyScene> {
     s
 }
 
+/// One measured render of a table variant.
+#[derive(Clone, Copy)]
+enum Run {
+    /// `table-vertex` or `table-pixel` as shipped.
+    Table(Mode),
+    /// `table-pixel` with chained tables (the item-3 experiment).
+    Chained,
+    /// `hybrid` with this flag dilation.
+    Hybrid(u32),
+}
+
 #[derive(Serialize, Clone)]
 struct Row {
     scene: String,
@@ -128,24 +139,27 @@ pub fn run(a: Args) -> Result<()> {
                 let bytes = baked.table.encode(*enc);
                 let table = Table::from_bytes(enc_name, &bytes)?;
                 let mut scene = Scene::new(mesh.clone(), Some(table.clone()), env.clone())?;
-                let mut runs: Vec<(Mode, u32)> = vec![];
+                let mut runs: Vec<Run> = vec![];
                 if !table.is_flag_only() {
-                    runs.extend([(Mode::TableVertex, 0), (Mode::TablePixel, 0)]);
+                    runs.extend([Run::Table(Mode::TableVertex), Run::Table(Mode::TablePixel)]);
                     if a.chain {
-                        runs.push((Mode::TablePixel, u32::MAX));
+                        runs.push(Run::Chained);
                     }
                 }
-                runs.extend(a.hybrid_dilations.iter().map(|&d| (Mode::Hybrid, d)));
-                for (mode, dilation) in runs {
-                    // u32::MAX marks the chained-table experiment
-                    let chained = dilation == u32::MAX;
-                    if chained {
-                        scene.enable_chained_tables();
-                    } else {
-                        scene.first_hits = None;
-                    }
-                    scene.hybrid_dilation = dilation;
-                    let label = if mode == Mode::Hybrid { format!("hybrid d={dilation}") } else if chained { "table-chain".to_string() } else { mode.name().to_string() };
+                runs.extend(a.hybrid_dilations.iter().map(|&d| Run::Hybrid(d)));
+                for run in runs {
+                    scene.first_hits = None;
+                    let (mode, label) = match run {
+                        Run::Table(mode) => (mode, mode.name().to_string()),
+                        Run::Chained => {
+                            scene.enable_chained_tables();
+                            (Mode::TablePixel, "table-chain".to_string())
+                        }
+                        Run::Hybrid(dilation) => {
+                            scene.hybrid_dilation = dilation;
+                            (Mode::Hybrid, format!("hybrid d={dilation}"))
+                        }
+                    };
                     let out = scene.render(mode, &view)?;
                     let m = compare(&out.image, &truth.image, Some(&truth.mask), 0.0)?;
                     eprintln!("  {:<12} {:<14} {:<20} {:>9} B  {:6.2} dB  FLIP {:.4}  {:7.0} ms  traced {:4.1} %", label, layout.to_string(), enc_name, bytes.len(), m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN), out.stats.render_ms, 100.0 * out.stats.traced_share());
