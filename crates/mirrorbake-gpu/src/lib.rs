@@ -18,6 +18,7 @@
 //! ```
 
 pub mod bench;
+pub mod bvh;
 pub mod context;
 pub mod error;
 pub mod headless;

@@ -3,6 +3,9 @@
 //! into any `&TextureView` ([`GpuRenderer::draw`]), so the headless path (`headless.rs`) and the
 //! viewer share every pass.
 //!
+//! `hybrid` also uploads a BVH (`bvh.rs`, group 3) that its fragment shader traverses where the
+//! tables flag self-reflection.
+//!
 //! Passes of one frame: (`table-vertex` only) a compute pass evaluating the lookup once per
 //! vertex; then one render pass drawing the environment along the camera rays as background and
 //! the mesh over it with depth testing.
@@ -27,7 +30,7 @@ use wgpu::util::DeviceExt;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The modes this crate runs on the GPU.
-pub const GPU_MODES: [Mode; 3] = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel];
+pub const GPU_MODES: [Mode; 4] = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid];
 
 /// Where [`GpuRenderer::draw`] draws: a colour view of `format` and a depth view
 /// ([`DEPTH_FORMAT`]), both `width` × `height`.
@@ -49,6 +52,7 @@ struct ModePipelines {
     envmap: wgpu::RenderPipeline,
     table_vertex: wgpu::RenderPipeline,
     table_pixel: wgpu::RenderPipeline,
+    hybrid: wgpu::RenderPipeline,
 }
 
 /// Bind group layouts, shared by all pipelines.
@@ -58,6 +62,7 @@ struct Layouts {
     radiance_read: wgpu::BindGroupLayout,
     radiance_write: wgpu::BindGroupLayout,
     probe: wgpu::BindGroupLayout,
+    bvh: wgpu::BindGroupLayout,
 }
 
 /// Sizes the viewer's panel and the bench report.
@@ -84,6 +89,10 @@ pub struct GpuRenderer {
     table_bind_group: wgpu::BindGroup,
     radiance_read_bind_group: wgpu::BindGroup,
     radiance_write_bind_group: wgpu::BindGroup,
+    /// `hybrid`'s BVH (group 3).
+    bvh_bind_group: wgpu::BindGroup,
+    /// `hybrid`'s secondary-ray origin offset, world units (the table's offset_scale × extent).
+    trace_offset: f32,
     vertex_radiance_pipeline: wgpu::ComputePipeline,
     pipelines: Mutex<Vec<Arc<ModePipelines>>>,
     /// x: S, y: azimuths, z: rings, w: vertex count.
@@ -208,6 +217,21 @@ impl GpuRenderer {
         let radiance_read_bind_group = one(&layouts.radiance_read, "vertex radiance (read)");
         let radiance_write_bind_group = one(&layouts.radiance_write, "vertex radiance (write)");
 
+        // hybrid: the BVH over the mesh, traversed in trace.wgsl
+        let bvh = crate::bvh::GpuBvh::build(mesh);
+        let bvh_nodes_buf = storage("bvh nodes", bytemuck::cast_slice(&bvh.nodes));
+        let bvh_tris_buf = storage("bvh triangles", bytemuck::cast_slice(&bvh.tris));
+        let bvh_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("bvh"),
+            layout: &layouts.bvh,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: bvh_nodes_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: bvh_tris_buf.as_entire_binding() },
+            ],
+        });
+        let offset_scale = table.map_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE, |t| t.header.params.offset_scale);
+        let trace_offset = offset_scale * mesh.extent();
+
         let vertex_radiance_pipeline = compute_pipeline(
             device,
             &shaders::VERTEX_RADIANCE,
@@ -234,6 +258,8 @@ impl GpuRenderer {
             table_bind_group,
             radiance_read_bind_group,
             radiance_write_bind_group,
+            bvh_bind_group,
+            trace_offset,
             vertex_radiance_pipeline,
             pipelines: Mutex::new(Vec::new()),
             table_params,
@@ -319,7 +345,10 @@ impl GpuRenderer {
     pub fn write_frame(&self, view: &View, width: u32, height: u32, offset: (f32, f32), output: OutputEncoding) -> Result<(), GpuError> {
         let rays = view.camera.try_build(width, height)?;
         let depth = depth_range(&rays, self.bounds_centre, self.bounds_radius);
-        let u = FrameUniforms::new(&rays, view.camera.fov_y_deg, width, height, offset, depth, self.env_rotation_rad(view), self.table_params, output, self.vertex_interp);
+        let mut u = FrameUniforms::new(&rays, view.camera.fov_y_deg, width, height, offset, depth, self.env_rotation_rad(view), self.table_params, output, self.vertex_interp);
+        // hybrid's mirror paths: K and the origin offset
+        u.options[1] = view.max_bounces as u32;
+        u.env[2] = self.trace_offset;
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         Ok(())
     }
@@ -382,11 +411,13 @@ impl GpuRenderer {
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         pass.set_bind_group(1, &self.table_bind_group, &[]);
         pass.set_bind_group(2, &self.radiance_read_bind_group, &[]);
+        pass.set_bind_group(3, &self.bvh_bind_group, &[]);
         pass.set_pipeline(&pipelines.background);
         pass.draw(0..3, 0..1);
         let mesh_pipeline = match mode {
             Mode::TableVertex => &pipelines.table_vertex,
             Mode::TablePixel => &pipelines.table_pixel,
+            Mode::Hybrid => &pipelines.hybrid,
             _ => &pipelines.envmap,
         };
         pass.set_pipeline(mesh_pipeline);
@@ -581,7 +612,11 @@ impl Layouts {
             label: Some("probe"),
             entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, false)],
         });
-        Layouts { frame, table, radiance_read, radiance_write, probe }
+        let bvh = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("bvh"),
+            entries: &[storage_entry(0, wgpu::ShaderStages::FRAGMENT, true), storage_entry(1, wgpu::ShaderStages::FRAGMENT, true)],
+        });
+        Layouts { frame, table, radiance_read, radiance_write, probe, bvh }
     }
 }
 
@@ -607,7 +642,7 @@ impl ModePipelines {
     fn new(device: &wgpu::Device, layouts: &Layouts, format: wgpu::TextureFormat) -> ModePipelines {
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mesh modes"),
-            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.radiance_read)],
+            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.radiance_read), Some(&layouts.bvh)],
             immediate_size: 0,
         });
         let build = |source: &shaders::ShaderSource, vs: &str, fs: &str, mesh: bool| {
@@ -648,6 +683,7 @@ impl ModePipelines {
             envmap: build(&shaders::ENVMAP, "vs_mesh", "fs_envmap", true),
             table_vertex: build(&shaders::TABLE_VERTEX, "vs_mesh", "fs_table_vertex", true),
             table_pixel: build(&shaders::TABLE_PIXEL, "vs_mesh", "fs_table_pixel", true),
+            hybrid: build(&shaders::HYBRID, "vs_mesh", "fs_hybrid", true),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The WGSL modules, assembled from `shaders/*.wgsl` at compile time. WGSL has no include, so
 //! each module is the concatenation of the files it needs: `common.wgsl` (the conventions,
-//! group 0), `table_lookup.wgsl` (the lookup, group 1), `mesh.wgsl` (the shared vertex stage)
-//! and one file per mode.
+//! group 0), `table_lookup.wgsl` (the lookup, group 1), `mesh.wgsl` (the shared vertex stage),
+//! `trace.wgsl` (the BVH and mirror paths, group 3, `hybrid` only) and one file per mode.
 
 /// A named WGSL module.
 #[derive(Clone, Copy, Debug)]
@@ -47,6 +47,19 @@ pub const TABLE_PIXEL: ShaderSource = ShaderSource {
     ),
 };
 
+/// `hybrid`: `vs_mesh` + `fs_hybrid`, ray tracing (`trace.wgsl`, group 3) where the tables flag
+/// self-reflection.
+pub const HYBRID: ShaderSource = ShaderSource {
+    name: "hybrid",
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/table_lookup.wgsl"),
+        include_str!("shaders/mesh.wgsl"),
+        include_str!("shaders/trace.wgsl"),
+        include_str!("shaders/hybrid.wgsl")
+    ),
+};
+
 /// The box filter over sub-pixel passes: `cs_accumulate`.
 pub const ACCUMULATE: ShaderSource = ShaderSource { name: "accumulate", wgsl: include_str!("shaders/accumulate.wgsl") };
 
@@ -61,7 +74,7 @@ pub const LOOKUP_PROBE: ShaderSource = ShaderSource {
 };
 
 /// Every module, for validation.
-pub const ALL: [ShaderSource; 7] = [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, ACCUMULATE, LOOKUP_PROBE];
+pub const ALL: [ShaderSource; 8] = [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, ACCUMULATE, LOOKUP_PROBE];
 
 impl ShaderSource {
     pub fn create_module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {

@@ -71,6 +71,13 @@ fn table_pixel_with_3_spp_matches_cpu_renderer_on_the_teapot() {
 }
 
 #[test]
+fn hybrid_matches_cpu_renderer_on_the_teapot() {
+    // The flag (back face, r below the triangle, any corner cell with k ≠ 1) and the mirror
+    // paths through the WGSL BVH against mirrorbake-render's Hybrid
+    check(Mode::Hybrid, 1);
+}
+
+#[test]
 fn real_table_lookup_matches_the_core() {
     // The WGSL lookup on the real bake: every group and its radiance, at random views
     let (mesh, table, env) = scene();

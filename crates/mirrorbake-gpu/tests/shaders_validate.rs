@@ -30,6 +30,7 @@ fn every_module_has_its_entry_points() {
         ("vertex_radiance", &["cs_vertex_radiance"]),
         ("table_vertex", &["vs_mesh", "fs_table_vertex"]),
         ("table_pixel", &["vs_mesh", "fs_table_pixel"]),
+        ("hybrid", &["vs_mesh", "fs_hybrid"]),
         ("accumulate", &["cs_accumulate"]),
         ("lookup_probe", &["cs_probe"]),
     ];
