@@ -27,8 +27,10 @@ pub struct GpuBvh {
     /// Per node: box, first index, primitive count (WGSL `BvhNode`); a count of 0 is an inner
     /// node whose children are `first` and `first + 1`.
     pub nodes: Vec<GpuBvhNode>,
-    /// Six per triangle in leaf order: v0, v1, v2 (w: the mesh triangle index as bits), n0, n1, n2.
+    /// Six per triangle in leaf order: v0, v1, v2, n0, n1, n2 (w unused).
     pub tris: Vec<[f32; 4]>,
+    /// The mesh triangle index of each leaf-order triangle (the shaders need none).
+    pub leaf_triangles: Vec<u32>,
 }
 
 impl GpuBvh {
@@ -38,7 +40,7 @@ impl GpuBvh {
         let tri_ids = mesh.triangles();
         if tri_ids.is_empty() {
             // An empty box (min > max): every ray misses
-            return GpuBvh { nodes: vec![GpuBvhNode { lo: [1.0; 3], first: 0, hi: [-1.0; 3], count: 1, miss: u32::MAX, pad: [0; 3] }], tris: vec![[0.0; 4]; 6] };
+            return GpuBvh { nodes: vec![GpuBvhNode { lo: [1.0; 3], first: 0, hi: [-1.0; 3], count: 1, miss: u32::MAX, pad: [0; 3] }], tris: vec![[0.0; 4]; 6], leaf_triangles: vec![u32::MAX] };
         }
         let triangles: Vec<Triangle> = tri_ids
             .iter()
@@ -84,7 +86,7 @@ impl GpuBvh {
                 let ids = tri_ids[t as usize];
                 let v = |j: usize| {
                     let q = p[ids[j] as usize];
-                    [q.x, q.y, q.z, f32::from_bits(t)]
+                    [q.x, q.y, q.z, 0.0]
                 };
                 let m = |j: usize| {
                     let q = n[ids[j] as usize];
@@ -93,102 +95,12 @@ impl GpuBvh {
                 [v(0), v(1), v(2), m(0), m(1), m(2)]
             })
             .collect();
-        GpuBvh { nodes, tris }
+        GpuBvh { nodes, tris, leaf_triangles: bvh2.primitive_indices.clone() }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use glam::Vec3;
-
-    /// trace.wgsl's traversal, statement for statement, on the CPU.
-    fn closest(b: &GpuBvh, o: Vec3, d: Vec3) -> Option<(u32, f32)> {
-        let inv = Vec3::ONE / d;
-        let entry = |n: u32, tmax: f32| {
-            let nd = &b.nodes[n as usize];
-            let lo = (Vec3::from(nd.lo) - o) * inv;
-            let hi = (Vec3::from(nd.hi) - o) * inv;
-            let (a, c) = (lo.min(hi), lo.max(hi));
-            let t0 = a.max_element().max(0.0);
-            let t1 = c.min_element().min(tmax);
-            if t0 <= t1 { t0 } else { f32::INFINITY }
-        };
-        let mut best: Option<(u32, f32)> = None;
-        let mut bt = f32::MAX;
-        let mut node = 0u32;
-        while node != u32::MAX {
-            let nd = b.nodes[node as usize];
-            if entry(node, bt).is_infinite() {
-                node = nd.miss;
-                continue;
-            }
-            if nd.count == 0 {
-                node = nd.first;
-                continue;
-            }
-            node = nd.miss;
-            for i in nd.first..nd.first + nd.count {
-                let v = |j: usize| Vec3::from_slice(&b.tris[6 * i as usize + j][..3]);
-                let (v0, v1, v2) = (v(0), v(1), v(2));
-                let (e1, e2) = (v0 - v1, v2 - v0);
-                let ng = e1.cross(e2);
-                let c = v0 - o;
-                let r = d.cross(c);
-                let det = ng.dot(d);
-                if det == 0.0 {
-                    continue;
-                }
-                let u = r.dot(e2) / det;
-                let w = r.dot(e1) / det;
-                let t = ng.dot(c) / det;
-                if u >= -1e-6 && w >= -1e-6 && 1.0 - u - w >= -1e-6 && t > 0.0 && t < bt {
-                    bt = t;
-                    best = Some((i, t));
-                }
-            }
-        }
-        best
-    }
-
-    #[test]
-    fn traversal_hits_a_sphere_from_outside() {
-        let mesh = mirrorbake_assets::builtin_mesh("sphere").expect("built-in sphere");
-        let (lo, hi) = mesh.bounds();
-        println!("bounds {lo} {hi}, {} nodes", GpuBvh::build(&mesh).nodes.len());
-        let b = GpuBvh::build(&mesh);
-        let mut hits = 0;
-        for i in 0..100 {
-            let a = i as f32 * 0.0628;
-            let o = Vec3::new(3.0 * a.cos(), 0.3, 3.0 * a.sin());
-            let d = (Vec3::new(0.0, 0.1, 0.0) - o).normalize();
-            let _ = closest(&b, o, d);
-            if let Some((_, t)) = closest(&b, o, d) {
-                let _ = t;
-                hits += 1;
-            }
-        }
-        assert_eq!(hits, 100);
-        let mesh = mirrorbake_assets::builtin_mesh("teapot").expect("teapot");
-        let b = GpuBvh::build(&mesh);
-        let (lo, hi) = mesh.bounds();
-        let c = (lo + hi) * 0.5;
-        let root = b.nodes[0];
-        println!("teapot {lo} {hi} root {root:?} children {:?} {:?}", b.nodes[root.first as usize], b.nodes[root.first as usize + 1]);
-        let mut hits = 0;
-        for i in 0..100 {
-            let a = i as f32 * 0.0628;
-            let o = c + Vec3::new(10.0 * a.cos(), 0.3, 10.0 * a.sin());
-            if closest(&b, o, (c - o).normalize()).is_some() {
-                hits += 1;
-            }
-        }
-        assert_eq!(hits, 100);
-    }
-}
-
-#[cfg(test)]
-mod walk_tests {
     use super::*;
 
     #[test]
@@ -206,8 +118,11 @@ mod walk_tests {
                 node = n.miss;
             }
         }
-        println!("nodes {} steps {steps} prims {prims} tris {}", b.nodes.len(), b.tris.len() / 6);
         assert_eq!(prims, mesh.triangle_count());
         assert_eq!(steps, b.nodes.len());
+        // The leaf order is a permutation of the mesh's triangles
+        let mut order = b.leaf_triangles.clone();
+        order.sort_unstable();
+        assert!(order.iter().enumerate().all(|(i, &t)| t as usize == i));
     }
 }

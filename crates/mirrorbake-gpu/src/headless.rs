@@ -6,7 +6,7 @@
 use crate::error::GpuError;
 use crate::renderer::{compute_pipeline, DrawTarget, GpuRenderer, DEPTH_FORMAT};
 use crate::shaders;
-use crate::uniforms::{AccumUniforms, OutputEncoding, ProbeQuery, ProbeResult};
+use crate::uniforms::{AccumUniforms, OutputEncoding, ProbeQuery, ProbeResult, TraceQuery, TraceResult};
 use glam::Vec3;
 use mirrorbake_core::{camera::Camera, image::RgbImage, mode::Mode, view::View};
 use wgpu::util::DeviceExt;
@@ -206,19 +206,63 @@ impl GpuRenderer {
         if queries.is_empty() {
             return Ok(Vec::new());
         }
-        let device = &self.ctx.device;
         // Frame uniforms: only the table constants and the env rotation matter here
         let camera = Camera { origin: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0 };
         let view = View { camera, width: 1, height: 1, spp: 1, max_bounces: 8, exposure: 0.0, env_rotate_deg };
         self.write_frame(&view, 1, 1, (0.5, 0.5), OutputEncoding::LINEAR)?;
-        let (frame_layout, frame_bg, table_layout, table_bg, probe_layout) = self.probe_parts();
-        let pipeline = compute_pipeline(device, &shaders::LOOKUP_PROBE, "cs_probe", &[Some(frame_layout), Some(table_layout), Some(probe_layout)]);
+        let (frame_layout, frame_bg, table_layout, table_bg, _) = self.probe_parts();
+        self.run_probe(&shaders::LOOKUP_PROBE, "cs_probe", &[(frame_layout, frame_bg), (table_layout, table_bg)], &[], queries)
+    }
+
+    /// Runs the WGSL traversal (`trace.wgsl`) on explicit rays: the closest hit and where the
+    /// mirror path from the same ray leaves after at most `max_bounces` reflections, with the
+    /// secondary-ray offset of the renderer's table. The test hook that pins the shader to
+    /// mirrorbake-bake's `Bvh::intersect` and `Tracer::follow`.
+    ///
+    /// # Errors
+    /// A lost device or a validation error.
+    pub fn probe_trace(&self, rays: &[(Vec3, Vec3)], max_bounces: u8) -> Result<Vec<TraceResult>, GpuError> {
+        if rays.is_empty() {
+            return Ok(Vec::new());
+        }
+        let camera = Camera { origin: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0 };
+        let view = View { camera, width: 1, height: 1, spp: 1, max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };
+        self.write_frame(&view, 1, 1, (0.5, 0.5), OutputEncoding::LINEAR)?;
+        let queries: Vec<TraceQuery> = rays.iter().map(|(o, d)| TraceQuery { origin: o.to_array(), _pad0: 0, dir: d.to_array(), _pad1: 0 }).collect();
+        // Groups as hybrid's: 0 frame, 1 table (unused here), 2 the probe's, 3 the BVH
+        let (frame_layout, frame_bg, table_layout, table_bg, _) = self.probe_parts();
+        let (bvh_layout, bvh_bg, leaf_triangles) = self.trace_parts();
+        let mut results: Vec<TraceResult> =
+            self.run_probe(&shaders::TRACE_PROBE, "cs_trace_probe", &[(frame_layout, frame_bg), (table_layout, table_bg)], &[(bvh_layout, bvh_bg)], &queries)?;
+        for r in &mut results {
+            if r.triangle != u32::MAX {
+                r.triangle = leaf_triangles[r.triangle as usize];
+            }
+        }
+        Ok(results)
+    }
+
+    /// One compute dispatch of `entry` over `queries`: the bind groups `before` at groups 0..,
+    /// then the probe's (queries, results), then `after`; returns the results.
+    fn run_probe<Q: bytemuck::Pod, R: bytemuck::Pod>(
+        &self,
+        shader: &shaders::ShaderSource,
+        entry: &str,
+        before: &[(&wgpu::BindGroupLayout, &wgpu::BindGroup)],
+        after: &[(&wgpu::BindGroupLayout, &wgpu::BindGroup)],
+        queries: &[Q],
+    ) -> Result<Vec<R>, GpuError> {
+        let device = &self.ctx.device;
+        let (_, _, _, _, probe_layout) = self.probe_parts();
+        let layouts: Vec<Option<&wgpu::BindGroupLayout>> =
+            before.iter().map(|(l, _)| Some(*l)).chain([Some(probe_layout)]).chain(after.iter().map(|(l, _)| Some(*l))).collect();
+        let pipeline = compute_pipeline(device, shader, entry, &layouts);
         let query_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("probe queries"),
             contents: bytemuck::cast_slice(queries),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let size = (queries.len() * std::mem::size_of::<ProbeResult>()) as u64;
+        let size = (queries.len() * std::mem::size_of::<R>()) as u64;
         let results = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("probe results"),
             size,
@@ -243,9 +287,13 @@ impl GpuRenderer {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("probe"), timestamp_writes: None });
             pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, frame_bg, &[]);
-            pass.set_bind_group(1, table_bg, &[]);
-            pass.set_bind_group(2, &bind_group, &[]);
+            for (i, (_, bg)) in before.iter().enumerate() {
+                pass.set_bind_group(i as u32, *bg, &[]);
+            }
+            pass.set_bind_group(before.len() as u32, &bind_group, &[]);
+            for (i, (_, bg)) in after.iter().enumerate() {
+                pass.set_bind_group((before.len() + 1 + i) as u32, *bg, &[]);
+            }
             pass.dispatch_workgroups((queries.len() as u32).div_ceil(64), 1, 1);
         }
         encoder.copy_buffer_to_buffer(&results, 0, &readback, 0, size);

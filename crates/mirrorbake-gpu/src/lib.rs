@@ -22,6 +22,7 @@ pub mod bvh;
 pub mod context;
 pub mod error;
 pub mod headless;
+pub mod hybrid;
 pub mod renderer;
 pub mod shaders;
 pub mod uniforms;
@@ -31,6 +32,7 @@ pub mod viewer;
 pub use bench::{bench, BenchRow};
 pub use context::{adapter_info, GpuContext};
 pub use error::GpuError;
+pub use hybrid::TraceCounts;
 pub use renderer::{DrawTarget, GpuRenderer, SceneStats, GPU_MODES};
 #[cfg(feature = "viewer")]
 pub use viewer::{run_viewer, ViewerOptions};

@@ -3,15 +3,14 @@
 //! into any `&TextureView` ([`GpuRenderer::draw`]), so the headless path (`headless.rs`) and the
 //! viewer share every pass.
 //!
-//! `hybrid` also uploads a BVH (`bvh.rs`, group 3) that its fragment shader traverses where the
-//! tables flag self-reflection.
-//!
 //! Passes of one frame: (`table-vertex` only) a compute pass evaluating the lookup once per
 //! vertex; then one render pass drawing the environment along the camera rays as background and
-//! the mesh over it with depth testing.
+//! the mesh over it with depth testing; (`hybrid` only) compute passes tracing the flagged pixels
+//! through a BVH (`bvh.rs`, group 3) and a composite pass (`hybrid.rs`).
 
 use crate::context::GpuContext;
 use crate::error::GpuError;
+use crate::hybrid::{HybridPasses, HybridTargets, VISIBILITY_FORMAT};
 use crate::shaders;
 use crate::uniforms::{depth_range, FrameUniforms, MeshVertex, OutputEncoding, VertexInterp};
 use glam::Vec3;
@@ -23,7 +22,7 @@ use mirrorbake_core::{
     table::Table,
     view::View,
 };
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use wgpu::util::DeviceExt;
 
 /// The depth buffer format of every pass.
@@ -52,7 +51,11 @@ struct ModePipelines {
     envmap: wgpu::RenderPipeline,
     table_vertex: wgpu::RenderPipeline,
     table_pixel: wgpu::RenderPipeline,
+    /// `hybrid`'s raster pass draws a second target (the visibility), so it has its own
+    /// background, and a composite after the trace.
+    hybrid_background: wgpu::RenderPipeline,
     hybrid: wgpu::RenderPipeline,
+    hybrid_composite: wgpu::RenderPipeline,
 }
 
 /// Bind group layouts, shared by all pipelines.
@@ -63,6 +66,7 @@ struct Layouts {
     radiance_write: wgpu::BindGroupLayout,
     probe: wgpu::BindGroupLayout,
     bvh: wgpu::BindGroupLayout,
+    hybrid_composite: wgpu::BindGroupLayout,
 }
 
 /// Sizes the viewer's panel and the bench report.
@@ -89,8 +93,12 @@ pub struct GpuRenderer {
     table_bind_group: wgpu::BindGroup,
     radiance_read_bind_group: wgpu::BindGroup,
     radiance_write_bind_group: wgpu::BindGroup,
-    /// `hybrid`'s BVH (group 3).
+    /// `hybrid`'s BVH (group 3), its compute passes (built on first use) and per-size targets.
     bvh_bind_group: wgpu::BindGroup,
+    hybrid_passes: OnceLock<HybridPasses>,
+    pub(crate) hybrid_targets: Mutex<Option<HybridTargets>>,
+    /// The mesh triangle of each leaf-order BVH triangle (for the trace probe's answers).
+    bvh_leaf_triangles: Vec<u32>,
     /// `hybrid`'s secondary-ray origin offset, world units (the table's offset_scale × extent).
     trace_offset: f32,
     vertex_radiance_pipeline: wgpu::ComputePipeline,
@@ -158,12 +166,23 @@ impl GpuRenderer {
         });
         let frame_bind_group = frame_bind_group(device, &layouts.frame, &uniforms, &env_texture, &env_sampler);
 
-        // Geometry: three unique vertices per triangle carrying the triangle's vertex ids
+        // hybrid: the BVH over the mesh, traversed in trace.wgsl
+        let bvh = crate::bvh::GpuBvh::build(mesh);
+        let mut leaf_of = vec![0u32; mesh.triangle_count()];
+        for (leaf, &t) in bvh.leaf_triangles.iter().enumerate() {
+            if let Some(slot) = leaf_of.get_mut(t as usize) {
+                *slot = leaf as u32;
+            }
+        }
+
+        // Geometry: three unique vertices per triangle carrying the triangle's vertex ids and
+        // its BVH leaf slot
         let (positions, normals) = (mesh.positions(), mesh.normals());
         let de_indexed: Vec<MeshVertex> = mesh
             .triangles()
             .iter()
-            .flat_map(|&ids| ids.map(|i| MeshVertex { position: positions[i as usize].to_array(), normal: normals[i as usize].to_array(), ids }))
+            .zip(&leaf_of)
+            .flat_map(|(&ids, &leaf)| ids.map(|i| MeshVertex { position: positions[i as usize].to_array(), normal: normals[i as usize].to_array(), ids, leaf }))
             .collect();
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh vertices (de-indexed)"),
@@ -217,8 +236,6 @@ impl GpuRenderer {
         let radiance_read_bind_group = one(&layouts.radiance_read, "vertex radiance (read)");
         let radiance_write_bind_group = one(&layouts.radiance_write, "vertex radiance (write)");
 
-        // hybrid: the BVH over the mesh, traversed in trace.wgsl
-        let bvh = crate::bvh::GpuBvh::build(mesh);
         let bvh_nodes_buf = storage("bvh nodes", bytemuck::cast_slice(&bvh.nodes));
         let bvh_tris_buf = storage("bvh triangles", bytemuck::cast_slice(&bvh.tris));
         let bvh_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -259,6 +276,9 @@ impl GpuRenderer {
             radiance_read_bind_group,
             radiance_write_bind_group,
             bvh_bind_group,
+            hybrid_passes: OnceLock::new(),
+            hybrid_targets: Mutex::new(None),
+            bvh_leaf_triangles: bvh.leaf_triangles,
             trace_offset,
             vertex_radiance_pipeline,
             pipelines: Mutex::new(Vec::new()),
@@ -384,16 +404,38 @@ impl GpuRenderer {
             pass.dispatch_workgroups((self.stats.vertex_count as u32).div_ceil(64).max(1), 1, 1);
         }
 
+        // hybrid: the visibility target (cleared to "not flagged") and the trace counters
+        let mut hybrid_slot = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
+        let hybrid = if mode == Mode::Hybrid {
+            let passes = self.hybrid_passes();
+            let targets = match hybrid_slot.take() {
+                Some(t) if t.width == target.width && t.height == target.height => hybrid_slot.insert(t),
+                _ => hybrid_slot.insert(HybridTargets::new(&self.ctx.device, passes, &self.layouts.hybrid_composite, target.width, target.height)),
+            };
+            encoder.clear_buffer(&targets.counts, 0, None);
+            Some((passes, &*targets))
+        } else {
+            None
+        };
+
         // Background, then the mesh over it
         let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
+        let color = Some(wgpu::RenderPassColorAttachment {
+            view: target.color,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+        });
+        let visibility = hybrid.map(|(_, t)| wgpu::RenderPassColorAttachment {
+            view: &t.visibility_view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+        });
+        let attachments = [color, visibility];
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(mode.name()),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target.color,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
-            })],
+            color_attachments: if hybrid.is_some() { &attachments } else { &attachments[..1] },
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: target.depth,
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
@@ -411,8 +453,7 @@ impl GpuRenderer {
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         pass.set_bind_group(1, &self.table_bind_group, &[]);
         pass.set_bind_group(2, &self.radiance_read_bind_group, &[]);
-        pass.set_bind_group(3, &self.bvh_bind_group, &[]);
-        pass.set_pipeline(&pipelines.background);
+        pass.set_pipeline(if hybrid.is_some() { &pipelines.hybrid_background } else { &pipelines.background });
         pass.draw(0..3, 0..1);
         let mesh_pipeline = match mode {
             Mode::TableVertex => &pipelines.table_vertex,
@@ -423,10 +464,49 @@ impl GpuRenderer {
         pass.set_pipeline(mesh_pipeline);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.draw(0..self.vertex_draw_count, 0..1);
+        drop(pass);
+
+        // hybrid: trace the flagged pixels, then put their colours over the frame
+        if let Some((passes, targets)) = hybrid {
+            passes.record_trace(encoder, targets, &self.frame_bind_group, &self.table_bind_group, &self.bvh_bind_group);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("hybrid composite"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target.color,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some((x, y, w, h)) = scissor {
+                let x = x.min(target.width);
+                let y = y.min(target.height);
+                pass.set_scissor_rect(x, y, w.min(target.width - x), h.min(target.height - y));
+            }
+            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            pass.set_bind_group(1, &self.table_bind_group, &[]);
+            pass.set_bind_group(2, &targets.composite_bind_group, &[]);
+            pass.set_pipeline(&pipelines.hybrid_composite);
+            pass.draw(0..3, 0..1);
+        }
         Ok(())
     }
 
+    /// `hybrid`'s compute passes, built on first use.
+    fn hybrid_passes(&self) -> &HybridPasses {
+        self.hybrid_passes.get_or_init(|| HybridPasses::new(&self.ctx.device, &self.layouts.frame, &self.layouts.table, &self.layouts.bvh))
+    }
+
     /// The table bind group and layouts, for the probe pass (`headless.rs`).
+    /// The BVH bind group, its layout and the leaf → mesh triangle map, for the trace probe.
+    pub(crate) fn trace_parts(&self) -> (&wgpu::BindGroupLayout, &wgpu::BindGroup, &[u32]) {
+        (&self.layouts.bvh, &self.bvh_bind_group, &self.bvh_leaf_triangles)
+    }
+
     pub(crate) fn probe_parts(&self) -> (&wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout) {
         (&self.layouts.frame, &self.frame_bind_group, &self.layouts.table, &self.table_bind_group, &self.layouts.probe)
     }
@@ -614,9 +694,10 @@ impl Layouts {
         });
         let bvh = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bvh"),
-            entries: &[storage_entry(0, wgpu::ShaderStages::FRAGMENT, true), storage_entry(1, wgpu::ShaderStages::FRAGMENT, true)],
+            entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, true)],
         });
-        Layouts { frame, table, radiance_read, radiance_write, probe, bvh }
+        let hybrid_composite = HybridPasses::composite_layout(device);
+        Layouts { frame, table, radiance_read, radiance_write, probe, bvh, hybrid_composite }
     }
 }
 
@@ -640,17 +721,38 @@ pub(crate) fn compute_pipeline(
 
 impl ModePipelines {
     fn new(device: &wgpu::Device, layouts: &Layouts, format: wgpu::TextureFormat) -> ModePipelines {
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mesh modes"),
-            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.radiance_read), Some(&layouts.bvh)],
+            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.radiance_read)],
             immediate_size: 0,
         });
-        let build = |source: &shaders::ShaderSource, vs: &str, fs: &str, mesh: bool| {
+        let composite_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("hybrid composite"),
+            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.hybrid_composite)],
+            immediate_size: 0,
+        });
+        // hybrid's raster pass also writes the visibility target (its background leaves it alone)
+        let color = Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+        let visibility = |write_mask| Some(wgpu::ColorTargetState { format: VISIBILITY_FORMAT, blend: None, write_mask });
+        let plain = [color.clone()];
+        let with_visibility = [color.clone(), visibility(wgpu::ColorWrites::ALL)];
+        let background_with_visibility = [color, visibility(wgpu::ColorWrites::empty())];
+        #[derive(Clone, Copy, PartialEq)]
+        enum Draws {
+            // A fullscreen triangle behind everything
+            Background,
+            // The mesh, depth-tested
+            Mesh,
+            // A fullscreen triangle with no depth buffer
+            Composite,
+        }
+        let build = |source: &shaders::ShaderSource, vs: &str, fs: &str, draws: Draws, targets: &[Option<wgpu::ColorTargetState>]| {
             let module = source.create_module(device);
             let buffers = [Some(MeshVertex::layout())];
+            let mesh = draws == Draws::Mesh;
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(source.name),
-                layout: Some(&layout),
+                layout: Some(if draws == Draws::Composite { &composite_layout } else { &mesh_layout }),
                 vertex: wgpu::VertexState {
                     module: &module,
                     entry_point: Some(vs),
@@ -659,7 +761,7 @@ impl ModePipelines {
                 },
                 // Two-sided: no culling; the shaders turn the normal on back faces
                 primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, front_face: wgpu::FrontFace::Ccw, cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
+                depth_stencil: (draws != Draws::Composite).then(|| wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(mesh),
                     depth_compare: Some(if mesh { wgpu::CompareFunction::Less } else { wgpu::CompareFunction::Always }),
@@ -667,23 +769,20 @@ impl ModePipelines {
                     bias: Default::default(),
                 }),
                 multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
-                }),
+                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fs), compilation_options: Default::default(), targets }),
                 multiview_mask: None,
                 cache: None,
             })
         };
         ModePipelines {
             format,
-            background: build(&shaders::BACKGROUND, "vs_background", "fs_background", false),
-            envmap: build(&shaders::ENVMAP, "vs_mesh", "fs_envmap", true),
-            table_vertex: build(&shaders::TABLE_VERTEX, "vs_mesh", "fs_table_vertex", true),
-            table_pixel: build(&shaders::TABLE_PIXEL, "vs_mesh", "fs_table_pixel", true),
-            hybrid: build(&shaders::HYBRID, "vs_mesh", "fs_hybrid", true),
+            background: build(&shaders::BACKGROUND, "vs_background", "fs_background", Draws::Background, &plain),
+            envmap: build(&shaders::ENVMAP, "vs_mesh", "fs_envmap", Draws::Mesh, &plain),
+            table_vertex: build(&shaders::TABLE_VERTEX, "vs_mesh", "fs_table_vertex", Draws::Mesh, &plain),
+            table_pixel: build(&shaders::TABLE_PIXEL, "vs_mesh", "fs_table_pixel", Draws::Mesh, &plain),
+            hybrid_background: build(&shaders::BACKGROUND, "vs_background", "fs_background", Draws::Background, &background_with_visibility),
+            hybrid: build(&shaders::HYBRID, "vs_mesh", "fs_hybrid", Draws::Mesh, &with_visibility),
+            hybrid_composite: build(&shaders::HYBRID_COMPOSITE, "vs_background", "fs_hybrid_composite", Draws::Composite, &plain),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The WGSL modules, assembled from `shaders/*.wgsl` at compile time. WGSL has no include, so
 //! each module is the concatenation of the files it needs: `common.wgsl` (the conventions,
 //! group 0), `table_lookup.wgsl` (the lookup, group 1), `mesh.wgsl` (the shared vertex stage),
-//! `trace.wgsl` (the BVH and mirror paths, group 3, `hybrid` only) and one file per mode.
+//! `trace.wgsl` (the BVH and mirror paths, group 3, `hybrid` only) and one file per mode or pass.
 
 /// A named WGSL module.
 #[derive(Clone, Copy, Debug)]
@@ -47,16 +47,37 @@ pub const TABLE_PIXEL: ShaderSource = ShaderSource {
     ),
 };
 
-/// `hybrid`: `vs_mesh` + `fs_hybrid`, ray tracing (`trace.wgsl`, group 3) where the tables flag
-/// self-reflection.
+/// `hybrid`'s raster pass: `vs_mesh` + `fs_hybrid`, envmap where the tables rule out
+/// self-reflection and the surface point into the visibility target elsewhere.
 pub const HYBRID: ShaderSource = ShaderSource {
     name: "hybrid",
     wgsl: concat!(
         include_str!("shaders/common.wgsl"),
         include_str!("shaders/table_lookup.wgsl"),
         include_str!("shaders/mesh.wgsl"),
-        include_str!("shaders/trace.wgsl"),
         include_str!("shaders/hybrid.wgsl")
+    ),
+};
+
+/// `hybrid`'s compute passes: `cs_hybrid_queue`, `cs_hybrid_args`, `cs_hybrid_trace` (the BVH
+/// walk of `trace.wgsl`, group 3, over the flagged pixels only).
+pub const HYBRID_TRACE: ShaderSource = ShaderSource {
+    name: "hybrid_trace",
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/trace.wgsl"),
+        include_str!("shaders/hybrid_targets.wgsl"),
+        include_str!("shaders/hybrid_trace.wgsl")
+    ),
+};
+
+/// `hybrid`'s composite pass: `vs_background` + `fs_hybrid_composite`.
+pub const HYBRID_COMPOSITE: ShaderSource = ShaderSource {
+    name: "hybrid_composite",
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/background.wgsl"),
+        include_str!("shaders/hybrid_composite.wgsl")
     ),
 };
 
@@ -73,8 +94,19 @@ pub const LOOKUP_PROBE: ShaderSource = ShaderSource {
     ),
 };
 
+/// The BVH traversal and mirror paths on explicit rays, for tests: `cs_trace_probe`.
+pub const TRACE_PROBE: ShaderSource = ShaderSource {
+    name: "trace_probe",
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/trace.wgsl"),
+        include_str!("shaders/trace_probe.wgsl")
+    ),
+};
+
 /// Every module, for validation.
-pub const ALL: [ShaderSource; 8] = [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, ACCUMULATE, LOOKUP_PROBE];
+pub const ALL: [ShaderSource; 11] =
+    [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, HYBRID_TRACE, HYBRID_COMPOSITE, ACCUMULATE, LOOKUP_PROBE, TRACE_PROBE];
 
 impl ShaderSource {
     pub fn create_module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {

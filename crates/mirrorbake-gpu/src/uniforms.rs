@@ -181,10 +181,12 @@ pub struct MeshVertex {
     pub position: [f32; 3],
     pub normal: [f32; 3],
     pub ids: [u32; 3],
+    /// The triangle's index in the BVH's leaf order (`GpuBvh::tris`), for `hybrid`'s trace pass.
+    pub leaf: u32,
 }
 
 impl MeshVertex {
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 3] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x3];
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x3, 3 => Uint32];
 
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
@@ -216,4 +218,28 @@ pub struct ProbeResult {
     pub radiance: [f32; 4],
     pub len: u32,
     pub _pad: [u32; 3],
+}
+
+/// A ray for the trace probe (WGSL `TraceQuery` in `trace_probe.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct TraceQuery {
+    pub origin: [f32; 3],
+    pub _pad0: u32,
+    pub dir: [f32; 3],
+    pub _pad1: u32,
+}
+
+/// What the trace probe returns for one ray (WGSL `TraceResult`): the closest hit (`triangle`
+/// is the mesh's triangle index, `u32::MAX` for a miss) and where the mirror path from the same
+/// ray leaves (`k` = 0, TRAPPED, when it does not).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct TraceResult {
+    pub triangle: u32,
+    pub t: f32,
+    pub b1: f32,
+    pub b2: f32,
+    pub exit_dir: [f32; 3],
+    pub k: u32,
 }

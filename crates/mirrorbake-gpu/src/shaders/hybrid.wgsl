@@ -1,8 +1,10 @@
-// hybrid.wgsl: `hybrid` (beyond the paper; mirrorbake-render's modes/hybrid.rs): the tables
-// only flag where self-reflection can happen. A fragment is ray traced (trace.wgsl) when its
+// hybrid.wgsl: `hybrid`'s raster pass (beyond the paper; mirrorbake-render's modes/hybrid.rs):
+// the tables only flag where self-reflection can happen. A fragment is flagged when its
 // triangle is seen from the back, when its mirror direction dips below the triangle itself, or
 // when any corner sample of the view direction's cell in any of its three vertex tables has
-// k ≠ 1 (may_self_reflect_dilated, dilation 0); everything else is exact environment mapping.
+// k ≠ 1 (may_self_reflect_dilated, dilation 0). Unflagged fragments are exact environment
+// mapping; flagged ones write their surface point (BVH leaf + 1, barycentrics) to the
+// visibility target, and hybrid_trace.wgsl ray traces them in compute passes.
 
 // BakedMesh::may_self_reflect_dilated(vertex, wo, 0): any of the cell's 4 corners has k ≠ 1.
 fn may_self_reflect(vertex: u32, wo_world: vec3<f32>) -> bool {
@@ -17,13 +19,18 @@ fn may_self_reflect(vertex: u32, wo_world: vec3<f32>) -> bool {
     return false;
 }
 
+struct HybridOutput {
+    @location(0) color: vec4<f32>,
+    // x: BVH leaf + 1 (0 = not flagged), yzw: the barycentrics as bits
+    @location(1) visibility: vec4<u32>,
+}
+
 @fragment
-fn fs_hybrid(in: MeshVarying) -> @location(0) vec4<f32> {
+fn fs_hybrid(in: MeshVarying) -> HybridOutput {
     let d = fragment_dir(in.clip_position);
     let p0 = vertex_positions[in.ids.x].xyz;
     let p1 = vertex_positions[in.ids.y].xyz;
     let p2 = vertex_positions[in.ids.z].xyz;
-    let p = p0 * in.bary.x + p1 * in.bary.y + p2 * in.bary.z;
     // Mesh::face_normal by the winding; back faces as the CPU decides them (d · ng > 0)
     var ng = normalize_or(cross(p1 - p0, p2 - p0), vec3<f32>(0.0));
     let back_facing = dot(d, ng) > 0.0;
@@ -37,8 +44,14 @@ fn fs_hybrid(in: MeshVarying) -> @location(0) vec4<f32> {
     for (var j = 0u; j < 3u && !flagged; j = j + 1u) {
         flagged = may_self_reflect(in.ids[j], -d);
     }
+    var out: HybridOutput;
     if (flagged) {
-        return encode_output(follow_radiance(offset_origin(p, ng, r), r));
+        // Overwritten by the composite pass with the traced radiance
+        out.color = vec4<f32>(0.0, 0.0, 0.0, 1.0);
+        out.visibility = vec4<u32>(in.leaf + 1u, bitcast<vec3<u32>>(in.bary));
+    } else {
+        out.color = encode_output(env_radiance(r));
+        out.visibility = vec4<u32>(0u);
     }
-    return encode_output(env_radiance(r));
+    return out;
 }

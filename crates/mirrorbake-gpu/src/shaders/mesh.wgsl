@@ -1,5 +1,6 @@
 // mesh.wgsl: the vertex stage every mesh mode shares. The mesh is de-indexed (three unique
-// vertices per triangle), each vertex carrying its triangle's three vertex ids; the corner
+// vertices per triangle), each vertex carrying its triangle's three vertex ids and its BVH leaf
+// slot; the corner
 // (vertex_index mod 3) gives the barycentric one-hot that the rasterizer interpolates.
 
 struct MeshInput {
@@ -7,6 +8,7 @@ struct MeshInput {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) ids: vec3<u32>,
+    @location(3) leaf: u32,
 }
 
 struct MeshVarying {
@@ -14,6 +16,8 @@ struct MeshVarying {
     @location(0) normal_world: vec3<f32>,
     @location(1) bary: vec3<f32>,
     @location(2) @interpolate(flat) ids: vec3<u32>,
+    // the triangle's place in the BVH's leaf order (bvh.rs; `hybrid` hands it to its trace pass)
+    @location(3) @interpolate(flat) leaf: u32,
 }
 
 fn corner_one_hot(vertex_index: u32) -> vec3<f32> {
@@ -28,6 +32,7 @@ fn vs_mesh(in: MeshInput) -> MeshVarying {
     out.normal_world = in.normal;
     out.bary = corner_one_hot(in.vertex_index);
     out.ids = in.ids;
+    out.leaf = in.leaf;
     return out;
 }
 

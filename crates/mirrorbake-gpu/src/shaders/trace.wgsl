@@ -50,18 +50,6 @@ struct TraceHit {
     b2: f32,
 }
 
-// Slab test over t in [0, t_max]: the entry distance, or T_INFINITY for a miss.
-fn box_entry(node: u32, o: vec3<f32>, inv_d: vec3<f32>, t_max: f32) -> f32 {
-    let n = bvh_node(node);
-    let lo = (n.lo - o) * inv_d;
-    let hi = (n.hi - o) * inv_d;
-    let tmin = min(lo, hi);
-    let tmax = max(lo, hi);
-    let t0 = max(max(tmin.x, tmin.y), max(tmin.z, 0.0));
-    let t1 = min(min(tmax.x, tmax.y), min(tmax.z, t_max));
-    return select(T_INFINITY, t0, t0 <= t1);
-}
-
 // Whether the ray meets the node's box over t in [0, t_max].
 fn box_hit(node: u32, o: vec3<f32>, inv_d: vec3<f32>, t_max: f32) -> bool {
     let n = bvh_node(node);
@@ -138,21 +126,37 @@ fn offset_origin(p: vec3<f32>, ng: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
     return p + (side * frame.env.z) * ng;
 }
 
+// How a mirror path ended (mirrorbake-bake's PathEnd): k reflections, then out along dir;
+// k = TRAPPED_K when it still hit the object after K reflections.
+struct PathEnd {
+    dir: vec3<f32>,
+    k: u32,
+    // rays traced
+    rays: u32,
+}
+
 // Tracer::follow after the first reflection (origin already offset): reflect about the
-// interpolated shading normal at every hit until the ray leaves (the environment along its
-// direction) or still hits after K reflections (black).
-fn follow_radiance(origin_in: vec3<f32>, dir_in: vec3<f32>) -> vec3<f32> {
+// interpolated shading normal at every hit until the ray leaves or still hits after K
+// reflections.
+fn follow_path(origin_in: vec3<f32>, dir_in: vec3<f32>) -> PathEnd {
     var o = origin_in;
     var d = dir_in;
     var k = 1u;
     let max_bounces = frame.options.y;
+    var end: PathEnd;
+    end.rays = 0u;
     loop {
         let h = trace_closest(o, d);
+        end.rays = end.rays + 1u;
         if (h.tri == NO_HIT) {
-            return env_radiance(d);
+            end.dir = d;
+            end.k = k;
+            return end;
         }
         if (k >= max_bounces) {
-            return vec3<f32>(0.0);
+            end.dir = d;
+            end.k = TRAPPED_K;
+            return end;
         }
         let base = 6u * h.tri;
         let v0 = bvh_tris[base].xyz;
@@ -172,5 +176,5 @@ fn follow_radiance(origin_in: vec3<f32>, dir_in: vec3<f32>) -> vec3<f32> {
         d = r;
         k = k + 1u;
     }
-    return vec3<f32>(0.0);
+    return end;
 }

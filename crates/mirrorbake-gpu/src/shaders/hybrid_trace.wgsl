@@ -1,0 +1,61 @@
+// hybrid_trace.wgsl: `hybrid`'s compute passes after the raster pass (hybrid.wgsl):
+//   cs_hybrid_queue  gathers the flagged pixels into a queue, so that the trace pass runs
+//                    full workgroups of flagged pixels only;
+//   cs_hybrid_args   sizes the trace pass's indirect dispatch;
+//   cs_hybrid_trace  rebuilds each queued pixel's first reflection from its surface point
+//                    exactly as the CPU does (modes/mod.rs SurfaceHit, Tracer::offset_origin)
+//                    and follows the mirror path through the BVH (trace.wgsl).
+// Each pixel's result depends on its own ray only, so the queue's order does not change the image.
+
+@compute @workgroup_size(8, 8)
+fn cs_hybrid_queue(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = textureDimensions(hybrid_visibility);
+    if (id.x >= size.x || id.y >= size.y) {
+        return;
+    }
+    if (textureLoad(hybrid_visibility, id.xy, 0).x != 0u) {
+        let slot = atomicAdd(&hybrid_counts.pixels, 1u);
+        hybrid_queue[slot] = id.y * size.x + id.x;
+    }
+}
+
+@compute @workgroup_size(1)
+fn cs_hybrid_args() {
+    let n = atomicLoad(&hybrid_counts.pixels);
+    hybrid_dispatch.x = (n + HYBRID_WORKGROUP - 1u) / HYBRID_WORKGROUP;
+    hybrid_dispatch.y = 1u;
+    hybrid_dispatch.z = 1u;
+}
+
+@compute @workgroup_size(64)
+fn cs_hybrid_trace(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= atomicLoad(&hybrid_counts.pixels)) {
+        return;
+    }
+    let pixel = hybrid_queue[id.x];
+    let width = textureDimensions(hybrid_visibility).x;
+    let xy = vec2<u32>(pixel % width, pixel / width);
+    let vis = textureLoad(hybrid_visibility, xy, 0);
+    let bary = bitcast<vec3<f32>>(vis.yzw);
+    let base = 6u * (vis.x - 1u);
+    let v0 = bvh_tris[base].xyz;
+    let v1 = bvh_tris[base + 1u].xyz;
+    let v2 = bvh_tris[base + 2u].xyz;
+    let p = v0 * bary.x + v1 * bary.y + v2 * bary.z;
+    let d = camera_dir(f32(xy.x) + frame.sample.x, f32(xy.y) + frame.sample.y);
+    var ng = normalize_or(cross(v1 - v0, v2 - v0), vec3<f32>(0.0));
+    var n = normalize_or(bvh_tris[base + 3u].xyz * bary.x + bvh_tris[base + 4u].xyz * bary.y + bvh_tris[base + 5u].xyz * bary.z, ng);
+    // Two-sided, as fs_hybrid: the side the camera sees is the front
+    if (dot(d, ng) > 0.0) {
+        ng = -ng;
+        n = -n;
+    }
+    let r = normalize(reflect_dir(d, n));
+    let end = follow_path(offset_origin(p, ng, r), r);
+    atomicAdd(&hybrid_counts.rays, end.rays);
+    var radiance = vec3<f32>(0.0);
+    if (end.k != TRAPPED_K) {
+        radiance = env_radiance(end.dir);
+    }
+    hybrid_traced[pixel] = encode_output(radiance);
+}
