@@ -24,6 +24,8 @@ pub struct BenchRow {
     /// `median_ms` / envmap's `median_ms` at the same size.
     pub ratio_to_envmap: f64,
     pub frames: usize,
+    /// `hybrid` and `raytrace`: the share of the object's pixels traced (the same every frame).
+    pub traced_share: Option<f64>,
 }
 
 /// A camera framing `mesh` from the front-right, slightly above (the teapot's usual view).
@@ -77,7 +79,8 @@ pub fn bench_with(renderer: &GpuRenderer, camera: &Camera, sizes: &[(u32, u32)],
             }
             times.sort_by(f64::total_cmp);
             let median_ms = if times.len() % 2 == 1 { times[times.len() / 2] } else { 0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2]) };
-            size_rows.push(BenchRow { mode, width, height, median_ms, ratio_to_envmap: 1.0, frames });
+            let traced_share = if matches!(mode, Mode::Hybrid | Mode::Raytrace) { Some(renderer.last_trace_counts()?.traced_share()) } else { None };
+            size_rows.push(BenchRow { mode, width, height, median_ms, ratio_to_envmap: 1.0, frames, traced_share });
         }
         let base = size_rows.iter().find(|r| r.mode == Mode::Envmap).map(|r| r.median_ms).unwrap_or(f64::NAN);
         for r in &mut size_rows {

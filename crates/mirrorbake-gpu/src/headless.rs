@@ -4,6 +4,7 @@
 //! stays on the CPU (`RgbImage::to_srgb8`).
 
 use crate::error::GpuError;
+use crate::hybrid::{TraceCounts, COUNTS_BYTES};
 use crate::renderer::{compute_pipeline, DrawTarget, GpuRenderer, DEPTH_FORMAT};
 use crate::shaders;
 use crate::uniforms::{AccumUniforms, OutputEncoding, ProbeQuery, ProbeResult, TraceQuery, TraceResult};
@@ -153,6 +154,15 @@ impl GpuRenderer {
     /// A mode the GPU does not run or that lacks a table, a table baked for another K, a bad
     /// camera or spp, an image beyond the device's limits, a lost device or a validation error.
     pub fn render(&self, mode: Mode, view: &View) -> Result<RgbImage, GpuError> {
+        Ok(self.render_counted(mode, view)?.0)
+    }
+
+    /// As [`GpuRenderer::render`], with what the trace passes of `hybrid` and `raytrace` did,
+    /// summed over the sub-pixel passes (all zero for the other modes).
+    ///
+    /// # Errors
+    /// As [`GpuRenderer::render`].
+    pub fn render_counted(&self, mode: Mode, view: &View) -> Result<(RgbImage, TraceCounts), GpuError> {
         self.check_view(mode, view)?;
         let (width, height) = (view.width, view.height);
         self.check_size(width, height)?;
@@ -167,6 +177,7 @@ impl GpuRenderer {
 
         // One pass per sub-pixel offset, accumulated with weight 1 / spp
         let offsets = View::pixel_offsets(view.spp);
+        let mut counts = TraceCounts::default();
         let weight = 1.0 / offsets.len() as f32;
         for (i, &offset) in offsets.iter().enumerate() {
             self.write_frame(view, width, height, offset, OutputEncoding::LINEAR)?;
@@ -185,12 +196,40 @@ impl GpuRenderer {
             }
             queue.submit([encoder.finish()]);
             self.ctx.check()?;
+            if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
+                counts += self.last_trace_counts()?;
+            }
         }
 
         // Read back the average
         let bytes = read_mapped(&self.ctx, &off.readback)?;
         let texels: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-        Ok(RgbImage { width, height, pixels: texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect() })
+        Ok((RgbImage { width, height, pixels: texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect() }, counts))
+    }
+
+    /// What the last `hybrid` or `raytrace` frame drawn (by any path: headless, bench or viewer)
+    /// traced; zero before the first.
+    ///
+    /// # Errors
+    /// A lost device.
+    pub fn last_trace_counts(&self) -> Result<TraceCounts, GpuError> {
+        let slot = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
+        let Some(targets) = slot.as_ref() else {
+            return Ok(TraceCounts::default());
+        };
+        let device = &self.ctx.device;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("hybrid counts readback"),
+            size: COUNTS_BYTES,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("hybrid counts") });
+        encoder.copy_buffer_to_buffer(&targets.counts, 0, &readback, 0, COUNTS_BYTES);
+        self.ctx.queue.submit([encoder.finish()]);
+        let bytes = read_mapped(&self.ctx, &readback)?;
+        let words: &[u32] = bytemuck::cast_slice(&bytes);
+        Ok(TraceCounts::from_words([words[0], words[1], words[2], words[3]]))
     }
 
     /// Runs the WGSL lookup (`table_lookup.wgsl`) on explicit queries and returns the groups it

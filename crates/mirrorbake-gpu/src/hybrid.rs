@@ -24,13 +24,36 @@ pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Ui
 /// Byte size of WGSL `HybridCounts`.
 pub(crate) const COUNTS_BYTES: u64 = 16;
 
-/// What the trace passes did in one frame (or summed over a render's sub-pixel passes).
+/// What `hybrid`'s passes did in one frame (or summed over a render's sub-pixel passes): the
+/// GPU side of mirrorbake-render's `RenderStats`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TraceCounts {
-    /// Pixel samples ray traced (flagged).
+    /// Pixel samples on the object.
+    pub object_samples: u64,
+    /// Of those, the samples ray traced (flagged).
     pub traced_samples: u64,
     /// Secondary rays cast for them.
     pub secondary_rays: u64,
+}
+
+impl TraceCounts {
+    /// Share of the object's samples that were ray traced.
+    pub fn traced_share(&self) -> f64 {
+        self.traced_samples as f64 / self.object_samples.max(1) as f64
+    }
+
+    /// From WGSL `HybridCounts` (pixels, rays, covered, pad).
+    pub(crate) fn from_words(w: [u32; 4]) -> TraceCounts {
+        TraceCounts { object_samples: w[2] as u64, traced_samples: w[0] as u64, secondary_rays: w[1] as u64 }
+    }
+}
+
+impl std::ops::AddAssign for TraceCounts {
+    fn add_assign(&mut self, o: TraceCounts) {
+        self.object_samples += o.object_samples;
+        self.traced_samples += o.traced_samples;
+        self.secondary_rays += o.secondary_rays;
+    }
 }
 
 /// Bind group layouts and compute pipelines, built once per renderer on first use.

@@ -29,7 +29,7 @@ use wgpu::util::DeviceExt;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The modes this crate runs on the GPU.
-pub const GPU_MODES: [Mode; 4] = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid];
+pub const GPU_MODES: [Mode; 5] = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace];
 
 /// Where [`GpuRenderer::draw`] draws: a colour view of `format` and a depth view
 /// ([`DEPTH_FORMAT`]), both `width` × `height`.
@@ -55,6 +55,8 @@ struct ModePipelines {
     /// background, and a composite after the trace.
     hybrid_background: wgpu::RenderPipeline,
     hybrid: wgpu::RenderPipeline,
+    /// `raytrace`: hybrid's passes with every fragment flagged.
+    raytrace: wgpu::RenderPipeline,
     hybrid_composite: wgpu::RenderPipeline,
 }
 
@@ -404,9 +406,9 @@ impl GpuRenderer {
             pass.dispatch_workgroups((self.stats.vertex_count as u32).div_ceil(64).max(1), 1, 1);
         }
 
-        // hybrid: the visibility target (cleared to "not flagged") and the trace counters
+        // hybrid and raytrace: the visibility target (cleared to "not flagged") and the counters
         let mut hybrid_slot = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
-        let hybrid = if mode == Mode::Hybrid {
+        let hybrid = if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
             let passes = self.hybrid_passes();
             let targets = match hybrid_slot.take() {
                 Some(t) if t.width == target.width && t.height == target.height => hybrid_slot.insert(t),
@@ -459,6 +461,7 @@ impl GpuRenderer {
             Mode::TableVertex => &pipelines.table_vertex,
             Mode::TablePixel => &pipelines.table_pixel,
             Mode::Hybrid => &pipelines.hybrid,
+            Mode::Raytrace => &pipelines.raytrace,
             _ => &pipelines.envmap,
         };
         pass.set_pipeline(mesh_pipeline);
@@ -466,7 +469,7 @@ impl GpuRenderer {
         pass.draw(0..self.vertex_draw_count, 0..1);
         drop(pass);
 
-        // hybrid: trace the flagged pixels, then put their colours over the frame
+        // hybrid and raytrace: trace the flagged pixels, then put their colours over the frame
         if let Some((passes, targets)) = hybrid {
             passes.record_trace(encoder, targets, &self.frame_bind_group, &self.table_bind_group, &self.bvh_bind_group);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -782,6 +785,7 @@ impl ModePipelines {
             table_pixel: build(&shaders::TABLE_PIXEL, "vs_mesh", "fs_table_pixel", Draws::Mesh, &plain),
             hybrid_background: build(&shaders::BACKGROUND, "vs_background", "fs_background", Draws::Background, &background_with_visibility),
             hybrid: build(&shaders::HYBRID, "vs_mesh", "fs_hybrid", Draws::Mesh, &with_visibility),
+            raytrace: build(&shaders::HYBRID, "vs_mesh", "fs_raytrace", Draws::Mesh, &with_visibility),
             hybrid_composite: build(&shaders::HYBRID_COMPOSITE, "vs_background", "fs_hybrid_composite", Draws::Composite, &plain),
         }
     }

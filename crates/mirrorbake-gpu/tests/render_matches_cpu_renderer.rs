@@ -38,7 +38,23 @@ fn check(mode: Mode, spp: u32) {
         env_rotate_deg: 30.0,
     };
     let reference = cpu.render(mode, &view).expect("cpu render");
-    let image = gpu.render(mode, &view).expect("gpu render");
+    let (image, counts) = gpu.render_counted(mode, &view).expect("gpu render");
+    if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
+        // The GPU counts what the CPU counts: samples on the object, traced, and their rays
+        // (rasterization and ray casting may disagree on a few silhouette and edge pixels)
+        let cpu = &reference.stats;
+        println!("{name}: GPU {counts:?}, CPU object {} traced {} rays {}", cpu.object_samples, cpu.traced_samples, cpu.secondary_rays);
+        let close = |g: u64, c: u64| (g as f64 - c as f64).abs() <= 0.01 * c as f64 + 2.0;
+        assert!(cpu.traced_samples > 100, "the view should trace some pixels");
+        if mode == Mode::Raytrace {
+            assert_eq!(counts.traced_samples, counts.object_samples, "raytrace traces every object sample");
+        }
+        assert!(close(counts.object_samples, cpu.object_samples), "object samples: GPU {counts:?}, CPU {}", cpu.object_samples);
+        assert!(close(counts.traced_samples, cpu.traced_samples), "traced samples: GPU {counts:?}, CPU {}", cpu.traced_samples);
+        assert!(close(counts.secondary_rays, cpu.secondary_rays), "secondary rays: GPU {counts:?}, CPU {}", cpu.secondary_rays);
+    } else {
+        assert_eq!(counts, mirrorbake_gpu::TraceCounts::default(), "only hybrid and raytrace trace");
+    }
     let metrics = mirrorbake_render::compare::compare(&image, &reference.image, Some(&reference.mask), view.exposure).expect("compare");
     let masked = metrics.psnr_masked_db.expect("the teapot covers pixels");
     let pass = masked >= 40.0;
@@ -73,8 +89,20 @@ fn table_pixel_with_3_spp_matches_cpu_renderer_on_the_teapot() {
 #[test]
 fn hybrid_matches_cpu_renderer_on_the_teapot() {
     // The flag (back face, r below the triangle, any corner cell with k ≠ 1) and the mirror
-    // paths through the WGSL BVH against mirrorbake-render's Hybrid
+    // paths through the WGSL BVH against mirrorbake-render's Hybrid, and the same share traced
     check(Mode::Hybrid, 1);
+}
+
+#[test]
+fn raytrace_matches_cpu_renderer_on_the_teapot() {
+    // hybrid's passes with every pixel flagged against mirrorbake-render's Raytrace
+    check(Mode::Raytrace, 1);
+}
+
+#[test]
+fn hybrid_with_4_spp_matches_cpu_renderer_on_the_teapot() {
+    // Sub-pixel passes: the trace pass rebuilds each pass's camera ray from its offset
+    check(Mode::Hybrid, 4);
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! The viewer under a virtual X server: it renders a few frames of a view, writes a screenshot
 //! and exits; the screenshot matches the headless render of the same view (≥ 30 dB on the 8-bit
-//! images; the surface's sRGB encoding and 8-bit rounding are the only differences expected).
+//! images; the surface's sRGB encoding and 8-bit rounding are the only differences expected), in
+//! the split view with hybrid on the right.
 #![cfg(feature = "viewer")]
 
 mod common;
@@ -71,9 +72,11 @@ fn viewer_screenshot_matches_headless_render() {
     let _ = std::fs::remove_file(&shot);
     let options = ViewerOptions {
         view: Some(view),
-        mode: Some(Mode::TablePixel),
+        // Split: envmap on the left, hybrid on the right (its raster, trace and composite passes
+        // scissored to the right half of a surface-format target)
+        mode: Some(Mode::Hybrid),
         show_panel: false,
-        split: false,
+        split: true,
         screenshot: Some((shot.clone(), 3)),
         title: "mirrorbake test".into(),
     };
@@ -93,7 +96,15 @@ fn viewer_screenshot_matches_headless_render() {
     let mut headless_view = view;
     headless_view.width = w;
     headless_view.height = h;
-    let headless = renderer.render(Mode::TablePixel, &headless_view).expect("render");
+    let left = renderer.render(Mode::Envmap, &headless_view).expect("render envmap");
+    let mut headless = renderer.render(Mode::Hybrid, &headless_view).expect("render hybrid");
+    let half = (w / 2) as usize;
+    for (i, p) in headless.pixels.iter_mut().enumerate() {
+        if i % w as usize >= half {
+            continue;
+        }
+        *p = left.pixels[i];
+    }
     let decode = |bytes: &[u8]| RgbImage {
         width: w,
         height: h,

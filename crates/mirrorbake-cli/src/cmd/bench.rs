@@ -167,9 +167,10 @@ fn bench_gpu(mesh: &str, env: Option<&str>, frames: usize) -> Result<()> {
     println!("adapter: {}", mirrorbake_gpu::adapter_info()?);
     let rows = mirrorbake_gpu::bench(&mesh, Some(&table), &env, &[(512, 512), (1920, 1080)], frames)?;
     println!("{} on the GPU, median of {frames} frames:\n", mesh.source());
-    println!("| mode | size | ms per frame | × envmap |\n|---|---|---|---|");
+    println!("| mode | size | ms per frame | × envmap | traced share |\n|---|---|---|---|---|");
     for r in rows {
-        println!("| {} | {}×{} | {:.3} | {:.2} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap);
+        let traced = r.traced_share.map_or(String::new(), |s| format!("{:.1} %", 100.0 * s));
+        println!("| {} | {}×{} | {:.3} | {:.2} | {traced} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap);
     }
     Ok(())
 }

@@ -224,9 +224,11 @@ pub fn run(a: Args) -> Result<()> {
         Some((t, n)) => (Some(t), n),
         None => (None, String::new()),
     };
-    if a.gpu {
+    if a.gpu && mode == Mode::Hybrid && a.hybrid_dilation > 0 {
+        eprintln!("note: the GPU's hybrid flags with --hybrid-dilation 0 only; rendering on the CPU instead");
+    } else if a.gpu {
         match render_gpu(&mesh, table.as_ref(), &env, mode, &view) {
-            Ok(image) => {
+            Ok((image, counts)) => {
                 mirrorbake_assets::write_image(&a.output, &image, view.exposure)?;
                 if let Some(mask) = &a.mask {
                     // Coverage comes from the CPU's primary visibility, the same camera rays.
@@ -234,7 +236,19 @@ pub fn run(a: Args) -> Result<()> {
                     let out = scene.render(Mode::Envmap, &View { spp: view.spp, ..view })?;
                     mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
                 }
-                eprintln!("{mode} {}x{} at {} spp on the GPU -> {}", view.width, view.height, view.spp, a.output.display());
+                if mode == Mode::Hybrid {
+                    eprintln!(
+                        "{mode} {}x{} at {} spp on the GPU: traced {:.1} % of the object's samples ({} secondary rays) -> {}",
+                        view.width,
+                        view.height,
+                        view.spp,
+                        100.0 * counts.traced_share(),
+                        counts.secondary_rays,
+                        a.output.display()
+                    );
+                } else {
+                    eprintln!("{mode} {}x{} at {} spp on the GPU -> {}", view.width, view.height, view.spp, a.output.display());
+                }
                 return Ok(());
             }
             Err(e) => eprintln!("note: GPU render unavailable ({e}); rendering on the CPU instead"),
@@ -268,7 +282,7 @@ fn render_gpu(
     env: &mirrorbake_core::env::EnvMap,
     mode: Mode,
     view: &View,
-) -> Result<mirrorbake_core::image::RgbImage, mirrorbake_gpu::GpuError> {
+) -> Result<(mirrorbake_core::image::RgbImage, mirrorbake_gpu::TraceCounts), mirrorbake_gpu::GpuError> {
     let renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
-    renderer.render(mode, view)
+    renderer.render_counted(mode, view)
 }

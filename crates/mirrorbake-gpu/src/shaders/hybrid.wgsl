@@ -3,8 +3,8 @@
 // triangle is seen from the back, when its mirror direction dips below the triangle itself, or
 // when any corner sample of the view direction's cell in any of its three vertex tables has
 // k ≠ 1 (may_self_reflect_dilated, dilation 0). Unflagged fragments are exact environment
-// mapping; flagged ones write their surface point (BVH leaf + 1, barycentrics) to the
-// visibility target, and hybrid_trace.wgsl ray traces them in compute passes.
+// mapping (and mark the visibility target "covered"); flagged ones write their surface point
+// (BVH leaf + 1, barycentrics) to it, and hybrid_trace.wgsl ray traces them in compute passes.
 
 // BakedMesh::may_self_reflect_dilated(vertex, wo, 0): any of the cell's 4 corners has k ≠ 1.
 fn may_self_reflect(vertex: u32, wo_world: vec3<f32>) -> bool {
@@ -25,8 +25,8 @@ struct HybridOutput {
     @location(1) visibility: vec4<u32>,
 }
 
-@fragment
-fn fs_hybrid(in: MeshVarying) -> HybridOutput {
+// The fragment's reflection and whether the tables flag it (`trace_all`: raytrace flags all).
+fn hybrid_fragment(in: MeshVarying, trace_all: bool) -> HybridOutput {
     let d = fragment_dir(in.clip_position);
     let p0 = vertex_positions[in.ids.x].xyz;
     let p1 = vertex_positions[in.ids.y].xyz;
@@ -40,7 +40,7 @@ fn fs_hybrid(in: MeshVarying) -> HybridOutput {
         n = -n;
     }
     let r = normalize(reflect_dir(d, n));
-    var flagged = back_facing || dot(r, ng) < 0.0;
+    var flagged = trace_all || back_facing || dot(r, ng) < 0.0;
     for (var j = 0u; j < 3u && !flagged; j = j + 1u) {
         flagged = may_self_reflect(in.ids[j], -d);
     }
@@ -51,7 +51,18 @@ fn fs_hybrid(in: MeshVarying) -> HybridOutput {
         out.visibility = vec4<u32>(in.leaf + 1u, bitcast<vec3<u32>>(in.bary));
     } else {
         out.color = encode_output(env_radiance(r));
-        out.visibility = vec4<u32>(0u);
+        out.visibility = vec4<u32>(0u, 1u, 0u, 0u);
     }
     return out;
+}
+
+@fragment
+fn fs_hybrid(in: MeshVarying) -> HybridOutput {
+    return hybrid_fragment(in, false);
+}
+
+// `raytrace`: the same passes with every fragment flagged.
+@fragment
+fn fs_raytrace(in: MeshVarying) -> HybridOutput {
+    return hybrid_fragment(in, true);
 }

@@ -2,11 +2,13 @@
 // (hybrid.rs `HybridTargets`).
 //
 // Bindings (group 2):
-//   0  hybrid_visibility  texture_2d<u32>: what fs_hybrid wrote per pixel (x: BVH leaf + 1, 0 =
-//                         not flagged; yzw: barycentrics of the triangle's v0, v1, v2 as bits)
+//   0  hybrid_visibility  texture_2d<u32>: what fs_hybrid wrote per pixel: flagged, x = BVH
+//                         leaf + 1 and yzw = barycentrics of the triangle's v0, v1, v2 as bits;
+//                         on the object but not flagged, (0, 1, 0, 0); elsewhere 0
 //   1  hybrid_traced      storage array<vec4<f32>>: the traced pixels' output colour, y·width + x
 //   2  hybrid_queue       storage array<u32>: the flagged pixels (y·width + x), in no set order
-//   3  hybrid_counts      storage HybridCounts: the queue length and the secondary rays
+//   3  hybrid_counts      storage HybridCounts: the queue length, the secondary rays and the
+//                         pixels the object covers
 //   4  hybrid_dispatch    storage DispatchArgs: the trace pass's indirect dispatch size (bound
 //                         only for cs_hybrid_args: a dispatch may not read its own indirect
 //                         buffer as storage)
@@ -14,8 +16,8 @@
 struct HybridCounts {
     pixels: atomic<u32>,
     rays: atomic<u32>,
-    pad0: u32,
-    pad1: u32,
+    covered: atomic<u32>,
+    pad: u32,
 }
 
 struct DispatchArgs {

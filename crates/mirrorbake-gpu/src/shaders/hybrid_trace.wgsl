@@ -1,21 +1,35 @@
 // hybrid_trace.wgsl: `hybrid`'s compute passes after the raster pass (hybrid.wgsl):
 //   cs_hybrid_queue  gathers the flagged pixels into a queue, so that the trace pass runs
-//                    full workgroups of flagged pixels only;
+//                    full workgroups of flagged pixels only, and counts the covered pixels;
 //   cs_hybrid_args   sizes the trace pass's indirect dispatch;
 //   cs_hybrid_trace  rebuilds each queued pixel's first reflection from its surface point
 //                    exactly as the CPU does (modes/mod.rs SurfaceHit, Tracer::offset_origin)
 //                    and follows the mirror path through the BVH (trace.wgsl).
 // Each pixel's result depends on its own ray only, so the queue's order does not change the image.
 
+// Covered pixels of one workgroup, added to the global count once
+var<workgroup> workgroup_covered: atomic<u32>;
+
 @compute @workgroup_size(8, 8)
-fn cs_hybrid_queue(@builtin(global_invocation_id) id: vec3<u32>) {
-    let size = textureDimensions(hybrid_visibility);
-    if (id.x >= size.x || id.y >= size.y) {
-        return;
+fn cs_hybrid_queue(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    if (local == 0u) {
+        atomicStore(&workgroup_covered, 0u);
     }
-    if (textureLoad(hybrid_visibility, id.xy, 0).x != 0u) {
-        let slot = atomicAdd(&hybrid_counts.pixels, 1u);
-        hybrid_queue[slot] = id.y * size.x + id.x;
+    workgroupBarrier();
+    let size = textureDimensions(hybrid_visibility);
+    if (id.x < size.x && id.y < size.y) {
+        let vis = textureLoad(hybrid_visibility, id.xy, 0);
+        if (vis.x != 0u) {
+            let slot = atomicAdd(&hybrid_counts.pixels, 1u);
+            hybrid_queue[slot] = id.y * size.x + id.x;
+        }
+        if (vis.x != 0u || vis.y != 0u) {
+            atomicAdd(&workgroup_covered, 1u);
+        }
+    }
+    workgroupBarrier();
+    if (local == 0u) {
+        atomicAdd(&hybrid_counts.covered, atomicLoad(&workgroup_covered));
     }
 }
 

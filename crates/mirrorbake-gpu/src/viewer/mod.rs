@@ -28,6 +28,9 @@ use winit::window::{Window, WindowId};
 /// Degrees per `R` press.
 pub const ENV_ROTATE_STEP_DEG: f32 = 15.0;
 
+/// How often the panel refreshes hybrid's traced share, in frames.
+const TRACE_COUNTS_EVERY: u32 = 30;
+
 /// How the viewer starts.
 #[derive(Clone, Debug)]
 pub struct ViewerOptions {
@@ -121,6 +124,9 @@ struct Running {
     frames: u32,
     last_frame: Option<Instant>,
     frame_ms: f64,
+    /// hybrid: the share of the object's pixels traced, read back every
+    /// [`TRACE_COUNTS_EVERY`] frames (a readback waits for the GPU).
+    traced_share: Option<f64>,
     cursor: Option<(f64, f64)>,
     dragging: Option<MouseButton>,
     shift: bool,
@@ -201,6 +207,7 @@ impl App {
             frames: 0,
             last_frame: None,
             frame_ms: 0.0,
+            traced_share: None,
             cursor: None,
             dragging: None,
             shift: false,
@@ -314,6 +321,7 @@ fn handle_key(run: &mut Running, mode: &mut Mode, envs: &[(String, EnvMap)], key
             "1" => *mode = pick(Mode::Envmap, run)?,
             "2" => *mode = pick(Mode::TableVertex, run)?,
             "3" => *mode = pick(Mode::TablePixel, run)?,
+            "4" => *mode = pick(Mode::Hybrid, run)?,
             "m" => {
                 let available: Vec<Mode> = GPU_MODES.into_iter().filter(|m| run.renderer.check_mode(*m).is_ok()).collect();
                 let i = available.iter().position(|m| m == mode).map_or(0, |i| (i + 1) % available.len());
@@ -367,7 +375,7 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     let stats = run.renderer.stats();
     let raw_input = run.egui_state.take_egui_input(&run.window);
     let show_panel = run.show_panel;
-    let (env_name, frame_ms, split, message) = (&envs[run.env_index].0, run.frame_ms, run.split, &run.message);
+    let (env_name, frame_ms, split, message, traced_share) = (&envs[run.env_index].0, run.frame_ms, run.split, &run.message, run.traced_share);
     let adapter = run.renderer.context().adapter.get_info().name;
     let full = run.egui_state.egui_ctx().run_pass(raw_input, |ctx| {
         if !show_panel {
@@ -376,6 +384,9 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
         egui::Window::new("mirrorbake").default_pos([12.0, 12.0]).resizable(false).show(ctx, |ui| {
             ui.label(format!("mode: {}{}", mode.name(), if split { " (left: envmap)" } else { "" }));
             ui.label(format!("frame time: {frame_ms:.2} ms"));
+            if let (Mode::Hybrid, Some(share)) = (mode, traced_share) {
+                ui.label(format!("traced: {:.1} % of the object's pixels", 100.0 * share));
+            }
             ui.label(format!("vertices: {}  triangles: {}", stats.vertex_count, stats.triangle_count));
             match stats.samples_per_vertex {
                 Some(s) => ui.label(format!("table: {:.2} MB on the GPU (S = {s})", stats.table_bytes as f64 / 1e6)),
@@ -385,7 +396,7 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
             ui.label(format!("adapter: {adapter}"));
             ui.separator();
             ui.small("drag: orbit · wheel: zoom · right drag: pan");
-            ui.small("1-3 / M: mode · E: env · R / Shift+R: rotate · S: split · Tab: panel · Esc: quit");
+            ui.small("1-4 / M: mode · E: env · R / Shift+R: rotate · S: split · Tab: panel · Esc: quit");
             if !message.is_empty() {
                 ui.colored_label(egui::Color32::LIGHT_RED, message.as_str());
             }
@@ -474,6 +485,9 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     }
     ctx.check()?;
     run.frames += 1;
+    if mode == Mode::Hybrid && run.frames % TRACE_COUNTS_EVERY == 1 {
+        run.traced_share = Some(run.renderer.last_trace_counts()?.traced_share());
+    }
 
     // Screenshot: 8-bit sRGB as the surface holds it, to RGB PNG
     if let (Some((path, _)), Some((buffer, bytes_per_row))) = (take_shot, readback) {
