@@ -196,7 +196,14 @@ impl GpuRenderer {
         let storage = |label: &str, bytes: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE })
         };
-        let normals_buf = storage("vertex normals", bytemuck::cast_slice(&vec4s(normals)));
+        // w: whether the vertex's table can self-reflect at all (see table_lookup.wgsl)
+        let mut normals4 = vec4s(normals);
+        if let Some(t) = table {
+            for (v, n) in normals4.iter_mut().enumerate() {
+                n[3] = t.k_of(v).iter().any(|&k| k != 1) as u32 as f32;
+            }
+        }
+        let normals_buf = storage("vertex normals", bytemuck::cast_slice(&normals4));
         let positions_buf = storage("vertex positions", bytemuck::cast_slice(&vec4s(positions)));
 
         // Table: k << 16 | exit per sample, and the exit grid decoded once (all 2^16 indices, so

@@ -8,6 +8,9 @@
 
 // BakedMesh::may_self_reflect_dilated(vertex, wo, 0): any of the cell's 4 corners has k ≠ 1.
 fn may_self_reflect(vertex: u32, wo_world: vec3<f32>) -> bool {
+    if (!may_ever_self_reflect(vertex)) {
+        return false;
+    }
     let f = frame_from_normal(vertex_normals[vertex].xyz);
     let cell = sample_cell(to_local(f, wo_world));
     let base = vertex * frame.table.x;

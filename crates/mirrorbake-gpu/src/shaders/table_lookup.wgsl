@@ -4,13 +4,21 @@
 // Bindings (group 1):
 //   0  table_samples     storage array<u32>: sample v·S + s packed as k << 16 | exit index
 //   1  exit_dirs         storage array<vec4<f32>>: ExitQuantizer::decode(i).xyz for every i
-//   2  vertex_normals    storage array<vec4<f32>>: unit vertex normals (the tables' frames)
+//   2  vertex_normals    storage array<vec4<f32>>: unit vertex normals (the tables' frames);
+//                        w = 1 where the vertex's table has a sample with k ≠ 1, else 0
+//                        (BakedMesh::never_self_reflects)
 //   3  vertex_positions  storage array<vec4<f32>>
 
 @group(1) @binding(0) var<storage, read> table_samples: array<u32>;
 @group(1) @binding(1) var<storage, read> exit_dirs: array<vec4<f32>>;
 @group(1) @binding(2) var<storage, read> vertex_normals: array<vec4<f32>>;
 @group(1) @binding(3) var<storage, read> vertex_positions: array<vec4<f32>>;
+
+// Whether any sample of the vertex's table has k ≠ 1; the lookup of one that has none is the
+// exact reflection alone.
+fn may_ever_self_reflect(vertex: u32) -> bool {
+    return vertex_normals[vertex].w != 0.0;
+}
 
 // The 4 corners of a sample-grid cell and their bilinear weights.
 struct Cell {

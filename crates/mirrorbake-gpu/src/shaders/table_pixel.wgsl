@@ -17,6 +17,10 @@ fn fs_table_pixel(in: MeshVarying, @builtin(front_facing) front_facing: bool) ->
     var sum = vec3<f32>(0.0);
     var k1_weight = 0.0;
     for (var j = 0u; j < 3u; j = j + 1u) {
+        if (!may_ever_self_reflect(in.ids[j])) {
+            k1_weight = k1_weight + in.bary[j];
+            continue;
+        }
         var l = table_lookup(in.ids[j], wo, k1);
         for (var g = 0u; g < l.len; g = g + 1u) {
             let w = in.bary[j] * l.weight[g];
