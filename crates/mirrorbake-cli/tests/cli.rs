@@ -131,6 +131,35 @@ fn render_writes_a_decodable_png_in_every_mode() {
 }
 
 #[test]
+fn gpu_render_matches_the_cpu_in_every_mode() {
+    // `render --gpu` on the corner (three mirrors that reflect each other): the same image as the
+    // CPU in every mode; hybrid and raytrace report what they traced. Without an adapter the
+    // command falls back to the CPU and says so (under CI=true an adapter is required).
+    let f = fixtures();
+    let dir = tempfile::tempdir().unwrap();
+    for mode in ["envmap", "table-vertex", "table-pixel", "raytrace", "hybrid"] {
+        let (cpu, gpu) = (dir.path().join(format!("{mode}-cpu.exr")), dir.path().join(format!("{mode}-gpu.exr")));
+        let base = ["render", "corner", "--table", s(&f.corner), "--mode", mode, "--size", "48x40"];
+        assert_ok(&bin().args(base).args(["-o", s(&cpu)]).output().unwrap(), &format!("render --mode {mode}"));
+        let o = bin().args(base).args(["--gpu", "-o", s(&gpu)]).output().unwrap();
+        assert_ok(&o, &format!("render --gpu --mode {mode}"));
+        let err = stderr(&o);
+        if err.contains("rendering on the CPU instead") {
+            assert!(std::env::var("CI").map_or(true, |v| v != "true"), "CI=true but the GPU render fell back: {err}");
+            eprintln!("SKIP gpu_render_matches_the_cpu_in_every_mode: {err}");
+            return;
+        }
+        if mode == "hybrid" || mode == "raytrace" {
+            assert!(err.contains("traced") && err.contains("secondary rays"), "{mode}: {err}");
+        }
+        let (a, b) = (mirrorbake_assets::read_image(&cpu).unwrap(), mirrorbake_assets::read_image(&gpu).unwrap());
+        let worst = a.pixels.iter().zip(&b.pixels).filter(|(p, q)| (**p - **q).abs().max_element() > 0.02).count();
+        // Rasterization and ray casting may part on a few silhouette pixels
+        assert!(worst <= a.pixels.len() / 100, "{mode}: {worst} of {} pixels differ by > 0.02", a.pixels.len());
+    }
+}
+
+#[test]
 fn scene_file_and_flags_give_identical_images() {
     let f = fixtures();
     let dir = tempfile::tempdir().unwrap();

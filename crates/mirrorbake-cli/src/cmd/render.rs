@@ -45,7 +45,7 @@ pub struct Args {
     /// table-vertex: interpolate the per-vertex exit direction where the corners agree on one bounce count (direction), or the per-vertex radiance (radiance).
     #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
     pub vertex_interp: String,
-    /// Render on the GPU (wgpu) instead of the CPU; falls back to the CPU, saying so, when there is no adapter or the mode has no GPU path.
+    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter or for hybrid with --hybrid-dilation > 0.
     #[arg(long)]
     pub gpu: bool,
     /// hybrid: also flag self-reflection found this many sample cells around the view direction.
@@ -236,7 +236,7 @@ pub fn run(a: Args) -> Result<()> {
                     let out = scene.render(Mode::Envmap, &View { spp: view.spp, ..view })?;
                     mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
                 }
-                if mode == Mode::Hybrid {
+                if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
                     eprintln!(
                         "{mode} {}x{} at {} spp on the GPU: traced {:.1} % of the object's samples ({} secondary rays) -> {}",
                         view.width,
