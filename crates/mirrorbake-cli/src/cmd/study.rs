@@ -43,6 +43,9 @@ pub struct Args {
     /// Also measure the chained-table experiment (table-pixel re-deriving the first reflections).
     #[arg(long)]
     pub chain: bool,
+    /// Also render hybrid (dilation 0) on the GPU with every table, against the same CPU truth.
+    #[arg(long)]
+    pub gpu: bool,
     /// Only these scenes (teapot_studio, teapot_spout_city, bunny_city). Default: all.
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
@@ -175,6 +178,26 @@ pub fn run(a: Args) -> Result<()> {
                         traced_share: out.stats.traced_share(),
                         secondary_rays: out.stats.secondary_rays,
                         ..base(&label, &layout.to_string(), enc_name)
+                    });
+                }
+                if a.gpu {
+                    let gpu = mirrorbake_gpu::GpuRenderer::new(&mesh, Some(&table), &env)?;
+                    // Warm-up (pipeline compilation), then the timed render
+                    gpu.render(Mode::Hybrid, &View { spp: 1, ..view })?;
+                    let start = std::time::Instant::now();
+                    let (image, counts) = gpu.render_counted(Mode::Hybrid, &view)?;
+                    let render_ms = start.elapsed().as_secs_f64() * 1e3;
+                    let m = compare(&image, &truth.image, Some(&truth.mask), 0.0)?;
+                    eprintln!("  {:<12} {:<14} {:<20} {:>9} B  {:6.2} dB  FLIP {:.4}  {:7.0} ms  traced {:4.1} %", "hybrid gpu", layout.to_string(), enc_name, bytes.len(), m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN), render_ms, 100.0 * counts.traced_share());
+                    rows.push(Row {
+                        table_bytes: bytes.len() as u64,
+                        bake_secs: baked.report.bake_secs,
+                        render_ms,
+                        psnr_masked_db: m.psnr_masked_db.unwrap_or(f64::NAN),
+                        flip_masked: m.flip_masked.unwrap_or(f64::NAN),
+                        traced_share: counts.traced_share(),
+                        secondary_rays: counts.secondary_rays,
+                        ..base("hybrid gpu", &layout.to_string(), enc_name)
                     });
                 }
             }
