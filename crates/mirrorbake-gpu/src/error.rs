@@ -19,6 +19,8 @@ pub enum GpuError {
     TableMismatch { mesh: String, reason: String },
     #[error("mode {0} needs a baked table, but the renderer was created without one")]
     NoTable(Mode),
+    #[error("mode {0} needs exit directions, but this is a flag-only table (it can only drive hybrid): bake with --preset paper or compact")]
+    FlagOnly(Mode),
     #[error("mode {0} is not implemented on the GPU (use the CPU renderer)")]
     UnsupportedMode(Mode),
     #[error("environment map {width}×{height} exceeds this device's max_texture_dimension_2d of {limit}")]

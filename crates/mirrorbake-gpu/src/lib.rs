@@ -1,9 +1,11 @@
 //! # mirrorbake-gpu
 //!
-//! The GPU renderer of mirrorbake (wgpu): `envmap`, `table-vertex` and `table-pixel` (SPEC
-//! "Modes every renderer offers") headless, in an interactive viewer (feature `viewer`), and a
-//! frame-time benchmark. The shaders mirror mirrorbake-core's conventions and lookup
-//! (`src/shaders/common.wgsl`, `table_lookup.wgsl`); tests pin them to the CPU.
+//! The GPU renderer of mirrorbake (wgpu): every mode of SPEC "Modes every renderer offers" —
+//! `envmap`, `table-vertex`, `table-pixel`, and `hybrid` and `raytrace` ray tracing in compute
+//! passes through a BVH (`hybrid.rs`) — headless, in an interactive viewer (feature `viewer`),
+//! and a frame-time benchmark. The shaders mirror mirrorbake-core's conventions, lookup and
+//! mirror paths (`src/shaders/common.wgsl`, `table_lookup.wgsl`, `trace.wgsl`); tests pin them
+//! to the CPU.
 //!
 //! ```no_run
 //! use mirrorbake_core::{camera::Camera, env::EnvMap, glam::Vec3, mesh::Mesh, mode::Mode, view::View};

@@ -108,6 +108,8 @@ pub struct GpuRenderer {
     /// x: S, y: azimuths, z: rings, w: vertex count.
     table_params: [u32; 4],
     has_table: bool,
+    /// The table knows only where samples self-reflect (`Table::is_flag_only`): hybrid only.
+    flag_only: bool,
     /// K of the table (0 without one).
     table_max_bounces: u8,
     bounds_centre: Vec3,
@@ -293,6 +295,7 @@ impl GpuRenderer {
             pipelines: Mutex::new(Vec::new()),
             table_params,
             has_table: table.is_some(),
+            flag_only: table.is_some_and(|t| t.is_flag_only()),
             table_max_bounces: table.map_or(0, |t| t.header.params.max_bounces),
             bounds_centre: (lo + hi) * 0.5,
             bounds_radius: (hi - lo).length() * 0.5,
@@ -331,13 +334,16 @@ impl GpuRenderer {
     /// Whether `mode` can be drawn: on the GPU at all, and with a table where it needs one.
     ///
     /// # Errors
-    /// [`GpuError::UnsupportedMode`] or [`GpuError::NoTable`].
+    /// [`GpuError::UnsupportedMode`], [`GpuError::NoTable`] or [`GpuError::FlagOnly`].
     pub fn check_mode(&self, mode: Mode) -> Result<(), GpuError> {
         if !GPU_MODES.contains(&mode) {
             return Err(GpuError::UnsupportedMode(mode));
         }
         if mode.needs_table() && !self.has_table {
             return Err(GpuError::NoTable(mode));
+        }
+        if self.flag_only && mode != Mode::Hybrid && mode.needs_table() {
+            return Err(GpuError::FlagOnly(mode));
         }
         Ok(())
     }

@@ -119,3 +119,27 @@ fn real_table_lookup_matches_the_core() {
     assert!(stats.failures.is_empty(), "{} mismatches, first: {:#?}", stats.failures.len(), &stats.failures[..stats.failures.len().min(10)]);
     assert!(stats.worst_radiance < 2e-3, "{stats}");
 }
+
+#[test]
+fn a_flag_only_table_drives_hybrid_alone() {
+    // The 1-bit table flags exactly where the full one does: the same hybrid image, bit for bit;
+    // the table modes, which need exit directions, are refused with a message
+    let (mesh, table, env) = scene();
+    let flags = table.to_flag_only();
+    let (Some(full), Some(flag_only)) = (
+        common::renderer_or_skip("a_flag_only_table_drives_hybrid_alone", mesh, Some(table), env),
+        common::renderer_or_skip("a_flag_only_table_drives_hybrid_alone", mesh, Some(&flags), env),
+    ) else {
+        return;
+    };
+    let view = View { camera: mirrorbake_render::auto_camera(mesh, 40.0), width: 96, height: 96, spp: 1, max_bounces: table.header.params.max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };
+    let (a, ca) = full.render_counted(Mode::Hybrid, &view).expect("hybrid, full table");
+    let (b, cb) = flag_only.render_counted(Mode::Hybrid, &view).expect("hybrid, flag-only table");
+    assert_eq!(ca, cb, "the same pixels traced");
+    assert!(ca.traced_samples > 0);
+    assert!(a.pixels == b.pixels, "hybrid differs between the full and the flag-only table");
+    for mode in [Mode::TableVertex, Mode::TablePixel] {
+        let e = flag_only.render(mode, &view).unwrap_err().to_string();
+        assert!(e.contains("flag-only") && e.contains(mode.name()), "{e}");
+    }
+}

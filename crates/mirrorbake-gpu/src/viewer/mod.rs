@@ -71,6 +71,9 @@ pub fn run_viewer(mesh: Mesh, table: Option<Table>, envs: Vec<(String, EnvMap)>,
         if m.needs_table() && table.is_none() {
             return Err(GpuError::NoTable(m));
         }
+        if m.needs_table() && m != Mode::Hybrid && table.as_ref().is_some_and(|t| t.is_flag_only()) {
+            return Err(GpuError::FlagOnly(m));
+        }
     }
     let view = options.view.unwrap_or_else(|| View {
         camera: crate::bench::framing_camera(&mesh),
@@ -87,7 +90,11 @@ pub fn run_viewer(mesh: Mesh, table: Option<Table>, envs: Vec<(String, EnvMap)>,
     #[cfg(any(target_os = "linux", target_os = "freebsd", target_os = "openbsd", target_os = "netbsd", target_os = "dragonfly"))]
     winit::platform::x11::EventLoopBuilderExtX11::with_any_thread(&mut builder, true);
     let event_loop = builder.build().map_err(|e| GpuError::Window(format!("no event loop (is there a display? DISPLAY / WAYLAND_DISPLAY): {e}")))?;
-    let mode = options.mode.unwrap_or(if table.is_some() { Mode::TablePixel } else { Mode::Envmap });
+    let mode = options.mode.unwrap_or(match &table {
+        Some(t) if t.is_flag_only() => Mode::Hybrid,
+        Some(_) => Mode::TablePixel,
+        None => Mode::Envmap,
+    });
     let mut app = App { mesh, table, envs, options, view, mode, running: None, error: None };
     event_loop.run_app(&mut app).map_err(|e| GpuError::Window(e.to_string()))?;
     match app.error {
