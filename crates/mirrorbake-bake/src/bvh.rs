@@ -51,6 +51,22 @@ struct Node {
     valid: u32,
 }
 
+/// obvhs's `medium_build` binary tree over `triangles` (non-empty): PLOC with reinsertion, no
+/// pre-splits, one triangle per leaf, `primitive_indices` into `triangles`. The bake collapses it
+/// into its 4-wide BVH; the GPU walks it as is.
+pub fn binary_tree(triangles: &[Triangle]) -> obvhs::bvh2::Bvh2 {
+    let params = BvhBuildParams::medium_build();
+    let mut bvh2 = PlocBuilder::with_capacity(triangles.len()).build(
+        params.ploc_search_distance,
+        triangles,
+        (0..triangles.len() as u32).collect::<Vec<_>>(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    bvh2
+}
+
 /// Four triangles in obvhs's layout (e1 = v0 − v1, e2 = v2 − v0, ng = e1 × e2), structure of
 /// arrays; a leaf with fewer repeats its first triangle (a duplicate never wins a closest hit).
 #[derive(Clone, Copy)]
@@ -104,17 +120,8 @@ impl Bvh {
             b.nodes.push(Node { b: [[0.0; W]; 6], child: [0; W], valid: 0 });
             0
         } else {
-            // medium_build's binary tree: PLOC with reinsertion, no pre-splits, one triangle per
-            // leaf (the collapse below makes the leaves).
-            let params = BvhBuildParams::medium_build();
-            let mut bvh2 = PlocBuilder::with_capacity(triangles.len()).build(
-                params.ploc_search_distance,
-                &triangles,
-                (0..triangles.len() as u32).collect::<Vec<_>>(),
-                params.sort_precision,
-                params.search_depth_threshold,
-            );
-            ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+            // One triangle per leaf: the collapse below makes the leaves
+            let bvh2 = binary_tree(&triangles);
             let counts = subtree_counts(&bvh2);
             b.collapse(&bvh2, &counts, 0, 1)
         };

@@ -1,12 +1,10 @@
-//! The `hybrid` mode's BVH: a binary tree built on the CPU with obvhs (PLOC + reinsertion, the
-//! `medium_build` parameters mirrorbake-bake uses), flattened into the two storage buffers that
-//! `shaders/trace.wgsl` traverses.
+//! The `hybrid` and `raytrace` modes' BVH: mirrorbake-bake's binary tree (obvhs PLOC +
+//! reinsertion, before the bake collapses it to 4 wide), flattened into the two storage buffers
+//! that `shaders/trace.wgsl` traverses.
 
 use glam::Vec3A;
 use mirrorbake_core::mesh::Mesh;
-use obvhs::{
-    bvh2::reinsertion::ReinsertionOptimizer, ploc::PlocBuilder, triangle::Triangle, BvhBuildParams,
-};
+use obvhs::triangle::Triangle;
 
 /// One node, field for field WGSL's `BvhNode` (48 bytes).
 #[repr(C)]
@@ -50,15 +48,7 @@ impl GpuBvh {
                 v2: Vec3A::from(p[t[2] as usize]),
             })
             .collect();
-        let params = BvhBuildParams::medium_build();
-        let mut bvh2 = PlocBuilder::with_capacity(triangles.len()).build(
-            params.ploc_search_distance,
-            &triangles,
-            (0..triangles.len() as u32).collect::<Vec<_>>(),
-            params.sort_precision,
-            params.search_depth_threshold,
-        );
-        ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+        let bvh2 = mirrorbake_bake::bvh::binary_tree(&triangles);
         // Boxes padded a little so that rays along a flat face do not slip past the slab test
         let pad = 1e-5 * mesh.extent().max(1e-30);
         let mut nodes: Vec<GpuBvhNode> = bvh2

@@ -460,11 +460,7 @@ impl GpuRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if let Some((x, y, w, h)) = scissor {
-            let x = x.min(target.width);
-            let y = y.min(target.height);
-            pass.set_scissor_rect(x, y, w.min(target.width - x), h.min(target.height - y));
-        }
+        set_scissor(&mut pass, scissor, target);
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         pass.set_bind_group(1, &self.table_bind_group, &[]);
         pass.set_bind_group(2, &self.radiance_read_bind_group, &[]);
@@ -498,11 +494,7 @@ impl GpuRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some((x, y, w, h)) = scissor {
-                let x = x.min(target.width);
-                let y = y.min(target.height);
-                pass.set_scissor_rect(x, y, w.min(target.width - x), h.min(target.height - y));
-            }
+            set_scissor(&mut pass, scissor, target);
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             pass.set_bind_group(1, &self.table_bind_group, &[]);
             pass.set_bind_group(2, &targets.composite_bind_group, &[]);
@@ -525,6 +517,15 @@ impl GpuRenderer {
 
     pub(crate) fn probe_parts(&self) -> (&wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout) {
         (&self.layouts.frame, &self.frame_bind_group, &self.layouts.table, &self.table_bind_group, &self.layouts.probe)
+    }
+}
+
+/// Restricts `pass` to `scissor`, clamped to the target.
+fn set_scissor(pass: &mut wgpu::RenderPass<'_>, scissor: Option<Scissor>, target: &DrawTarget<'_>) {
+    if let Some((x, y, w, h)) = scissor {
+        let x = x.min(target.width);
+        let y = y.min(target.height);
+        pass.set_scissor_rect(x, y, w.min(target.width - x), h.min(target.height - y));
     }
 }
 
