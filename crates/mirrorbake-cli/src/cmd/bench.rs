@@ -153,9 +153,10 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
     }
     let medians: Vec<f64> = times.into_iter().map(median).collect();
     println!("{} {}×{} at 1 spp, median of {repeat}:\n", scene.mesh().source(), size.0, size.1);
-    println!("| mode | ms | × envmap | traced share |\n|---|---|---|---|");
+    let raytrace = modes.iter().position(|&m| m == Mode::Raytrace).map_or(f64::NAN, |i| medians[i]);
+    println!("| mode | ms | × envmap | × raytrace | traced share |\n|---|---|---|---|---|");
     for (i, m) in modes.iter().enumerate() {
-        println!("| {} | {:.1} | {:.2} | {:.1} % |", m.name(), medians[i], medians[i] / medians[0], 100.0 * traced[i]);
+        println!("| {} | {:.1} | {:.2} | {:.2} | {:.1} % |", m.name(), medians[i], medians[i] / medians[0], medians[i] / raytrace, 100.0 * traced[i]);
     }
     Ok(())
 }
@@ -167,10 +168,11 @@ fn bench_gpu(mesh: &str, env: Option<&str>, frames: usize) -> Result<()> {
     println!("adapter: {}", mirrorbake_gpu::adapter_info()?);
     let rows = mirrorbake_gpu::bench(&mesh, Some(&table), &env, &[(512, 512), (1920, 1080)], frames)?;
     println!("{} on the GPU, median of {frames} frames:\n", mesh.source());
-    println!("| mode | size | ms per frame | × envmap | traced share |\n|---|---|---|---|---|");
-    for r in rows {
+    println!("| mode | size | ms per frame | × envmap | × raytrace | traced share |\n|---|---|---|---|---|---|");
+    for r in &rows {
+        let raytrace = rows.iter().find(|q| q.mode == Mode::Raytrace && (q.width, q.height) == (r.width, r.height)).map_or(f64::NAN, |q| q.median_ms);
         let traced = r.traced_share.map_or(String::new(), |s| format!("{:.1} %", 100.0 * s));
-        println!("| {} | {}×{} | {:.3} | {:.2} | {traced} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap);
+        println!("| {} | {}×{} | {:.3} | {:.2} | {:.2} | {traced} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap, r.median_ms / raytrace);
     }
     Ok(())
 }
