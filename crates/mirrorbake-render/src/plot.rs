@@ -337,11 +337,11 @@ fn draw_line(img: &mut RgbImage8, a: (i64, i64), b: (i64, i64), color: [u8; 3], 
     let mut steps = 0;
     let max_steps = 4 * (img.width as i64 + img.height as i64) + dx - dy;
     loop {
-        if clip.map_or(true, |r| r.contains(x, y)) {
+        if clip.is_none_or(|r| r.contains(x, y)) {
             let o = (thickness - 1) / 2;
             for yy in y - o..y - o + thickness {
                 for xx in x - o..x - o + thickness {
-                    if clip.map_or(true, |r| r.contains(xx, yy)) {
+                    if clip.is_none_or(|r| r.contains(xx, yy)) {
                         img.put(xx, yy, color);
                     }
                 }

@@ -679,7 +679,7 @@ impl Ctx<'_> {
         let mut k = vec![1u8; v_count * s];
         for v in 0..v_count {
             let row = &mask[v * row_len..(v + 1) * row_len];
-            if s % 8 != 0 && row[row_len - 1] >> (s % 8) != 0 {
+            if !s.is_multiple_of(8) && row[row_len - 1] >> (s % 8) != 0 {
                 return Err(TableError::BadSection { path: self.path.to_string(), section: "mask", reason: format!("vertex {v}: padding bits past sample {} are set", s - 1) });
             }
             for si in 0..s {
