@@ -11,6 +11,8 @@
 //!    follows its mirror path through the BVH (`shaders/trace.wgsl`);
 //! 4. a fullscreen composite copies the traced colours over the flagged pixels.
 //!
+//! `raytrace` runs the same passes with every fragment flagged (`fs_raytrace`).
+//!
 //! The trace is a compute pass rather than a loop in the fragment shader: full workgroups of
 //! flagged pixels only, no quad helpers, and on lavapipe the fragment-stage loop returned misses
 //! for rays that the same WGSL finds in compute (`tests/trace_matches_cpu.rs` pins the latter).
@@ -24,7 +26,7 @@ pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Ui
 /// Byte size of WGSL `HybridCounts`.
 pub(crate) const COUNTS_BYTES: u64 = 16;
 
-/// What `hybrid`'s passes did in one frame (or summed over a render's sub-pixel passes): the
+/// What the trace passes of `hybrid` or `raytrace` did in one frame (or summed over a render's sub-pixel passes): the
 /// GPU side of mirrorbake-render's `RenderStats`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TraceCounts {

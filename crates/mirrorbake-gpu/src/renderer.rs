@@ -5,8 +5,8 @@
 //!
 //! Passes of one frame: (`table-vertex` only) a compute pass evaluating the lookup once per
 //! vertex; then one render pass drawing the environment along the camera rays as background and
-//! the mesh over it with depth testing; (`hybrid` only) compute passes tracing the flagged pixels
-//! through a BVH (`bvh.rs`, group 3) and a composite pass (`hybrid.rs`).
+//! the mesh over it with depth testing; (`hybrid` and `raytrace`) compute passes tracing the
+//! flagged pixels through a BVH (`bvh.rs`, group 3) and a composite pass (`hybrid.rs`).
 
 use crate::context::GpuContext;
 use crate::error::GpuError;
@@ -95,13 +95,15 @@ pub struct GpuRenderer {
     table_bind_group: wgpu::BindGroup,
     radiance_read_bind_group: wgpu::BindGroup,
     radiance_write_bind_group: wgpu::BindGroup,
-    /// `hybrid`'s BVH (group 3), its compute passes (built on first use) and per-size targets.
+    /// The BVH of `hybrid` and `raytrace` (group 3), their compute passes (built on first use)
+    /// and per-size targets.
     bvh_bind_group: wgpu::BindGroup,
     hybrid_passes: OnceLock<HybridPasses>,
     pub(crate) hybrid_targets: Mutex<Option<HybridTargets>>,
     /// The mesh triangle of each leaf-order BVH triangle (for the trace probe's answers).
     bvh_leaf_triangles: Vec<u32>,
-    /// `hybrid`'s secondary-ray origin offset, world units (the table's offset_scale × extent).
+    /// The secondary-ray origin offset, world units: the table's offset_scale (the default
+    /// without one) × the bounding-box diagonal, as the CPU's `Tracer`.
     trace_offset: f32,
     vertex_radiance_pipeline: wgpu::ComputePipeline,
     pipelines: Mutex<Vec<Arc<ModePipelines>>>,
@@ -170,7 +172,7 @@ impl GpuRenderer {
         });
         let frame_bind_group = frame_bind_group(device, &layouts.frame, &uniforms, &env_texture, &env_sampler);
 
-        // hybrid: the BVH over the mesh, traversed in trace.wgsl
+        // hybrid and raytrace: the BVH over the mesh, traversed in trace.wgsl
         let bvh = crate::bvh::GpuBvh::build(mesh);
         let mut leaf_of = vec![0u32; mesh.triangle_count()];
         for (leaf, &t) in bvh.leaf_triangles.iter().enumerate() {
@@ -381,7 +383,7 @@ impl GpuRenderer {
         let rays = view.camera.try_build(width, height)?;
         let depth = depth_range(&rays, self.bounds_centre, self.bounds_radius);
         let mut u = FrameUniforms::new(&rays, view.camera.fov_y_deg, width, height, offset, depth, self.env_rotation_rad(view), self.table_params, output, self.vertex_interp);
-        // hybrid's mirror paths: K and the origin offset
+        // The mirror paths of hybrid and raytrace: K and the origin offset
         u.options[1] = view.max_bounces as u32;
         u.env[2] = self.trace_offset;
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
