@@ -189,6 +189,22 @@ fn scene_file_and_flags_give_identical_images() {
     *other.last_mut().unwrap() = "other.png";
     assert_ok(&run_in(p, &other), "render with another origin");
     assert!(std::fs::read(p.join("other.png")).unwrap() != a, "moving the camera did not change the image");
+    // A ../shared/reference/scenes.json entry as is: its camera object, max_reflections, and the
+    // reference's own fields (name, image, mask, preview), which the render ignores
+    let entry = p.join("entry.json");
+    std::fs::write(
+        &entry,
+        format!(
+            r#"{{"name": "corner_k8", "mesh": "corner", "table": {:?}, "mode": "table-pixel",
+               "camera": {{"origin": [5.0, 4.0, 6.0], "target": [1.0, 1.0, 1.0], "up": [0.0, 1.0, 0.0], "vfov": 40.0}},
+               "max_reflections": 8, "width": 40, "height": 30, "spp": 2, "exposure": 0.5, "env_rotate": 30.0,
+               "image": "reference/corner_k8.exr", "mask": "reference/corner_k8_mask.exr", "preview": "reference/corner_k8.png"}}"#,
+            s(&f.corner)
+        ),
+    )
+    .unwrap();
+    assert_ok(&run_in(p, &["render", "--scene", "entry.json", "-o", "from-entry.png"]), "render --scene with a scenes.json entry");
+    assert!(std::fs::read(p.join("from-entry.png")).unwrap() == a, "the scenes.json entry gives another image");
 }
 
 #[test]

@@ -108,9 +108,16 @@ pub struct SceneFile {
     pub max_bounces: Option<u32>,
     pub exposure: Option<f32>,
     pub env_rotate: Option<f32>,
-    /// Ignored: lets a scenes.json entry be used as is.
+    /// Ignored, with `image`, `mask` and `preview` (the reference render's files): lets a
+    /// `../shared/reference/scenes.json` entry be used as is.
     #[allow(dead_code)]
     pub name: Option<String>,
+    #[allow(dead_code)]
+    pub image: Option<String>,
+    #[allow(dead_code)]
+    pub mask: Option<String>,
+    #[allow(dead_code)]
+    pub preview: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
