@@ -16,7 +16,7 @@ use mirrorbake_core::view::View;
 use mirrorbake_render::compare::{compare, flip_heatmap};
 use mirrorbake_render::plot::{plot, PlotOptions, Series};
 use mirrorbake_render::Scene;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -46,6 +46,10 @@ pub struct Args {
     /// Also render hybrid (dilation 0) on the GPU with every table, against the same CPU truth.
     #[arg(long)]
     pub gpu: bool,
+    /// Re-draw study.md and the plots from a previous run's study.json (into --out) instead of
+    /// rendering.
+    #[arg(long)]
+    pub from: Option<PathBuf>,
     /// Only these scenes (teapot_studio, teapot_spout_city, bunny_city). Default: all.
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
@@ -86,7 +90,16 @@ enum Run {
     Hybrid(u32),
 }
 
-#[derive(Serialize, Clone)]
+/// study.json: the settings and one row per render.
+#[derive(Serialize, Deserialize)]
+struct StudyFile {
+    width: u32,
+    height: u32,
+    spp: u32,
+    rows: Vec<Row>,
+}
+
+#[derive(Serialize, Deserialize, Clone)]
 struct Row {
     scene: String,
     mode: String,
@@ -103,6 +116,11 @@ struct Row {
 
 pub fn run(a: Args) -> Result<()> {
     std::fs::create_dir_all(a.out.join("heatmaps")).with_context(|| format!("{}: cannot create the output folder", a.out.display()))?;
+    if let Some(path) = &a.from {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let file: StudyFile = serde_json::from_str(&text).with_context(|| format!("{}: not a study.json of this version", path.display()))?;
+        return write_outputs(&a.out, &file);
+    }
     let encodings: Vec<(String, Encoding)> =
         a.encodings.iter().map(|e| Encoding::parse(e).map(|enc| (e.clone(), enc)).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
     let layouts: Vec<SampleLayout> = a.layouts.iter().map(|l| SampleLayout::parse(l).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
@@ -203,7 +221,7 @@ pub fn run(a: Args) -> Result<()> {
             }
         }
     }
-    write_outputs(&a, &rows)
+    write_outputs(&a.out, &StudyFile { width: a.size.0, height: a.size.1, spp: a.spp, rows })
 }
 
 fn heatmap(out: &std::path::Path, scene: &str, mode: &str, image: &mirrorbake_core::image::RgbImage, truth: &mirrorbake_core::image::RgbImage) -> Result<()> {
@@ -212,9 +230,13 @@ fn heatmap(out: &std::path::Path, scene: &str, mode: &str, image: &mirrorbake_co
     Ok(())
 }
 
-fn write_outputs(a: &Args, rows: &[Row]) -> Result<()> {
+/// PSNR drawn at most this high: exact renders (100 dB) sit at the top, apart from near-exact ones.
+const PLOT_CAP_DB: f64 = 80.0;
+
+fn write_outputs(out: &std::path::Path, file: &StudyFile) -> Result<()> {
+    let rows = &file.rows;
     let mut md = String::new();
-    let _ = writeln!(md, "# mirrorbake study\n\n{}×{}, {} spp for every mode (the same pixel samples), K = 8; errors against `raytrace` inside the object's mask. Re-run: `mirrorbake study --spp {}`.\n", a.size.0, a.size.1, a.spp, a.spp);
+    let _ = writeln!(md, "# mirrorbake study\n\n{}×{}, {} spp for every mode (the same pixel samples), K = 8; errors against `raytrace` inside the object's mask. Re-run: `mirrorbake study --spp {}`.\n", file.width, file.height, file.spp, file.spp);
     let _ = writeln!(md, "| scene | mode | layout | encoding | table bytes | bake s | render ms | masked PSNR dB | FLIP | traced |\n|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let _ = writeln!(
@@ -223,30 +245,34 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<()> {
             r.scene, r.mode, r.layout, r.encoding, r.table_bytes, r.bake_secs, r.render_ms, r.psnr_masked_db, r.flip_masked, 100.0 * r.traced_share
         );
     }
-    super::write_text(&a.out.join("study.md"), &md)?;
-    super::write_text(&a.out.join("study.json"), &serde_json::to_string_pretty(rows)?)?;
-    // Plots: one series per scene × mode
-    let mut keys: Vec<(String, String)> = rows.iter().filter(|r| r.table_bytes > 0).map(|r| (r.scene.clone(), r.mode.clone())).collect();
-    keys.dedup();
-    keys.sort();
-    keys.dedup();
-    let series = |x: &dyn Fn(&Row) -> f64| -> Vec<Series> {
-        keys.iter()
-            .map(|(s, m)| Series { label: format!("{s} {m}"), points: rows.iter().filter(|r| &r.scene == s && &r.mode == m && r.table_bytes > 0).map(|r| (x(r), r.psnr_masked_db)).collect() })
-            .collect()
-    };
-    let opts = PlotOptions { width: 1000, height: 600, log_x: true, ..PlotOptions::default() };
-    let p = plot("Error vs table size", "table bytes", "masked PSNR vs raytrace (dB)", &series(&|r| r.table_bytes as f64), &opts);
-    mirrorbake_assets::write_png_rgb8(&a.out.join("psnr_vs_bytes.png"), p.width, p.height, &p.data)?;
-    let mut timed = series(&|r| r.render_ms);
-    for s in ["envmap", "raytrace"] {
-        for scene in rows.iter().map(|r| r.scene.clone()).collect::<std::collections::BTreeSet<_>>() {
-            timed.push(Series { label: format!("{scene} {s}"), points: rows.iter().filter(|r| r.scene == scene && r.mode == s).map(|r| (r.render_ms, r.psnr_masked_db.min(60.0))).collect() });
+    super::write_text(&out.join("study.md"), &md)?;
+    super::write_text(&out.join("study.json"), &serde_json::to_string_pretty(file)?)?;
+    // Plots, one pair per scene: a series per mode. Render times are the CPU's (the GPU rows ran
+    // on whatever adapter the study found, lavapipe here, so they stay out of the time plot).
+    let scenes: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+    let opts = PlotOptions { width: 900, height: 560, log_x: true, ..PlotOptions::default() };
+    for scene in scenes {
+        let of_scene: Vec<&Row> = rows.iter().filter(|r| r.scene == scene).collect();
+        let mut modes: Vec<&str> = vec![];
+        for r in &of_scene {
+            if !modes.contains(&r.mode.as_str()) {
+                modes.push(&r.mode);
+            }
         }
+        let series = |x: &dyn Fn(&Row) -> f64, keep: &dyn Fn(&Row) -> bool| -> Vec<Series> {
+            modes
+                .iter()
+                .map(|&m| Series { label: m.to_string(), points: of_scene.iter().filter(|r| r.mode == m && keep(r)).map(|r| (x(r), r.psnr_masked_db.min(PLOT_CAP_DB))).collect() })
+                .filter(|s| !s.points.is_empty())
+                .collect()
+        };
+        let y_label = "masked PSNR (dB)";
+        let p = plot(&format!("{scene}: error vs table size (exact at {PLOT_CAP_DB})"), "table bytes", y_label, &series(&|r| r.table_bytes as f64, &|r| r.table_bytes > 0), &opts);
+        mirrorbake_assets::write_png_rgb8(&out.join(format!("psnr_vs_bytes_{scene}.png")), p.width, p.height, &p.data)?;
+        let p = plot(&format!("{scene}: error vs CPU render time (exact at {PLOT_CAP_DB})"), "render ms", y_label, &series(&|r| r.render_ms, &|r| !r.mode.ends_with("gpu")), &opts);
+        mirrorbake_assets::write_png_rgb8(&out.join(format!("psnr_vs_time_{scene}.png")), p.width, p.height, &p.data)?;
     }
-    let p = plot("Error vs render time", "render ms", "masked PSNR vs raytrace (dB; raytrace drawn at 60)", &timed, &opts);
-    mirrorbake_assets::write_png_rgb8(&a.out.join("psnr_vs_time.png"), p.width, p.height, &p.data)?;
     println!("{md}");
-    eprintln!("wrote {}", a.out.display());
+    eprintln!("wrote {}", out.display());
     Ok(())
 }
