@@ -3,8 +3,9 @@
 //                    full workgroups of flagged pixels only, and counts the covered pixels;
 //   cs_hybrid_args   sizes the trace pass's indirect dispatch;
 //   cs_hybrid_trace  rebuilds each queued pixel's first reflection from its surface point
-//                    exactly as the CPU does (modes/mod.rs SurfaceHit, Tracer::offset_origin)
-//                    and follows the mirror path through the BVH (trace.wgsl).
+//                    exactly as the CPU does (the camera ray against the rasterised triangle,
+//                    then modes/mod.rs SurfaceHit, Tracer::offset_origin) and follows the
+//                    mirror path through the BVH (trace.wgsl).
 // Each pixel's result depends on its own ray only, so the queue's order does not change the image.
 
 // Covered pixels of one workgroup, added to the global count once
@@ -50,13 +51,22 @@ fn cs_hybrid_trace(@builtin(global_invocation_id) id: vec3<u32>) {
     let width = textureDimensions(hybrid_visibility).x;
     let xy = vec2<u32>(pixel % width, pixel / width);
     let vis = textureLoad(hybrid_visibility, xy, 0);
-    let bary = bitcast<vec3<f32>>(vis.yzw);
-    let base = 6u * (vis.x - 1u);
+    let leaf = vis.x - 1u;
+    let d = camera_dir(f32(xy.x) + frame.sample.x, f32(xy.y) + frame.sample.y);
+    // The surface point where the camera ray meets the rasterised triangle, solved as the CPU's
+    // ray cast solves it: the rasteriser's interpolated barycentrics are ~1e-6 off, and paths
+    // through the spout and lid part after a few bounces from that alone (14 dB on teapot ×
+    // studio). Edge-on, in the triangle's plane, the rasteriser's own barycentrics stand.
+    var bary = bitcast<vec3<f32>>(vis.yzw);
+    let m = triangle_hit(leaf, frame.camera_origin.xyz, d);
+    if (m.det != 0.0) {
+        bary = vec3<f32>(1.0 - m.b1 - m.b2, m.b1, m.b2);
+    }
+    let base = 6u * leaf;
     let v0 = bvh_tris[base].xyz;
     let v1 = bvh_tris[base + 1u].xyz;
     let v2 = bvh_tris[base + 2u].xyz;
     let p = v0 * bary.x + v1 * bary.y + v2 * bary.z;
-    let d = camera_dir(f32(xy.x) + frame.sample.x, f32(xy.y) + frame.sample.y);
     var ng = normalize_or(cross(v1 - v0, v2 - v0), vec3<f32>(0.0));
     var n = normalize_or(bvh_tris[base + 3u].xyz * bary.x + bvh_tris[base + 4u].xyz * bary.y + bvh_tris[base + 5u].xyz * bary.z, ng);
     // Two-sided, as fs_hybrid: the side the camera sees is the front

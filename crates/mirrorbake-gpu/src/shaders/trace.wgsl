@@ -50,6 +50,34 @@ struct TraceHit {
     b2: f32,
 }
 
+// The Möller–Trumbore solution for the ray and leaf-order triangle i, whether or not it lies
+// inside: distance t, barycentrics b1, b2 of v1, v2, and det (0 for a ray in its plane).
+struct TriangleHit {
+    t: f32,
+    b1: f32,
+    b2: f32,
+    det: f32,
+}
+
+fn triangle_hit(i: u32, o: vec3<f32>, d: vec3<f32>) -> TriangleHit {
+    let v0 = bvh_tris[6u * i].xyz;
+    let v1 = bvh_tris[6u * i + 1u].xyz;
+    let v2 = bvh_tris[6u * i + 2u].xyz;
+    // obvhs's RtTriangle layout: e1 = v0 − v1, e2 = v2 − v0, ng = e1 × e2
+    let e1 = v0 - v1;
+    let e2 = v2 - v0;
+    let ng = cross(e1, e2);
+    let c = v0 - o;
+    let r = cross(d, c);
+    var m: TriangleHit;
+    m.det = dot(ng, d);
+    let inv_det = 1.0 / m.det;
+    m.b1 = dot(r, e2) * inv_det;
+    m.b2 = dot(r, e1) * inv_det;
+    m.t = dot(ng, c) * inv_det;
+    return m;
+}
+
 // Whether the ray meets the node's box over t in [0, t_max].
 fn box_hit(node: u32, o: vec3<f32>, inv_d: vec3<f32>, t_max: f32) -> bool {
     let n = bvh_node(node);
@@ -94,26 +122,12 @@ fn trace_closest(o: vec3<f32>, d: vec3<f32>) -> TraceHit {
         }
         node = miss;
         for (var i = first; i < first + count; i = i + 1u) {
-            let v0 = bvh_tris[6u * i].xyz;
-            let v1 = bvh_tris[6u * i + 1u].xyz;
-            let v2 = bvh_tris[6u * i + 2u].xyz;
-            // obvhs's RtTriangle layout: e1 = v0 − v1, e2 = v2 − v0, ng = e1 × e2
-            let e1 = v0 - v1;
-            let e2 = v2 - v0;
-            let ng = cross(e1, e2);
-            let c = v0 - o;
-            let r = cross(d, c);
-            let det = dot(ng, d);
-            let inv_det = 1.0 / det;
-            let u = dot(r, e2) * inv_det;
-            let v = dot(r, e1) * inv_det;
-            let w = (1.0 - u) - v;
-            let t = dot(ng, c) * inv_det;
-            if (det != 0.0 && u >= BARY_TOLERANCE && v >= BARY_TOLERANCE && w >= BARY_TOLERANCE && t > 0.0 && t < hit.t) {
+            let m = triangle_hit(i, o, d);
+            if (m.det != 0.0 && m.b1 >= BARY_TOLERANCE && m.b2 >= BARY_TOLERANCE && 1.0 - m.b1 - m.b2 >= BARY_TOLERANCE && m.t > 0.0 && m.t < hit.t) {
                 hit.tri = i;
-                hit.t = t;
-                hit.b1 = u;
-                hit.b2 = v;
+                hit.t = m.t;
+                hit.b1 = m.b1;
+                hit.b2 = m.b2;
             }
         }
     }
