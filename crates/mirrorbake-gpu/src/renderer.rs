@@ -437,19 +437,8 @@ impl GpuRenderer {
 
         // Background, then the mesh over it
         let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
-        let color = Some(wgpu::RenderPassColorAttachment {
-            view: target.color,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
-        });
-        let visibility = hybrid.map(|(_, t)| wgpu::RenderPassColorAttachment {
-            view: &t.visibility_view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-        });
-        let attachments = [color, visibility];
+        let visibility = hybrid.map(|(_, t)| color_attachment(&t.visibility_view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)));
+        let attachments = [Some(color_attachment(target.color, load)), visibility];
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(mode.name()),
             color_attachments: if hybrid.is_some() { &attachments } else { &attachments[..1] },
@@ -483,19 +472,7 @@ impl GpuRenderer {
         // hybrid and raytrace: trace the flagged pixels, then put their colours over the frame
         if let Some((passes, targets)) = hybrid {
             passes.record_trace(encoder, targets, &self.frame_bind_group, &self.table_bind_group, &self.bvh_bind_group);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("hybrid composite"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target.color,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = begin_overlay_pass(encoder, "hybrid composite", target.color);
             set_scissor(&mut pass, scissor, target);
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             pass.set_bind_group(1, &self.table_bind_group, &[]);
@@ -520,6 +497,24 @@ impl GpuRenderer {
     pub(crate) fn probe_parts(&self) -> (&wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout) {
         (&self.layouts.frame, &self.frame_bind_group, &self.layouts.table, &self.table_bind_group, &self.layouts.probe)
     }
+}
+
+/// A colour attachment that is stored after `load`.
+fn color_attachment(view: &wgpu::TextureView, load: wgpu::LoadOp<wgpu::Color>) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: wgpu::Operations { load, store: wgpu::StoreOp::Store } }
+}
+
+/// A render pass drawing over what `view` holds, without depth (hybrid's composite, the
+/// viewer's panel).
+pub(crate) fn begin_overlay_pass<'e>(encoder: &'e mut wgpu::CommandEncoder, label: &str, view: &wgpu::TextureView) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(color_attachment(view, wgpu::LoadOp::Load))],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 /// Restricts `pass` to `scissor`, clamped to the target.

@@ -451,19 +451,7 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
         } else {
             run.renderer.draw(&mut encoder, &target, mode, None, true)?;
         }
-        let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("egui"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let pass = crate::renderer::begin_overlay_pass(&mut encoder, "egui", color);
         run.egui_renderer.render(&mut pass.forget_lifetime(), &paint_jobs, &screen);
     }
     let readback = capture.as_ref().map(|tex| {
