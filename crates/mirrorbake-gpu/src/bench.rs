@@ -79,7 +79,7 @@ pub fn bench_with(renderer: &GpuRenderer, camera: &Camera, sizes: &[(u32, u32)],
             }
             times.sort_by(f64::total_cmp);
             let median_ms = if times.len() % 2 == 1 { times[times.len() / 2] } else { 0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2]) };
-            let traced_share = if matches!(mode, Mode::Hybrid | Mode::Raytrace) { Some(renderer.last_trace_counts()?.traced_share()) } else { None };
+            let traced_share = if crate::hybrid::traces(mode) { Some(renderer.last_trace_counts()?.traced_share()) } else { None };
             size_rows.push(BenchRow { mode, width, height, median_ms, ratio_to_envmap: 1.0, frames, traced_share });
         }
         let base = size_rows.iter().find(|r| r.mode == Mode::Envmap).map(|r| r.median_ms).unwrap_or(f64::NAN);

@@ -177,7 +177,15 @@ impl GpuRenderer {
 
         // One pass per sub-pixel offset, accumulated with weight 1 / spp
         let offsets = View::pixel_offsets(view.spp);
-        let mut counts = TraceCounts::default();
+        // The trace counters of every pass, copied out as each pass ends and read once at the end
+        let counts_readback = crate::hybrid::traces(mode).then(|| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("hybrid counts readback"),
+                size: COUNTS_BYTES * offsets.len() as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        });
         let weight = 1.0 / offsets.len() as f32;
         for (i, &offset) in offsets.iter().enumerate() {
             self.write_frame(view, width, height, offset, OutputEncoding::LINEAR)?;
@@ -185,6 +193,12 @@ impl GpuRenderer {
             queue.write_buffer(&off.accum_uniforms, 0, bytemuck::bytes_of(&accum));
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render") });
             self.draw(&mut encoder, &target, mode, None, true)?;
+            if let Some(readback) = &counts_readback {
+                let targets = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
+                if let Some(t) = targets.as_ref() {
+                    encoder.copy_buffer_to_buffer(&t.counts, 0, readback, COUNTS_BYTES * i as u64, COUNTS_BYTES);
+                }
+            }
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("accumulate"), timestamp_writes: None });
                 pass.set_pipeline(&off.accum_pipeline);
@@ -196,8 +210,12 @@ impl GpuRenderer {
             }
             queue.submit([encoder.finish()]);
             self.ctx.check()?;
-            if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
-                counts += self.last_trace_counts()?;
+        }
+        let mut counts = TraceCounts::default();
+        if let Some(readback) = &counts_readback {
+            let bytes = read_mapped(&self.ctx, readback)?;
+            for w in bytemuck::cast_slice::<u8, u32>(&bytes).chunks_exact(4) {
+                counts += TraceCounts::from_words([w[0], w[1], w[2], w[3]]);
             }
         }
 

@@ -18,7 +18,13 @@
 //! for rays that the same WGSL finds in compute (`tests/trace_matches_cpu.rs` pins the latter).
 
 use crate::renderer::compute_pipeline;
+use mirrorbake_core::mode::Mode;
 use crate::shaders;
+
+/// Whether `mode` runs the trace passes: `hybrid`, and `raytrace` with every pixel flagged.
+pub fn traces(mode: Mode) -> bool {
+    matches!(mode, Mode::Hybrid | Mode::Raytrace)
+}
 
 /// The visibility target's format: leaf + 1 (0 = not flagged) and the barycentrics as bits.
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;

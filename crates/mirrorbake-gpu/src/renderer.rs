@@ -204,7 +204,7 @@ impl GpuRenderer {
         let mut normals4 = vec4s(normals);
         if let Some(t) = table {
             for (v, n) in normals4.iter_mut().enumerate() {
-                n[3] = t.k_of(v).iter().any(|&k| k != 1) as u32 as f32;
+                n[3] = t.may_self_reflect(v) as u32 as f32;
             }
         }
         let normals_buf = storage("vertex normals", bytemuck::cast_slice(&normals4));
@@ -423,7 +423,7 @@ impl GpuRenderer {
 
         // hybrid and raytrace: the visibility target (cleared to "not flagged") and the counters
         let mut hybrid_slot = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
-        let hybrid = if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
+        let hybrid = if crate::hybrid::traces(mode) {
             let passes = self.hybrid_passes();
             let targets = match hybrid_slot.take() {
                 Some(t) if t.width == target.width && t.height == target.height => hybrid_slot.insert(t),

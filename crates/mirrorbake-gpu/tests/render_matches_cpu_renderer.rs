@@ -39,7 +39,7 @@ fn check(mode: Mode, spp: u32) {
     };
     let reference = cpu.render(mode, &view).expect("cpu render");
     let (image, counts) = gpu.render_counted(mode, &view).expect("gpu render");
-    if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
+    if mirrorbake_gpu::hybrid::traces(mode) {
         // The GPU counts what the CPU counts: samples on the object, traced, and their rays
         // (rasterization and ray casting may disagree on a few silhouette and edge pixels)
         let cpu = &reference.stats;

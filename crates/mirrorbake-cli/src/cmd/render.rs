@@ -243,7 +243,7 @@ pub fn run(a: Args) -> Result<()> {
                     let out = scene.render(Mode::Envmap, &View { spp: view.spp, ..view })?;
                     mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
                 }
-                if matches!(mode, Mode::Hybrid | Mode::Raytrace) {
+                if mirrorbake_gpu::hybrid::traces(mode) {
                     eprintln!(
                         "{mode} {}x{} at {} spp on the GPU: traced {:.1} % of the object's samples ({} secondary rays) -> {}",
                         view.width,

@@ -160,6 +160,22 @@ pub fn run(a: Args) -> Result<()> {
                 let bytes = baked.table.encode(*enc);
                 let table = Table::from_bytes(enc_name, &bytes)?;
                 let mut scene = Scene::new(mesh.clone(), Some(table.clone()), env.clone())?;
+                // One row of this table: compared with the truth, printed as it comes
+                let measured = |label: &str, image: &mirrorbake_core::image::RgbImage, render_ms: f64, traced_share: f64, secondary_rays: u64| -> Result<Row> {
+                    let m = compare(image, &truth.image, Some(&truth.mask), 0.0)?;
+                    let (psnr_masked_db, flip_masked) = (m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN));
+                    eprintln!("  {label:<12} {:<14} {enc_name:<20} {:>9} B  {psnr_masked_db:6.2} dB  FLIP {flip_masked:.4}  {render_ms:7.0} ms  traced {:4.1} %", layout.to_string(), bytes.len(), 100.0 * traced_share);
+                    Ok(Row {
+                        table_bytes: bytes.len() as u64,
+                        bake_secs: baked.report.bake_secs,
+                        render_ms,
+                        psnr_masked_db,
+                        flip_masked,
+                        traced_share,
+                        secondary_rays,
+                        ..base(label, &layout.to_string(), enc_name)
+                    })
+                };
                 let mut runs: Vec<Run> = vec![];
                 if !table.is_flag_only() {
                     runs.extend([Run::Table(Mode::TableVertex), Run::Table(Mode::TablePixel)]);
@@ -182,21 +198,10 @@ pub fn run(a: Args) -> Result<()> {
                         }
                     };
                     let out = scene.render(mode, &view)?;
-                    let m = compare(&out.image, &truth.image, Some(&truth.mask), 0.0)?;
-                    eprintln!("  {:<12} {:<14} {:<20} {:>9} B  {:6.2} dB  FLIP {:.4}  {:7.0} ms  traced {:4.1} %", label, layout.to_string(), enc_name, bytes.len(), m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN), out.stats.render_ms, 100.0 * out.stats.traced_share());
                     if *layout == SampleLayout::PAPER && enc_name == "paper" {
                         heatmap(&a.out, sc.name, &label.replace([' ', '='], ""), &out.image, &truth.image)?;
                     }
-                    rows.push(Row {
-                        table_bytes: bytes.len() as u64,
-                        bake_secs: baked.report.bake_secs,
-                        render_ms: out.stats.render_ms,
-                        psnr_masked_db: m.psnr_masked_db.unwrap_or(f64::NAN),
-                        flip_masked: m.flip_masked.unwrap_or(f64::NAN),
-                        traced_share: out.stats.traced_share(),
-                        secondary_rays: out.stats.secondary_rays,
-                        ..base(&label, &layout.to_string(), enc_name)
-                    });
+                    rows.push(measured(&label, &out.image, out.stats.render_ms, out.stats.traced_share(), out.stats.secondary_rays)?);
                 }
                 if a.gpu {
                     let gpu = mirrorbake_gpu::GpuRenderer::new(&mesh, Some(&table), &env)?;
@@ -205,18 +210,7 @@ pub fn run(a: Args) -> Result<()> {
                     let start = std::time::Instant::now();
                     let (image, counts) = gpu.render_counted(Mode::Hybrid, &view)?;
                     let render_ms = start.elapsed().as_secs_f64() * 1e3;
-                    let m = compare(&image, &truth.image, Some(&truth.mask), 0.0)?;
-                    eprintln!("  {:<12} {:<14} {:<20} {:>9} B  {:6.2} dB  FLIP {:.4}  {:7.0} ms  traced {:4.1} %", "hybrid gpu", layout.to_string(), enc_name, bytes.len(), m.psnr_masked_db.unwrap_or(f64::NAN), m.flip_masked.unwrap_or(f64::NAN), render_ms, 100.0 * counts.traced_share());
-                    rows.push(Row {
-                        table_bytes: bytes.len() as u64,
-                        bake_secs: baked.report.bake_secs,
-                        render_ms,
-                        psnr_masked_db: m.psnr_masked_db.unwrap_or(f64::NAN),
-                        flip_masked: m.flip_masked.unwrap_or(f64::NAN),
-                        traced_share: counts.traced_share(),
-                        secondary_rays: counts.secondary_rays,
-                        ..base("hybrid gpu", &layout.to_string(), enc_name)
-                    });
+                    rows.push(measured("hybrid gpu", &image, render_ms, counts.traced_share(), counts.secondary_rays)?);
                 }
             }
         }

@@ -76,7 +76,7 @@ impl BakedMesh {
         let frames = mesh.normals().iter().map(|&n| Frame::from_normal(n)).collect();
         let q = h.params.quantizer;
         let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
-        let never_self_reflects = (0..table.vertex_count()).map(|v| table.k_of(v).iter().all(|&k| k == 1)).collect();
+        let never_self_reflects = (0..table.vertex_count()).map(|v| !table.may_self_reflect(v)).collect();
         Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects })
     }
 

@@ -70,6 +70,13 @@ impl Table {
         &self.k[v * s..(v + 1) * s]
     }
 
+    /// Whether any of vertex `v`'s samples has k ≠ 1 (self-reflects, is trapped, or is flagged):
+    /// a vertex without one has the exact reflection as its whole lookup.
+    #[inline]
+    pub fn may_self_reflect(&self, v: usize) -> bool {
+        self.k_of(v).iter().any(|&k| k != 1)
+    }
+
     /// Exit indices of vertex `v`'s samples.
     #[inline]
     pub fn exit_of(&self, v: usize) -> &[u16] {
