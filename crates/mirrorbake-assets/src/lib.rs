@@ -6,6 +6,8 @@
 //!   the paper's 12,801-vertex Utah teapot, a sphere, parallel mirrors, a corner reflector);
 //! - environment maps: [`load_env`] reads EXR, Radiance HDR and sRGB PNG/JPEG equirectangular maps,
 //!   or decodes an embedded one ([`BUILTIN_ENVS`], default [`DEFAULT_ENV`]);
+//! - baked objects: [`baked_glb`] writes a mesh with its table as one GLB (the
+//!   `MIRRORBAKE_self_reflection` glTF extension, `docs/gltf-extension.md`) and reads it back;
 //! - images: [`read_image`], [`read_mask`], [`write_image`] (PNG tone-mapped, EXR linear), all
 //!   writes atomic.
 //!
@@ -17,6 +19,7 @@
 //! assert_eq!(teapot.vertex_count(), 12_802); // 12,801 unique positions + one split at the handle
 //! ```
 
+pub mod baked_glb;
 pub mod builtin;
 pub mod env_image;
 pub mod error;

@@ -29,6 +29,8 @@ enum Command {
     Bench(cmd::bench::Args),
     /// The accuracy study: every mode and table variant against ray tracing, with plots.
     Study(cmd::study::Args),
+    /// Write a mesh and its table as one GLB for the web (three.js addon in web/; any viewer shows a plain mirror).
+    Export(cmd::export::Args),
     /// Open the interactive GPU viewer (orbit, zoom, modes, environments, split view).
     View(cmd::view::Args),
 }
@@ -44,6 +46,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(a) => cmd::bench::run(a),
         Command::Study(a) => cmd::study::run(a),
         Command::View(a) => cmd::view::run(a),
+        Command::Export(a) => cmd::export::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -23,6 +23,10 @@ pub enum MeshError {
 }
 
 /// A validated triangle mesh with one unit normal per vertex.
+/// |n|² within this of 1 counts as unit length: a few f32 ulps, far below any normal a file
+/// rounds to fewer digits.
+const UNIT_TOLERANCE: f32 = 4.0 * f32::EPSILON;
+
 #[derive(Clone, Debug)]
 pub struct Mesh {
     positions: Vec<Vec3>,
@@ -82,6 +86,13 @@ impl Mesh {
                 }
                 let mut unit = Vec::with_capacity(normals.len());
                 for (index, n) in normals.iter().enumerate() {
+                    // A normal already unit to f32 precision is kept bit for bit, so that a mesh
+                    // written out and read back (a GLB export) keeps its fingerprint: normalising
+                    // again may move the last bit, and back again on the next read.
+                    if n.is_finite() && (n.length_squared() - 1.0).abs() <= UNIT_TOLERANCE {
+                        unit.push(*n);
+                        continue;
+                    }
                     match n.try_normalize() {
                         Some(n) => unit.push(n),
                         None => return Err(MeshError::BadNormal { file: source, index, value: n.to_array() }),

@@ -40,14 +40,17 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
             }
             let what = format!("mesh {} ({:?}) primitive {}: ", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            // An untransformed node keeps its numbers bit for bit (even −0.0), so that a mesh
+            // exported to GLB reads back with the same fingerprint; Mesh::new normalises normals
+            let identity = world == Mat4::IDENTITY;
             let positions: Vec<Vec3> = reader
                 .read_positions()
                 .ok_or_else(|| AssetError::parse(&file, format!("{what}has no POSITION attribute")))?
-                .map(|p| world.transform_point3(Vec3::from_array(p)))
+                .map(|p| if identity { Vec3::from_array(p) } else { world.transform_point3(Vec3::from_array(p)) })
                 .collect();
             let normals = reader
                 .read_normals()
-                .map(|n| n.map(|n| (normal_matrix * Vec3::from_array(n)).normalize_or_zero()).collect::<Vec<_>>());
+                .map(|n| n.map(|n| if identity { Vec3::from_array(n) } else { normal_matrix * Vec3::from_array(n) }).collect::<Vec<_>>());
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),

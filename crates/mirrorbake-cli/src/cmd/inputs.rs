@@ -35,10 +35,21 @@ pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usiz
     Ok(out)
 }
 
+/// The table at `path`: a table file, or the one a GLB from `mirrorbake export` carries.
+pub fn read_table(path: &Path) -> Result<Table> {
+    let is_glb = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    if is_glb {
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path).with_context(|| format!("{name}: cannot read"))?;
+        return Ok(mirrorbake_assets::baked_glb::read_baked_glb(&name, &bytes)?.1);
+    }
+    Ok(Table::read(path)?)
+}
+
 /// The table at `path`, or one baked now with the bake's defaults when `path` is `None`.
 pub fn table_for(mesh: &Mesh, path: Option<&Path>, max_bounces: u8, threads: Option<usize>) -> Result<(Table, String)> {
     match path {
-        Some(p) => Ok((Table::read(p)?, p.display().to_string())),
+        Some(p) => Ok((read_table(p)?, p.display().to_string())),
         None => {
             let params = BakeParams { max_bounces, ..BakeParams::paper() };
             let out = bake_with_progress(mesh, &params, threads)?;

@@ -4,6 +4,7 @@ pub mod bake;
 pub mod bench;
 pub mod compare;
 pub mod demo;
+pub mod export;
 pub mod info;
 pub mod inputs;
 pub mod render;

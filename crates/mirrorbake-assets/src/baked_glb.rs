@@ -1,0 +1,417 @@
+//! A baked object as one self-contained glTF 2.0 binary (`.glb`): the mesh (POSITION, NORMAL,
+//! TANGENT = the bake's per-vertex frames, indices), a plain mirror material for stock viewers,
+//! and the table under our vendor extension [`EXTENSION`] on the mesh primitive, in a layout made
+//! for upload as integer textures. `docs/gltf-extension.md` specifies it field by field; the
+//! three.js addon in `web/` reads it.
+//!
+//! The glTF JSON is written with `gltf-json` (re-exported by the `gltf` crate) and the GLB
+//! container with `gltf::binary::Glb`; reading back goes through `gltf::Gltf`.
+
+use crate::error::AssetError;
+use gltf::json;
+use json::validation::{Checked::Valid, USize64};
+use mirrorbake_core::dirs::{ExitQuantizer, SampleLayout};
+use mirrorbake_core::frame::Frame;
+use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::table::{BakeParams, Encoding, Table, TableHeader, FORMAT_VERSION};
+use serde_json::{json as j, Value};
+use std::borrow::Cow;
+
+/// The extension's name, in `extensionsUsed` (never `extensionsRequired`: without it the
+/// object is a plain mirror).
+pub const EXTENSION: &str = "MIRRORBAKE_self_reflection";
+/// The extension version this build writes and the only one it reads.
+pub const EXTENSION_VERSION: u64 = 1;
+/// Samples per mask word.
+const WORD_BITS: usize = 32;
+
+/// The table in the extension's texture layout (`docs/gltf-extension.md`, "Buffers").
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TextureLayout {
+    /// ⌈S / 32⌉: mask words per vertex.
+    pub words_per_vertex: usize,
+    /// `mask[v · W + w]`, bit `b` (LSB first) set where sample `32 w + b` of vertex v has k ≠ 1.
+    pub mask: Vec<u32>,
+    /// `word_offsets[v · W + w]`: index in `entries` of the first flagged sample of that word;
+    /// a flagged sample's entry is `word_offsets[..] + popcount(mask word & ((1 << b) − 1))`.
+    pub word_offsets: Vec<u32>,
+    /// Per flagged sample, in vertex then sample order: `k << 16 | exit` (exit 0 when k = 0).
+    /// Empty for a flag-only table.
+    pub entries: Vec<u32>,
+}
+
+impl TextureLayout {
+    /// The layout of `table`.
+    ///
+    /// # Panics
+    /// When the table has 2³² or more flagged samples (V × S < 2³² is a table-format rule).
+    pub fn of(table: &Table) -> TextureLayout {
+        let s = table.sample_count();
+        let w = s.div_ceil(WORD_BITS);
+        let v_count = table.vertex_count();
+        let flag_only = table.is_flag_only();
+        let mut mask = vec![0u32; v_count * w];
+        let mut word_offsets = vec![0u32; v_count * w];
+        let mut entries = Vec::new();
+        let mut flagged = 0u64;
+        for v in 0..v_count {
+            let (k, exit) = (table.k_of(v), table.exit_of(v));
+            for word in 0..w {
+                word_offsets[v * w + word] = u32::try_from(flagged).expect("flagged samples fit in u32");
+                for bit in 0..WORD_BITS.min(s - word * WORD_BITS) {
+                    let i = word * WORD_BITS + bit;
+                    if k[i] != 1 {
+                        mask[v * w + word] |= 1 << bit;
+                        flagged += 1;
+                        if !flag_only {
+                            let e = if k[i] >= 2 { exit[i] as u32 } else { 0 };
+                            entries.push((k[i] as u32) << 16 | e);
+                        }
+                    }
+                }
+            }
+        }
+        TextureLayout { words_per_vertex: w, mask, word_offsets, entries }
+    }
+}
+
+/// The GLB bytes of `mesh` with `table` (which must have been baked from it).
+///
+/// # Errors
+/// A message when the table belongs to another mesh or the file would pass glTF's 4 GiB limit.
+pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>, String> {
+    let h = &table.header;
+    if h.mesh_fingerprint != mesh.fingerprint() || h.vertex_count as usize != mesh.vertex_count() {
+        return Err(format!(
+            "the table was baked from another mesh (fingerprint {:016x}, {} vertices) than {} (fingerprint {:016x}, {} vertices)",
+            h.mesh_fingerprint,
+            h.vertex_count,
+            mesh.source(),
+            mesh.fingerprint(),
+            mesh.vertex_count()
+        ));
+    }
+    let layout = TextureLayout::of(table);
+    let tangents: Vec<[f32; 4]> = mesh.normals().iter().map(|&n| {
+        // The lookup's frame (t, b, n) with t × b = n: glTF's bitangent cross(n, t) · w is b for w = +1
+        let t = Frame::from_normal(n).t;
+        [t.x, t.y, t.z, 1.0]
+    }).collect();
+
+    // Binary chunk: each view starts on a 4-byte boundary (all our data is 4-byte words)
+    let mut bin = BinaryChunk::default();
+    let positions: Vec<f32> = mesh.positions().iter().flat_map(|p| p.to_array()).collect();
+    let normals: Vec<f32> = mesh.normals().iter().flat_map(|n| n.to_array()).collect();
+    let tangent_words: Vec<f32> = tangents.iter().flatten().copied().collect();
+    let indices: Vec<u32> = mesh.triangles().iter().flatten().copied().collect();
+    let v_position = bin.push(&le_f32(&positions));
+    let v_normal = bin.push(&le_f32(&normals));
+    let v_tangent = bin.push(&le_f32(&tangent_words));
+    let v_index = bin.push(&le_u32(&indices));
+    let mesh_crc = crc32_of(&bin.bytes);
+    let data_start = bin.bytes.len();
+    let v_mask = bin.push(&le_u32(&layout.mask));
+    let full = !table.is_flag_only();
+    let v_offsets = full.then(|| bin.push(&le_u32(&layout.word_offsets)));
+    let v_entries = (full && !layout.entries.is_empty()).then(|| bin.push(&le_u32(&layout.entries)));
+    let data_crc = crc32_of(&bin.bytes[data_start..]);
+    let BinaryChunk { bytes: bin, views } = bin;
+    let bin_len = bin.len();
+
+    let mut root = json::Root::default();
+    root.asset.generator = Some(format!("mirrorbake {}", env!("CARGO_PKG_VERSION")));
+    let buffer = root.push(json::Buffer { byte_length: USize64::from(bin_len), extensions: None, extras: Default::default(), name: None, uri: None });
+    let mut view_ids = Vec::new();
+    for (i, &(offset, len)) in views.iter().enumerate() {
+        let target = match i as u32 {
+            x if x == v_index => Some(Valid(json::buffer::Target::ElementArrayBuffer)),
+            x if x < v_index => Some(Valid(json::buffer::Target::ArrayBuffer)),
+            _ => None,
+        };
+        view_ids.push(root.push(json::buffer::View {
+            buffer,
+            byte_length: USize64::from(len),
+            byte_offset: Some(USize64::from(offset)),
+            byte_stride: None,
+            extensions: None,
+            extras: Default::default(),
+            name: None,
+            target,
+        }));
+    }
+    let (lo, hi) = mesh.bounds();
+    let accessor = |root: &mut json::Root, view: u32, count: usize, ty: json::accessor::Type, ct: json::accessor::ComponentType, min_max: Option<(Vec3, Vec3)>| {
+        root.push(json::Accessor {
+            buffer_view: Some(view_ids[view as usize]),
+            byte_offset: None,
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(ct)),
+            extensions: None,
+            extras: Default::default(),
+            type_: Valid(ty),
+            min: min_max.map(|(a, _)| Value::from(a.to_array().to_vec())),
+            max: min_max.map(|(_, b)| Value::from(b.to_array().to_vec())),
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    };
+    use json::accessor::{ComponentType as C, Type as T};
+    let n = mesh.vertex_count();
+    let a_position = accessor(&mut root, v_position, n, T::Vec3, C::F32, Some((lo, hi)));
+    let a_normal = accessor(&mut root, v_normal, n, T::Vec3, C::F32, None);
+    let a_tangent = accessor(&mut root, v_tangent, n, T::Vec4, C::F32, None);
+    let a_index = accessor(&mut root, v_index, indices.len(), T::Scalar, C::U32, None);
+
+    // A stock viewer's closest material to a perfect mirror
+    let material = root.push(json::Material {
+        name: Some("mirror".into()),
+        double_sided: true,
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
+            metallic_factor: json::material::StrengthFactor(1.0),
+            roughness_factor: json::material::StrengthFactor(0.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+
+    let mut extension = extension_json(h, table, &layout, mesh_crc, data_crc);
+    let ext = extension.as_object_mut().expect("object");
+    ext.insert("mask".into(), j!(view_ids[v_mask as usize].value()));
+    if let Some(v) = v_offsets {
+        ext.insert("wordOffsets".into(), j!(view_ids[v as usize].value()));
+    }
+    if let Some(v) = v_entries {
+        ext.insert("entries".into(), j!(view_ids[v as usize].value()));
+    }
+    let mut others = serde_json::Map::new();
+    others.insert(EXTENSION.to_string(), extension);
+    let primitive = json::mesh::Primitive {
+        attributes: [
+            (Valid(json::mesh::Semantic::Positions), a_position),
+            (Valid(json::mesh::Semantic::Normals), a_normal),
+            (Valid(json::mesh::Semantic::Tangents), a_tangent),
+        ]
+        .into_iter()
+        .collect(),
+        extensions: Some(json::extensions::mesh::Primitive { others, ..Default::default() }),
+        extras: Default::default(),
+        indices: Some(a_index),
+        material: Some(material),
+        mode: Valid(json::mesh::Mode::Triangles),
+        targets: None,
+    };
+    let gl_mesh = root.push(json::Mesh { extensions: None, extras: Default::default(), name: Some(name.to_string()), primitives: vec![primitive], weights: None });
+    let node = root.push(json::Node { mesh: Some(gl_mesh), name: Some(name.to_string()), ..Default::default() });
+    let scene = root.push(json::Scene { extensions: None, extras: Default::default(), name: None, nodes: vec![node] });
+    root.scene = Some(scene);
+    root.extensions_used.push(EXTENSION.to_string());
+
+    let mut json_bytes = json::serialize::to_vec(&root).map_err(|e| format!("cannot serialise the glTF JSON: {e}"))?;
+    while json_bytes.len() % 4 != 0 {
+        json_bytes.push(b' '); // the JSON chunk is padded with spaces (glTF 2.0, "GLB File Format")
+    }
+    let length = 12 + 8 + json_bytes.len() + 8 + bin_len;
+    let length = u32::try_from(length).map_err(|_| format!("the GLB would be {length} bytes; glTF's binary container holds at most 4 GiB"))?;
+    let glb = gltf::binary::Glb { header: gltf::binary::Header { magic: *b"glTF", version: 2, length }, json: Cow::Owned(json_bytes), bin: Some(Cow::Owned(bin)) };
+    glb.to_vec().map_err(|e| format!("cannot assemble the GLB: {e}"))
+}
+
+/// The extension's JSON object without its buffer-view indices.
+fn extension_json(h: &TableHeader, table: &Table, layout: &TextureLayout, mesh_crc: u32, data_crc: u32) -> Value {
+    let SampleLayout::LatLong { azimuths, rings } = h.params.layout;
+    let flagged = layout.mask.iter().map(|w| w.count_ones() as u64).sum::<u64>();
+    let exit_samples = table.k.iter().filter(|&&k| k >= 2).count() as u64;
+    j!({
+        "version": EXTENSION_VERSION,
+        "contents": if table.is_flag_only() { "flagOnly" } else { "full" },
+        "vertexCount": h.vertex_count,
+        "triangleCount": h.triangle_count,
+        "sampleLayout": { "kind": "latlong", "azimuths": azimuths, "rings": rings, "count": h.params.layout.count() },
+        "exitDirections": { "kind": "latlong", "azimuths": h.params.quantizer.azimuths, "rings": h.params.quantizer.rings, "count": h.params.quantizer.count() },
+        "maxBounces": h.params.max_bounces,
+        "offsetScale": h.params.offset_scale,
+        "wordsPerVertex": layout.words_per_vertex,
+        "flaggedSamples": flagged,
+        "exitSamples": if table.is_flag_only() { 0 } else { exit_samples },
+        "raysTraced": h.rays_traced,
+        "meshFingerprint": format!("{:016x}", h.mesh_fingerprint),
+        "meshCrc32": mesh_crc,
+        "dataCrc32": data_crc,
+    })
+}
+
+/// Reads a GLB written by [`write_baked_glb`] back into its mesh and table. The table's header
+/// says version 2 and the `compact` encoding (`flags` for a flag-only table), so
+/// `Table::to_bytes` gives exactly the compact file of the same bake.
+///
+/// # Errors
+/// An [`AssetError`] naming `file` and what is wrong: not a GLB, no primitive with the
+/// extension, a version this build does not read, buffers that disagree with the counts or the
+/// checksums, or a mesh that is not the one the table was baked from.
+pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetError> {
+    let bad = |reason: String| AssetError::parse(file, reason);
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(format!("not a valid glTF file: {e}")))?;
+    let blob = gltf.blob.as_deref().ok_or_else(|| bad("has no binary chunk".into()))?;
+    let (primitive, ext) = gltf
+        .document
+        .meshes()
+        .flat_map(|m| m.primitives())
+        .find_map(|p| p.extension_value(EXTENSION).cloned().map(|e| (p, e)))
+        .ok_or_else(|| bad(format!("no mesh primitive carries the {EXTENSION} extension")))?;
+    let field = |name: &str| -> Result<u64, AssetError> { ext.get(name).and_then(Value::as_u64).ok_or_else(|| bad(format!("{EXTENSION}.{name} is missing or not a whole number"))) };
+    let version = field("version")?;
+    if version != EXTENSION_VERSION {
+        return Err(bad(format!("{EXTENSION} version {version} is not supported (this build reads version {EXTENSION_VERSION})")));
+    }
+    let view_bytes = |index: u64| -> Result<&[u8], AssetError> {
+        let view = gltf.document.views().nth(index as usize).ok_or_else(|| bad(format!("buffer view {index} does not exist")))?;
+        if view.buffer().index() != 0 {
+            return Err(bad(format!("buffer view {index} is not in the binary chunk")));
+        }
+        blob.get(view.offset()..view.offset() + view.length()).ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
+    };
+    let words = |name: &str, expected: usize| -> Result<Vec<u32>, AssetError> {
+        let b = view_bytes(field(name)?)?;
+        if b.len() != 4 * expected {
+            return Err(bad(format!("{EXTENSION}.{name}: {} bytes, but the counts need {}", b.len(), 4 * expected)));
+        }
+        Ok(b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+    };
+
+    // The mesh, as any reader sees it
+    let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
+    let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
+    let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();
+    let indices: Vec<u32> = reader.read_indices().ok_or_else(|| bad("the primitive has no indices".into()))?.into_u32().collect();
+    let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    let mesh = Mesh::new(file, positions, Some(normals), triangles)?;
+
+    let params = BakeParams {
+        layout: SampleLayout::LatLong { azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?, rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)? },
+        quantizer: ExitQuantizer { azimuths: sub_field(&ext, "exitDirections", "azimuths").map_err(bad)?, rings: sub_field(&ext, "exitDirections", "rings").map_err(bad)? },
+        max_bounces: u8::try_from(field("maxBounces")?).map_err(|_| bad(format!("{EXTENSION}.maxBounces must be at most 255")))?,
+        offset_scale: ext.get("offsetScale").and_then(Value::as_f64).ok_or_else(|| bad(format!("{EXTENSION}.offsetScale is missing")))? as f32,
+    };
+    params.layout.validate().map_err(|e| bad(format!("{EXTENSION}.sampleLayout: {e}")))?;
+    let v_count = field("vertexCount")? as usize;
+    if v_count != mesh.vertex_count() {
+        return Err(bad(format!("{EXTENSION}.vertexCount is {v_count}, but the mesh has {} vertices", mesh.vertex_count())));
+    }
+    let fingerprint = ext.get("meshFingerprint").and_then(Value::as_str).and_then(|s| u64::from_str_radix(s, 16).ok()).ok_or_else(|| bad(format!("{EXTENSION}.meshFingerprint is missing or not hexadecimal")))?;
+    if fingerprint != mesh.fingerprint() {
+        return Err(bad(format!("the table was baked from another mesh (fingerprint {fingerprint:016x}) than this file's ({:016x})", mesh.fingerprint())));
+    }
+    let flag_only = match ext.get("contents").and_then(Value::as_str) {
+        Some("full") => false,
+        Some("flagOnly") => true,
+        other => return Err(bad(format!("{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""))),
+    };
+    let s = params.layout.count();
+    let w = s.div_ceil(WORD_BITS);
+    if field("wordsPerVertex")? as usize != w {
+        return Err(bad(format!("{EXTENSION}.wordsPerVertex must be {w} for {s} samples")));
+    }
+    let mask = words("mask", v_count * w)?;
+    let flagged = field("flaggedSamples")? as usize;
+    if mask.iter().map(|m| m.count_ones() as usize).sum::<usize>() != flagged {
+        return Err(bad(format!("{EXTENSION}.mask has another number of set bits than flaggedSamples ({flagged})")));
+    }
+    let (word_offsets, entries) = if flag_only {
+        (Vec::new(), Vec::new())
+    } else {
+        let entries = if flagged == 0 { Vec::new() } else { words("entries", flagged)? };
+        (words("wordOffsets", v_count * w)?, entries)
+    };
+    let mut data = le_u32(&mask);
+    data.extend(le_u32(&word_offsets));
+    data.extend(le_u32(&entries));
+    if crc32_of(&data) as u64 != field("dataCrc32")? {
+        return Err(bad(format!("{EXTENSION}: the table buffers fail their checksum (dataCrc32): the file is corrupt")));
+    }
+
+    // Back to the dense in-memory table
+    let mut k = vec![1u8; v_count * s];
+    let mut exit = vec![0u16; v_count * s];
+    let mut next = 0usize;
+    for v in 0..v_count {
+        for word in 0..w {
+            let m = mask[v * w + word];
+            if m == 0 {
+                continue;
+            }
+            if !flag_only && word_offsets[v * w + word] as usize != next {
+                return Err(bad(format!("{EXTENSION}.wordOffsets[{}] is {}, expected {next}", v * w + word, word_offsets[v * w + word])));
+            }
+            for bit in 0..WORD_BITS {
+                if m >> bit & 1 == 0 {
+                    continue;
+                }
+                let i = word * WORD_BITS + bit;
+                if i >= s {
+                    return Err(bad(format!("{EXTENSION}.mask: vertex {v} sets bit {i}, past its {s} samples")));
+                }
+                if flag_only {
+                    k[v * s + i] = mirrorbake_core::table::FLAGGED;
+                    continue;
+                }
+                let e = entries[next];
+                next += 1;
+                let (ks, ex) = ((e >> 16) as u8, e & 0xffff);
+                if e >> 16 > params.max_bounces as u32 || ks == 1 || (ks >= 2 && ex >= params.quantizer.count()) || (ks == 0 && ex != 0) {
+                    return Err(bad(format!("{EXTENSION}.entries[{}] = {e:#x} is not a valid (k, exit) for K = {}", next - 1, params.max_bounces)));
+                }
+                k[v * s + i] = ks;
+                exit[v * s + i] = ex as u16;
+            }
+        }
+    }
+    let encoding = if flag_only { Encoding::FLAGS } else { Encoding::COMPACT };
+    let header = TableHeader {
+        version: FORMAT_VERSION,
+        encoding: encoding.to_bits(),
+        mesh_fingerprint: fingerprint,
+        vertex_count: v_count as u32,
+        triangle_count: field("triangleCount")? as u32,
+        params,
+        rays_traced: field("raysTraced")?,
+    };
+    Ok((mesh, Table { header, k, exit }))
+}
+
+/// The GLB's binary chunk as it grows, with the (offset, length) of each buffer view.
+#[derive(Default)]
+struct BinaryChunk {
+    bytes: Vec<u8>,
+    views: Vec<(usize, usize)>,
+}
+
+impl BinaryChunk {
+    fn push(&mut self, data: &[u8]) -> u32 {
+        self.views.push((self.bytes.len(), data.len()));
+        self.bytes.extend_from_slice(data);
+        (self.views.len() - 1) as u32
+    }
+}
+
+fn sub_field(ext: &Value, object: &str, name: &str) -> Result<u32, String> {
+    ext.get(object)
+        .and_then(|o| o.get(name))
+        .and_then(Value::as_u64)
+        .and_then(|v| u32::try_from(v).ok())
+        .ok_or_else(|| format!("{EXTENSION}.{object}.{name} is missing or not a whole number"))
+}
+
+fn crc32_of(bytes: &[u8]) -> u32 {
+    crc32fast::hash(bytes)
+}
+
+/// Little-endian bytes, as glTF stores every number.
+fn le_f32(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+fn le_u32(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}

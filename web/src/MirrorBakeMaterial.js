@@ -1,0 +1,346 @@
+import {
+	ClampToEdgeWrapping, DataTexture, FloatType, GLSL3, LinearFilter, Matrix3, Matrix4, NearestFilter,
+	RedIntegerFormat, RGBAFormat, ShaderMaterial, UnsignedIntType, Vector2, Vector3, RepeatWrapping,
+	DoubleSide, BufferAttribute, WebGLRenderTarget, UnsignedByteType, Color,
+} from 'three';
+import { MeshBVH, MeshBVHUniformStruct } from 'three-mesh-bvh';
+import { vertexShader, fragmentShader } from './shaders/modes.glsl.js';
+import { VertexLookupPass } from './VertexLookupPass.js';
+
+/** The rendering modes (SPEC "Modes every renderer offers"). */
+export const MODES = Object.freeze( [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid', 'raytrace' ] );
+const MODE_DEFINES = { 'envmap': 'MB_ENVMAP', 'table-vertex': 'MB_TABLE_VERTEX', 'table-pixel': 'MB_TABLE_PIXEL', 'hybrid': 'MB_HYBRID', 'raytrace': 'MB_RAYTRACE' };
+/** K without a table (raytrace still works). */
+const DEFAULT_MAX_BOUNCES = 8;
+/** The bake's default secondary-ray offset, as a fraction of the bounding-box diagonal. */
+const DEFAULT_OFFSET_SCALE = 1e-4;
+/** Rows of the 1-D data textures: every WebGL2 implementation allows at least 4096. */
+const TEXTURE_WIDTH = 4096;
+
+/** A 1-D array as a 2-D texture of `TEXTURE_WIDTH` columns, read with texelFetch. */
+function dataTexture( array, components, kind ) {
+
+	const count = Math.max( 1, array.length / components );
+	const width = Math.min( TEXTURE_WIDTH, count );
+	const height = Math.ceil( count / width );
+	const padded = new array.constructor( width * height * components );
+	padded.set( array );
+	const uint = kind === 'uint';
+	const texture = new DataTexture( padded, width, height, uint ? RedIntegerFormat : RGBAFormat, uint ? UnsignedIntType : FloatType );
+	if ( uint ) texture.internalFormat = 'R32UI';
+	texture.minFilter = texture.magFilter = NearestFilter;
+	texture.generateMipmaps = false;
+	texture.needsUpdate = true;
+	return texture;
+
+}
+
+/** Per-vertex vec3 data (and a fourth component) as RGBA32F texels. */
+function vertexTexture( attribute, w ) {
+
+	const count = attribute.count;
+	const out = new Float32Array( 4 * count );
+	for ( let i = 0; i < count; i ++ ) {
+
+		out[ 4 * i ] = attribute.getX( i );
+		out[ 4 * i + 1 ] = attribute.getY( i );
+		out[ 4 * i + 2 ] = attribute.getZ( i );
+		out[ 4 * i + 3 ] = typeof w === 'function' ? w( i ) : w;
+
+	}
+
+	return dataTexture( out, 4, 'float' );
+
+}
+
+/**
+ * A mirror object's material: every mode of mirrorbake, reading the baked table of a
+ * MIRRORBAKE_self_reflection glTF primitive (GLTFMirrorBakeExtension) and, for `hybrid` and
+ * `raytrace`, tracing against the mesh's BVH (three-mesh-bvh) up to K reflections.
+ *
+ * The mesh must use `createMirrorBakeGeometry( geometry )` (or be a MirrorBakeMesh): each
+ * fragment needs its triangle's three vertex indices and barycentrics. Environment maps follow
+ * mirrorbake's equirectangular convention (u = atan2(x, −z) / 2π, top row +Y) in world space;
+ * the object may be moved, rotated and uniformly scaled. The output is linear × 2^exposure,
+ * clamped and sRGB-encoded (for the canvas); set `outputSRGB = false` to render linear
+ * radiance into a float target. Renderer tone mapping is not applied.
+ */
+export class MirrorBakeMaterial extends ShaderMaterial {
+
+	/**
+	 * @param {object} parameters
+	 * @param {import('three').BufferGeometry} parameters.geometry the indexed source geometry
+	 *   (POSITION, NORMAL, TANGENT as exported): the tables' vertices
+	 * @param {import('./MirrorBakeTable.js').MirrorBakeTable|null} [parameters.table] the baked table;
+	 *   without one only `envmap` and `raytrace` render
+	 * @param {import('three').Texture|null} [parameters.envMap] equirectangular environment
+	 * @param {string} [parameters.mode] one of MODES; default `table-pixel` (`envmap` without a table)
+	 * @param {number} [parameters.exposure] stops: the output is radiance × 2^exposure
+	 * @param {number} [parameters.envRotation] degrees about +Y
+	 */
+	constructor( { geometry, table = null, envMap = null, mode, exposure = 0, envRotation = 0 } = {} ) {
+
+		super( {
+			glslVersion: GLSL3,
+			vertexShader,
+			fragmentShader,
+			side: DoubleSide,
+			uniforms: {
+				envMap: { value: null },
+				envRotation: { value: new Vector2( 1, 0 ) },
+				exposureScale: { value: 1 },
+				outputSRGB: { value: true },
+				mbObjectToWorld: { value: new Matrix3() },
+				mbEye: { value: new Vector3() },
+				mbMask: { value: null },
+				mbWordOffsets: { value: null },
+				mbEntries: { value: null },
+				mbNormals: { value: null },
+				mbTangents: { value: null },
+				mbPositions: { value: null },
+				mbBVH: { value: null },
+				mbOffset: { value: 0 },
+				mbVertexRadiance: { value: null },
+				mbVertexDirection: { value: null },
+				mbTracedTint: { value: new Color( 1, 0, 0 ) },
+			},
+		} );
+		if ( ! geometry?.attributes?.position || ! geometry.attributes.normal ) throw new Error( 'MirrorBakeMaterial: the geometry needs position and normal attributes' );
+
+		this.isMirrorBakeMaterial = true;
+		this.type = 'MirrorBakeMaterial';
+		this.table = table;
+		this.sourceGeometry = geometry;
+		/** Set when the requested mode could not be served (no table, or a flag-only one): why. */
+		this.fallbackReason = null;
+		this.exposure = exposure;
+		this.envRotation = envRotation;
+		this.envMap = envMap;
+		this._bvh = null;
+		this._vertexPass = null;
+		this._warned = new Set();
+		this._setupVertexData();
+		this.mode = mode ?? ( table && ! table.flagOnly ? 'table-pixel' : 'envmap' );
+
+	}
+
+	/** The equirectangular environment (linear RGB). Its sampler is set to mirrorbake's: bilinear, repeat in u, clamp in v, no mips. */
+	get envMap() {
+
+		return this.uniforms.envMap.value;
+
+	}
+
+	set envMap( texture ) {
+
+		if ( texture ) {
+
+			texture.wrapS = RepeatWrapping;
+			texture.wrapT = ClampToEdgeWrapping;
+			texture.minFilter = texture.magFilter = LinearFilter;
+			texture.generateMipmaps = false;
+			texture.needsUpdate = true;
+
+		}
+
+		this.uniforms.envMap.value = texture;
+
+	}
+
+	/** Whether the output is clamped and sRGB-encoded (an 8-bit canvas) or linear (a float target). */
+	get outputSRGB() {
+
+		return this.uniforms.outputSRGB.value;
+
+	}
+
+	set outputSRGB( value ) {
+
+		this.uniforms.outputSRGB.value = value;
+
+	}
+
+	/** K: the reflections counted on the object (the table's, else 8). */
+	get maxBounces() {
+
+		return this.table ? this.table.maxBounces : DEFAULT_MAX_BOUNCES;
+
+	}
+
+	/** The requested mode; `effectiveMode` is what renders. */
+	get mode() {
+
+		return this._mode;
+
+	}
+
+	set mode( mode ) {
+
+		if ( ! MODES.includes( mode ) ) throw new Error( `MirrorBakeMaterial: unknown mode '${mode}'; expected one of ${MODES.join( ', ' )}` );
+		this._mode = mode;
+		let effective = mode;
+		this.fallbackReason = null;
+		if ( ( mode === 'table-vertex' || mode === 'table-pixel' || mode === 'hybrid' ) && ! this.table ) {
+
+			effective = 'envmap';
+			this.fallbackReason = `mode ${mode} needs a baked table, and this mesh has none`;
+
+		} else if ( ( mode === 'table-vertex' || mode === 'table-pixel' ) && this.table.flagOnly ) {
+
+			effective = 'envmap';
+			this.fallbackReason = `mode ${mode} needs exit directions, but this is a flag-only table (it can only drive hybrid)`;
+
+		}
+
+		if ( this.fallbackReason && ! this._warned.has( mode ) ) {
+
+			this._warned.add( mode );
+			console.warn( `MirrorBakeMaterial: ${this.fallbackReason}; rendering envmap` );
+
+		}
+
+		if ( effective === 'hybrid' || effective === 'raytrace' ) this._ensureBVH();
+		this.effectiveMode = effective;
+		this._updateDefines();
+
+	}
+
+	_updateDefines() {
+
+		const t = this.table;
+		const defines = {
+			MB_WORDS: t ? t.wordsPerVertex : 1,
+			MB_AZIMUTHS: t ? t.sampleAzimuths : 16,
+			MB_RINGS: t ? t.sampleRings : 16,
+			MB_EXIT_AZIMUTHS: t ? t.exitAzimuths : 256,
+			MB_EXIT_RINGS: t ? t.exitRings : 127,
+			MB_MAX_BOUNCES: this.maxBounces,
+			[ MODE_DEFINES[ this.effectiveMode ] ]: '',
+		};
+		if ( t?.flagOnly ) defines.MB_FLAG_ONLY = '';
+		if ( this._showTraced ) defines.MB_SHOW_TRACED = '';
+		this.defines = defines;
+		this.needsUpdate = true;
+
+	}
+
+	/** Textures of the vertex data and the table, built once. */
+	_setupVertexData() {
+
+		const g = this.sourceGeometry;
+		const t = this.table;
+		const u = this.uniforms;
+		const selfReflects = t ? ( i ) => t.vertexSelfReflects[ i ] : 0;
+		u.mbNormals.value = vertexTexture( g.attributes.normal, selfReflects );
+		u.mbPositions.value = vertexTexture( g.attributes.position, 1 );
+		const tangent = g.attributes.tangent;
+		u.mbTangents.value = tangent ? vertexTexture( tangent, ( i ) => tangent.getW( i ) ) : vertexTexture( g.attributes.normal, 1 );
+		if ( t && ! tangent ) throw new Error( 'MirrorBakeMaterial: the geometry has no TANGENT: the bake\'s frames travel there' );
+		u.mbMask.value = dataTexture( t ? t.mask : new Uint32Array( 1 ), 1, 'uint' );
+		u.mbWordOffsets.value = dataTexture( t ? t.wordOffsets : new Uint32Array( 1 ), 1, 'uint' );
+		u.mbEntries.value = dataTexture( t && t.entries.length ? t.entries : new Uint32Array( 1 ), 1, 'uint' );
+		g.computeBoundingBox();
+		const extent = g.boundingBox.getSize( new Vector3() ).length();
+		u.mbOffset.value = ( t ? t.offsetScale : DEFAULT_OFFSET_SCALE ) * extent;
+
+	}
+
+	/** hybrid's and raytrace's BVH over the source triangles (three-mesh-bvh), built on first use. */
+	_ensureBVH() {
+
+		if ( this._bvh ) return;
+		// MeshBVH reorders the index it is given: build it on a copy, the vertices stay shared
+		const g = this.sourceGeometry;
+		const copy = g.clone();
+		if ( ! copy.index ) copy.setIndex( new BufferAttribute( Uint32Array.from( { length: copy.attributes.position.count }, ( _, i ) => i ), 1 ) );
+		this._bvh = new MeshBVH( copy, { maxLeafSize: 4 } );
+		const uniform = new MeshBVHUniformStruct();
+		uniform.updateFrom( this._bvh );
+		this.uniforms.mbBVH.value = uniform;
+
+	}
+
+	/** Per-frame uniforms: the eye and the environment's frame in the object's space. */
+	onBeforeRender( renderer, scene, camera, geometry, object ) {
+
+		const inverse = _matrix.copy( object.matrixWorld ).invert();
+		this.uniforms.mbEye.value.setFromMatrixPosition( camera.matrixWorld ).applyMatrix4( inverse );
+		// The rotation part of matrixWorld, scale removed: directions of the object's space → world
+		const m = _matrix.copy( object.matrixWorld );
+		const sx = _v.setFromMatrixColumn( m, 0 ).length(), sy = _v.setFromMatrixColumn( m, 1 ).length(), sz = _v.setFromMatrixColumn( m, 2 ).length();
+		m.scale( _v.set( 1 / sx, 1 / sy, 1 / sz ) );
+		this.uniforms.mbObjectToWorld.value.setFromMatrix4( m );
+		const a = this.envRotation * Math.PI / 180;
+		this.uniforms.envRotation.value.set( Math.cos( a ), Math.sin( a ) );
+		this.uniforms.exposureScale.value = 2 ** this.exposure;
+		if ( this.effectiveMode === 'table-vertex' ) {
+
+			this._vertexPass ??= new VertexLookupPass( this );
+			this._vertexPass.render( renderer );
+			this.uniforms.mbVertexRadiance.value = this._vertexPass.radiance;
+			this.uniforms.mbVertexDirection.value = this._vertexPass.direction;
+
+		}
+
+	}
+
+	/**
+	 * The share of the object's pixels that `hybrid` ray traces for this camera: renders the
+	 * object alone into a `width` × `height` target with traced fragments marked, and counts.
+	 * @returns {{objectPixels: number, tracedPixels: number, share: number}}
+	 */
+	measureTracedShare( renderer, object, camera, width = 256, height = 256 ) {
+
+		const target = new WebGLRenderTarget( width, height, { type: UnsignedByteType } );
+		const previous = { target: renderer.getRenderTarget(), autoClear: renderer.autoClear, clear: renderer.getClearColor( new Color() ), alpha: renderer.getClearAlpha() };
+		this._showTraced = true;
+		this._updateDefines();
+		try {
+
+			renderer.setRenderTarget( target );
+			renderer.setClearColor( 0x000000, 0 );
+			renderer.clear();
+			renderer.render( object, camera );
+
+			const pixels = new Uint8Array( 4 * width * height );
+			renderer.readRenderTargetPixels( target, 0, 0, width, height, pixels );
+			let objectPixels = 0, tracedPixels = 0;
+			for ( let i = 0; i < pixels.length; i += 4 ) {
+
+				if ( pixels[ i + 3 ] > 127 ) {
+
+					objectPixels ++;
+					if ( pixels[ i ] > 127 ) tracedPixels ++;
+
+				}
+
+			}
+
+			return { objectPixels, tracedPixels, share: tracedPixels / Math.max( 1, objectPixels ) };
+
+		} finally {
+
+			this._showTraced = false;
+			this._updateDefines();
+			renderer.setRenderTarget( previous.target );
+			renderer.setClearColor( previous.clear, previous.alpha );
+			target.dispose();
+
+		}
+
+	}
+
+	dispose() {
+
+		const u = this.uniforms;
+		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
+		u.mbBVH.value?.dispose();
+		this._vertexPass?.dispose();
+		super.dispose();
+
+	}
+
+}
+
+const _matrix = new Matrix4();
+const _v = new Vector3();

@@ -1,0 +1,98 @@
+/**
+ * mirrorbake's conventions (SPEC "Conventions"), in GLSL ES 3.00: the equirectangular mapping
+ * u = fract(atan2(x, −z) / 2π), v = acos(y) / π with the top row +Y, its rotation about +Y,
+ * the tangent frame and the output transfer. Mirrors crates/mirrorbake-gpu/src/shaders/common.wgsl.
+ *
+ * Uniforms: envMap (equirectangular linear RGB, LinearFilter, repeat in u, clamp in v, no mips),
+ * envFlipY (1 when the texture was uploaded bottom row first, as three's HDRLoader does),
+ * envRotation (cos, sin of the rotation about +Y), exposureScale (2^exposure).
+ */
+export const common = /* glsl */`
+#define MB_PI 3.14159265358979
+#define MB_TAU 6.28318530717959
+#define MB_HALF_PI 1.57079632679490
+
+uniform sampler2D envMap;
+uniform float envFlipY;
+uniform vec2 envRotation;
+uniform float exposureScale;
+uniform bool outputSRGB;
+
+// glam's normalize_or: v / |v|, or the fallback when |v| is zero or not finite
+vec3 normalizeOr( vec3 v, vec3 fallback ) {
+	float len2 = dot( v, v );
+	if ( len2 > 0.0 && len2 < 3.0e38 ) return v * inversesqrt( len2 );
+	return fallback;
+}
+
+// atan(t) for t in [0, 1], Cephes atanf (|error| < 2e-7 rad): GLSL's atan and acos are loosely
+// specified, enough to move the lookup's bilinear weights; these keep the GPU on the CPU's libm.
+float atanUnit( float t ) {
+	float x = t;
+	float y = 0.0;
+	if ( x > 0.41421356237 ) {
+		y = 0.78539816339;
+		x = ( x - 1.0 ) / ( x + 1.0 );
+	}
+	float z = x * x;
+	return y + ( ( ( 8.05374449538e-2 * z - 1.38776856032e-1 ) * z + 1.99777106478e-1 ) * z - 3.33329491539e-1 ) * z * x + x;
+}
+
+// atan2(y, x) in (−π, π], atan2(0, 0) = 0
+float atan2Precise( float y, float x ) {
+	float ax = abs( x ), ay = abs( y );
+	float hi = max( ax, ay );
+	if ( hi == 0.0 ) return 0.0;
+	float r = atanUnit( min( ax, ay ) / hi );
+	if ( ay > ax ) r = MB_HALF_PI - r;
+	if ( x < 0.0 ) r = MB_PI - r;
+	if ( y < 0.0 ) r = - r;
+	return r;
+}
+
+// acos through atan2: accurate near ±1, where acos is steep
+float acosPrecise( float x ) {
+	return atan2Precise( sqrt( max( ( 1.0 - x ) * ( 1.0 + x ), 0.0 ) ), x );
+}
+
+vec3 reflectDir( vec3 d, vec3 n ) {
+	return d - 2.0 * dot( d, n ) * n;
+}
+
+vec2 dirToUv( vec3 d ) {
+	float u = atan2Precise( d.x, - d.z ) / MB_TAU;
+	if ( u < 0.0 ) u += 1.0;
+	if ( u >= 1.0 ) u = 0.0;
+	return vec2( u, acosPrecise( clamp( d.y, - 1.0, 1.0 ) ) / MB_PI );
+}
+
+vec3 uvToDir( vec2 uv ) {
+	float phi = uv.x * MB_TAU;
+	float theta = uv.y * MB_PI;
+	float s = sin( theta );
+	return vec3( s * sin( phi ), cos( theta ), - s * cos( phi ) );
+}
+
+// Radiance arriving from world direction d: the inverse rotation about +Y, then bilinear at mip 0
+vec3 envRadiance( vec3 d ) {
+	float c = envRotation.x, s = envRotation.y;
+	vec3 m = normalizeOr( vec3( c * d.x - s * d.z, d.y, s * d.x + c * d.z ), vec3( 0.0, 1.0, 0.0 ) );
+	vec2 uv = dirToUv( m );
+	if ( envFlipY > 0.5 ) uv.y = 1.0 - uv.y;
+	return textureLod( envMap, uv, 0.0 ).rgb;
+}
+
+float srgbEncode( float c ) {
+	return c <= 0.0031308 ? 12.92 * c : 1.055 * pow( c, 1.0 / 2.4 ) - 0.055;
+}
+
+// Linear radiance → the output: × 2^exposure, then (for an 8-bit canvas) clamped and sRGB-encoded
+vec4 encodeOutput( vec3 radiance ) {
+	vec3 c = radiance * exposureScale;
+	if ( outputSRGB ) {
+		c = clamp( c, 0.0, 1.0 );
+		c = vec3( srgbEncode( c.r ), srgbEncode( c.g ), srgbEncode( c.b ) );
+	}
+	return vec4( c, 1.0 );
+}
+`;

@@ -1,0 +1,194 @@
+/**
+ * The render-time lookup of the paper (SPEC steps 4–6) in GLSL ES 3.00, statement for statement
+ * as mirrorbake-core's SampleLayout::cell and BakedMesh::lookup_with_k1 (and the WGSL port in
+ * crates/mirrorbake-gpu/src/shaders/table_lookup.wgsl), over the extension's texture layout:
+ *
+ *   mbMask        R32UI, V·W words: bit b of word w of vertex v is set where sample 32w + b has k ≠ 1
+ *   mbWordOffsets R32UI, V·W words: entry index of the word's first flagged sample
+ *   mbEntries     R32UI: per flagged sample k << 16 | exit index
+ *   mbNormals     RGBA32F: vertex normal n, w = 1 where any sample of the vertex has k ≠ 1
+ *   mbTangents    RGBA32F: the bake's tangent t (TANGENT), w its bitangent sign: b = cross(n, t) · w
+ *   mbPositions   RGBA32F: vertex position (table-vertex's per-vertex pass)
+ *
+ * Expects envObject( d ) (a direction of the object's space → radiance) to be declared first.
+ * Defines: MB_WORDS (W), MB_AZIMUTHS, MB_RINGS (sample grid), MB_EXIT_AZIMUTHS, MB_EXIT_RINGS,
+ * MB_FLAG_ONLY when the table holds flags only.
+ */
+export const table = /* glsl */`
+#define MB_TRAPPED 0u
+
+uniform highp usampler2D mbMask;
+uniform highp usampler2D mbWordOffsets;
+uniform highp usampler2D mbEntries;
+uniform highp sampler2D mbNormals;
+uniform highp sampler2D mbTangents;
+uniform highp sampler2D mbPositions;
+
+uint mbFetchU( highp usampler2D tex, uint i ) {
+	uint w = uint( textureSize( tex, 0 ).x );
+	return texelFetch( tex, ivec2( int( i % w ), int( i / w ) ), 0 ).r;
+}
+
+vec4 mbFetchF( highp sampler2D tex, uint i ) {
+	uint w = uint( textureSize( tex, 0 ).x );
+	return texelFetch( tex, ivec2( int( i % w ), int( i / w ) ), 0 );
+}
+
+// Set bits of x (GLSL ES 3.00 has no bitCount)
+uint mbPopcount( uint x ) {
+	x = x - ( ( x >> 1u ) & 0x55555555u );
+	x = ( x & 0x33333333u ) + ( ( x >> 2u ) & 0x33333333u );
+	return ( ( ( x + ( x >> 4u ) ) & 0x0f0f0f0fu ) * 0x01010101u ) >> 24u;
+}
+
+// Whether any sample of the vertex has k ≠ 1; a vertex with none looks up the exact reflection
+bool mbMayEverSelfReflect( uint v ) {
+	return mbFetchF( mbNormals, v ).w != 0.0;
+}
+
+// (k, exit index) of sample s of vertex v
+uvec2 mbSample( uint v, uint s ) {
+	uint word = v * uint( MB_WORDS ) + s / 32u;
+	uint bit = s % 32u;
+	uint m = mbFetchU( mbMask, word );
+	if ( ( ( m >> bit ) & 1u ) == 0u ) return uvec2( 1u, 0u );
+#ifdef MB_FLAG_ONLY
+	return uvec2( MB_TRAPPED, 0u );
+#else
+	uint rank = mbFetchU( mbWordOffsets, word ) + mbPopcount( m & ( ( 1u << bit ) - 1u ) );
+	uint e = mbFetchU( mbEntries, rank );
+	return uvec2( e >> 16u, e & 0xffffu );
+#endif
+}
+
+// ExitQuantizer::decode: index 0 is +Y, the last −Y, ring r and azimuth a at 1 + r · azimuths + a
+vec3 mbExitDir( uint i ) {
+	uint count = uint( MB_EXIT_AZIMUTHS * MB_EXIT_RINGS + 2 );
+	if ( i == 0u ) return vec3( 0.0, 1.0, 0.0 );
+	if ( i >= count - 1u ) return vec3( 0.0, - 1.0, 0.0 );
+	uint ring = ( i - 1u ) / uint( MB_EXIT_AZIMUTHS );
+	uint az = ( i - 1u ) % uint( MB_EXIT_AZIMUTHS );
+	return uvToDir( vec2( float( az ) / float( MB_EXIT_AZIMUTHS ), float( ring + 1u ) / float( MB_EXIT_RINGS + 1 ) ) );
+}
+
+// The vertex's frame (t, b, n) as the bake built it
+void mbFrame( uint v, out vec3 t, out vec3 b, out vec3 n ) {
+	n = mbFetchF( mbNormals, v ).xyz;
+	vec4 tw = mbFetchF( mbTangents, v );
+	t = tw.xyz;
+	b = cross( n, t ) * tw.w;
+}
+
+uint mbSampleIndex( float ring, uint az ) {
+	return ring < 0.0 ? 0u : 1u + uint( ring ) * uint( MB_AZIMUTHS ) + az;
+}
+
+// SampleLayout::cell: the 4 corners of the grid cell around wo_local and their bilinear weights
+// (directions below the horizon clamp onto it; the cell under the zenith is a triangle)
+void mbCell( vec3 woLocal, out uvec4 index, out vec4 weight ) {
+	float rings = float( MB_RINGS );
+	vec3 w = normalizeOr( woLocal, vec3( 0.0, 0.0, 1.0 ) );
+	float theta = acosPrecise( clamp( w.z, 0.0, 1.0 ) );
+	float phi = atan2Precise( w.y, w.x );
+	if ( phi < 0.0 ) phi += MB_TAU;
+	float a = phi / ( MB_TAU / float( MB_AZIMUTHS ) );
+	float a0f = floor( a );
+	float fa = a - a0f;
+	int na = MB_AZIMUTHS;
+	uint a0 = uint( ( ( int( a0f ) % na ) + na ) % na );
+	uint a1 = ( a0 + 1u ) % uint( MB_AZIMUTHS );
+#if MB_RINGS == 1
+	float fr = clamp( theta / MB_HALF_PI, 0.0, 1.0 );
+	index = uvec4( 0u, 0u, mbSampleIndex( 0.0, a0 ), mbSampleIndex( 0.0, a1 ) );
+#else
+	// Ring coordinate: −1 at the zenith, r at ring r, rings − 1 at the horizon
+	float c = clamp( theta / ( MB_HALF_PI / rings ) - 1.0, - 1.0, rings - 1.0 );
+	float r0 = max( min( floor( c ), rings - 2.0 ), - 1.0 );
+	float fr = clamp( c - r0, 0.0, 1.0 );
+	index = uvec4( mbSampleIndex( r0, a0 ), mbSampleIndex( r0, a1 ), mbSampleIndex( r0 + 1.0, a0 ), mbSampleIndex( r0 + 1.0, a1 ) );
+#endif
+	weight = vec4( ( 1.0 - fr ) * ( 1.0 - fa ), ( 1.0 - fr ) * fa, fr * ( 1.0 - fa ), fr * fa );
+}
+
+// Up to four groups of one bounce count each: W_g, k, d_g (zero when trapped)
+struct MBLookup {
+	vec4 weight;
+	uvec4 k;
+	vec3 dir[ 4 ];
+	int len;
+};
+
+// BakedMesh::lookup_with_k1: wo's cell in the vertex frame, its corners grouped by k;
+// k = 1 corners take k1Dir (the exact reflection), k ≥ 2 their quantized exit direction
+MBLookup mbLookup( uint v, vec3 wo, vec3 k1Dir ) {
+	vec3 t, b, n;
+	mbFrame( v, t, b, n );
+	uvec4 index;
+	vec4 weight;
+	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight );
+	MBLookup l;
+	l.weight = vec4( 0.0 );
+	l.k = uvec4( 0u );
+	l.len = 0;
+	for ( int g = 0; g < 4; g ++ ) l.dir[ g ] = vec3( 0.0 );
+	for ( int i = 0; i < 4; i ++ ) {
+		float w = weight[ i ];
+		if ( w <= 0.0 ) continue;
+		uvec2 ke = mbSample( v, index[ i ] );
+		vec3 d = ke.x == 1u ? k1Dir : ( ke.x == MB_TRAPPED ? vec3( 0.0 ) : mbExitDir( ke.y ) );
+		bool found = false;
+		for ( int g = 0; g < 4; g ++ ) {
+			if ( g < l.len && l.k[ g ] == ke.x ) {
+				l.weight[ g ] += w;
+				l.dir[ g ] += w * d;
+				found = true;
+			}
+		}
+		if ( ! found ) {
+			for ( int g = 0; g < 4; g ++ ) {
+				if ( g == l.len ) {
+					l.weight[ g ] = w;
+					l.k[ g ] = ke.x;
+					l.dir[ g ] = w * d;
+				}
+			}
+			l.len ++;
+		}
+	}
+	// d_g = normalize(Σ w_i d_i); a zero sum (opposite exits cancelled) falls back to the exact
+	// reflection, the only direction the group can stand for
+	for ( int g = 0; g < 4; g ++ ) {
+		if ( g >= l.len ) continue;
+		vec3 d = normalizeOr( l.dir[ g ], vec3( 0.0 ) );
+		if ( l.k[ g ] != MB_TRAPPED && d == vec3( 0.0 ) ) d = k1Dir;
+		l.dir[ g ] = d;
+	}
+	return l;
+}
+
+// Σ_g W_g L_env(d_g), trapped groups black
+vec3 mbLookupRadiance( MBLookup l ) {
+	vec3 sum = vec3( 0.0 );
+	for ( int g = 0; g < 4; g ++ ) {
+		if ( g < l.len && l.k[ g ] != MB_TRAPPED ) sum += l.weight[ g ] * envObject( l.dir[ g ] );
+	}
+	return sum;
+}
+
+// hybrid's flag, BakedMesh::may_self_reflect_dilated with dilation 0: any of the 4 corners of
+// wo's cell (whatever their weight) with k ≠ 1; the mask alone is read
+bool mbMaySelfReflect( uint v, vec3 wo ) {
+	if ( ! mbMayEverSelfReflect( v ) ) return false;
+	vec3 t, b, n;
+	mbFrame( v, t, b, n );
+	uvec4 index;
+	vec4 weight;
+	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight );
+	for ( int i = 0; i < 4; i ++ ) {
+		uint s = index[ i ];
+		uint m = mbFetchU( mbMask, v * uint( MB_WORDS ) + s / 32u );
+		if ( ( ( m >> ( s % 32u ) ) & 1u ) != 0u ) return true;
+	}
+	return false;
+}
+`;
