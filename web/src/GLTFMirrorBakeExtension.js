@@ -52,8 +52,9 @@ export class GLTFMirrorBakeExtension {
 
 			}
 
-			const material = applyMirrorBake( mesh, table, table ? this.options : { ...this.options, mode: 'envmap' } );
-			mesh.userData.mirrorbake = { table, error: table ? null : this.errors.at( - 1 ) };
+			const error = table ? null : this.errors.at( - 1 );
+			const material = applyMirrorBake( mesh, table, table ? this.options : { ...this.options, mode: 'envmap', tableError: error } );
+			mesh.userData.mirrorbake = { table, error };
 			material.name = `${mesh.name || 'mesh'} (mirrorbake)`;
 
 		}

@@ -1,4 +1,5 @@
-import { BufferAttribute, BufferGeometry, GLSL3, Matrix4, Mesh, ShaderMaterial, Vector2 } from 'three';
+import { BufferAttribute, BufferGeometry, GLSL3, Matrix3, Matrix4, Mesh, ShaderMaterial } from 'three';
+import { envRotationInverse } from './MirrorBakeMaterial.js';
 import { common } from './shaders/common.glsl.js';
 
 const vertexShader = /* glsl */`
@@ -14,11 +15,13 @@ precision highp float;
 ${common}
 uniform mat4 mbInverseProjection;
 uniform mat4 mbCameraWorld;
+uniform mat3 mbWorldToEnv;
 in vec2 vNdc;
+layout( location = 0 ) out highp vec4 mbColor;
 void main() {
 	vec4 view = mbInverseProjection * vec4( vNdc, 1.0, 1.0 );
 	vec3 d = normalize( ( mbCameraWorld * vec4( view.xyz / view.w, 0.0 ) ).xyz );
-	gl_FragColor = encodeOutput( envRadiance( d ) );
+	mbColor = encodeOutput( envRadiance( mbWorldToEnv * d ) );
 }
 `;
 
@@ -35,7 +38,7 @@ export class MirrorBakeBackground extends Mesh {
 		geometry.setAttribute( 'position', new BufferAttribute( new Float32Array( [ - 1, - 1, 0, 3, - 1, 0, - 1, 3, 0 ] ), 3 ) );
 		const material = new ShaderMaterial( {
 			glslVersion: GLSL3, vertexShader, fragmentShader, depthWrite: false,
-			uniforms: { envMap: { value: envMap }, envRotation: { value: new Vector2( 1, 0 ) }, exposureScale: { value: 1 }, outputSRGB: { value: true }, mbInverseProjection: { value: new Matrix4() }, mbCameraWorld: { value: new Matrix4() } },
+			uniforms: { envMap: { value: envMap }, mbWorldToEnv: { value: new Matrix3() }, exposureScale: { value: 1 }, outputSRGB: { value: true }, mbInverseProjection: { value: new Matrix4() }, mbCameraWorld: { value: new Matrix4() } },
 		} );
 		super( geometry, material );
 		this.frustumCulled = false;
@@ -75,8 +78,7 @@ export class MirrorBakeBackground extends Mesh {
 		const u = this.material.uniforms;
 		u.mbInverseProjection.value.copy( camera.projectionMatrixInverse );
 		u.mbCameraWorld.value.copy( camera.matrixWorld );
-		const a = this.envRotation * Math.PI / 180;
-		u.envRotation.value.set( Math.cos( a ), Math.sin( a ) );
+		envRotationInverse( this.envRotation, u.mbWorldToEnv.value );
 		u.exposureScale.value = 2 ** this.exposure;
 
 	}

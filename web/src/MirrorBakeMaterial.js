@@ -1,6 +1,6 @@
 import {
 	ClampToEdgeWrapping, DataTexture, FloatType, GLSL3, LinearFilter, Matrix3, Matrix4, NearestFilter,
-	RedIntegerFormat, RGBAFormat, ShaderMaterial, UnsignedIntType, Vector2, Vector3, RepeatWrapping,
+	RedIntegerFormat, RGBAFormat, ShaderMaterial, UnsignedIntType, Vector3, Vector4, RepeatWrapping,
 	DoubleSide, BufferAttribute, WebGLRenderTarget, UnsignedByteType, Color,
 } from 'three';
 import { MeshBVH, MeshBVHUniformStruct } from 'three-mesh-bvh';
@@ -74,11 +74,13 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	 * @param {import('./MirrorBakeTable.js').MirrorBakeTable|null} [parameters.table] the baked table;
 	 *   without one only `envmap` and `raytrace` render
 	 * @param {import('three').Texture|null} [parameters.envMap] equirectangular environment
+	 * @param {Error|null} [parameters.tableError] why the mesh's table could not be used (already
+	 *   reported by whoever loaded it): the fallback to envmap then says so, without another warning
 	 * @param {string} [parameters.mode] one of MODES; default `table-pixel` (`envmap` without a table)
 	 * @param {number} [parameters.exposure] stops: the output is radiance × 2^exposure
 	 * @param {number} [parameters.envRotation] degrees about +Y
 	 */
-	constructor( { geometry, table = null, envMap = null, mode, exposure = 0, envRotation = 0 } = {} ) {
+	constructor( { geometry, table = null, tableError = null, envMap = null, mode, exposure = 0, envRotation = 0 } = {} ) {
 
 		super( {
 			glslVersion: GLSL3,
@@ -87,18 +89,25 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 			side: DoubleSide,
 			uniforms: {
 				envMap: { value: null },
-				envRotation: { value: new Vector2( 1, 0 ) },
 				exposureScale: { value: 1 },
 				outputSRGB: { value: true },
-				mbObjectToWorld: { value: new Matrix3() },
+				mbObjectToEnv: { value: new Matrix3() },
 				mbEye: { value: new Vector3() },
+				mbRayForward: { value: new Vector3() },
+				mbRayRight: { value: new Vector3() },
+				mbRayUp: { value: new Vector3() },
+				mbViewport: { value: new Vector4() },
+				mbExactRays: { value: false },
 				mbMask: { value: null },
 				mbWordOffsets: { value: null },
 				mbEntries: { value: null },
 				mbNormals: { value: null },
 				mbTangents: { value: null },
 				mbPositions: { value: null },
-				mbBVH: { value: null },
+				mbBVHIndex: { value: null },
+				mbBVHPosition: { value: null },
+				mbBVHBounds: { value: null },
+				mbBVHContents: { value: null },
 				mbOffset: { value: 0 },
 				mbVertexRadiance: { value: null },
 				mbVertexDirection: { value: null },
@@ -118,6 +127,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		this.envMap = envMap;
 		this._bvh = null;
 		this._vertexPass = null;
+		this.tableError = tableError;
 		this._warned = new Set();
 		this._setupVertexData();
 		this.mode = mode ?? ( table && ! table.flagOnly ? 'table-pixel' : 'envmap' );
@@ -183,7 +193,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		if ( ( mode === 'table-vertex' || mode === 'table-pixel' || mode === 'hybrid' ) && ! this.table ) {
 
 			effective = 'envmap';
-			this.fallbackReason = `mode ${mode} needs a baked table, and this mesh has none`;
+			this.fallbackReason = this.tableError ? `mode ${mode} needs a baked table: ${this.tableError.message}` : `mode ${mode} needs a baked table, and this mesh has none`;
 
 		} else if ( ( mode === 'table-vertex' || mode === 'table-pixel' ) && this.table.flagOnly ) {
 
@@ -192,7 +202,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 
 		}
 
-		if ( this.fallbackReason && ! this._warned.has( mode ) ) {
+		if ( this.fallbackReason && ! this.tableError && ! this._warned.has( mode ) ) {
 
 			this._warned.add( mode );
 			console.warn( `MirrorBakeMaterial: ${this.fallbackReason}; rendering envmap` );
@@ -254,9 +264,13 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		const copy = g.clone();
 		if ( ! copy.index ) copy.setIndex( new BufferAttribute( Uint32Array.from( { length: copy.attributes.position.count }, ( _, i ) => i ), 1 ) );
 		this._bvh = new MeshBVH( copy, { maxLeafSize: 4 } );
-		const uniform = new MeshBVHUniformStruct();
-		uniform.updateFrom( this._bvh );
-		this.uniforms.mbBVH.value = uniform;
+		const packed = new MeshBVHUniformStruct();
+		packed.updateFrom( this._bvh );
+		this._bvhTextures = packed;
+		this.uniforms.mbBVHIndex.value = packed.index;
+		this.uniforms.mbBVHPosition.value = packed.position;
+		this.uniforms.mbBVHBounds.value = packed.bvhBounds;
+		this.uniforms.mbBVHContents.value = packed.bvhContents;
 
 	}
 
@@ -269,9 +283,9 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		const m = _matrix.copy( object.matrixWorld );
 		const sx = _v.setFromMatrixColumn( m, 0 ).length(), sy = _v.setFromMatrixColumn( m, 1 ).length(), sz = _v.setFromMatrixColumn( m, 2 ).length();
 		m.scale( _v.set( 1 / sx, 1 / sy, 1 / sz ) );
-		this.uniforms.mbObjectToWorld.value.setFromMatrix4( m );
-		const a = this.envRotation * Math.PI / 180;
-		this.uniforms.envRotation.value.set( Math.cos( a ), Math.sin( a ) );
+		const objectToWorld = _m3b.setFromMatrix4( m );
+		this.uniforms.mbObjectToEnv.value.copy( objectToWorld ).premultiply( envRotationInverse( this.envRotation, _m3 ) );
+		this._updateCameraRays( renderer, camera, objectToWorld.transpose() );
 		this.uniforms.exposureScale.value = 2 ** this.exposure;
 		if ( this.effectiveMode === 'table-vertex' ) {
 
@@ -281,6 +295,25 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 			this.uniforms.mbVertexDirection.value = this._vertexPass.direction;
 
 		}
+
+	}
+
+	/**
+	 * The camera rays of mirrorbake's pinhole camera (CameraRays: pixel centres through
+	 * forward + sx · right + sy · up), in the object's space, for a PerspectiveCamera without a
+	 * view offset or zoom; other cameras use the interpolated position instead.
+	 */
+	_updateCameraRays( renderer, camera, worldToObject ) {
+
+		const u = this.uniforms;
+		u.mbExactRays.value = camera.isPerspectiveCamera === true && camera.zoom === 1 && ! camera.view?.enabled && ! camera.filmOffset && ! renderer.xr?.isPresenting;
+		if ( ! u.mbExactRays.value ) return;
+		renderer.getCurrentViewport( u.mbViewport.value );
+		const tanHalf = Math.tan( camera.fov * Math.PI / 360 );
+		const e = camera.matrixWorld.elements;
+		u.mbRayRight.value.set( e[ 0 ], e[ 1 ], e[ 2 ] ).normalize().multiplyScalar( tanHalf * camera.aspect ).applyMatrix3( worldToObject );
+		u.mbRayUp.value.set( e[ 4 ], e[ 5 ], e[ 6 ] ).normalize().multiplyScalar( tanHalf ).applyMatrix3( worldToObject );
+		u.mbRayForward.value.set( - e[ 8 ], - e[ 9 ], - e[ 10 ] ).normalize().applyMatrix3( worldToObject );
 
 	}
 
@@ -334,7 +367,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 
 		const u = this.uniforms;
 		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
-		u.mbBVH.value?.dispose();
+		this._bvhTextures?.dispose();
 		this._vertexPass?.dispose();
 		super.dispose();
 
@@ -342,5 +375,18 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 
 }
 
+/**
+ * World directions → the environment map's frame: the inverse rotation about +Y by `degrees`
+ * (EnvMap::to_map: (c x − s z, y, s x + c z)).
+ */
+export function envRotationInverse( degrees, target = new Matrix3() ) {
+
+	const a = degrees * Math.PI / 180, c = Math.cos( a ), s = Math.sin( a );
+	return target.set( c, 0, - s, 0, 1, 0, s, 0, c );
+
+}
+
+const _m3 = new Matrix3();
+const _m3b = new Matrix3();
 const _matrix = new Matrix4();
 const _v = new Vector3();

@@ -3,9 +3,11 @@
  * u = fract(atan2(x, −z) / 2π), v = acos(y) / π with the top row +Y, its rotation about +Y,
  * the tangent frame and the output transfer. Mirrors crates/mirrorbake-gpu/src/shaders/common.wgsl.
  *
- * Uniforms: envMap (equirectangular linear RGB, LinearFilter, repeat in u, clamp in v, no mips),
- * envFlipY (1 when the texture was uploaded bottom row first, as three's HDRLoader does),
- * envRotation (cos, sin of the rotation about +Y), exposureScale (2^exposure).
+ * Uniforms: envMap (equirectangular linear RGB, LinearFilter, repeat in u, clamp in v, no mips;
+ * three's loaders, EXRLoader and HDRLoader alike, leave the image's top row at t = 1),
+ * exposureScale (2^exposure). The environment's rotation about +Y is not here: each shader turns
+ * its directions into the map's frame with one matrix uniform (the rotation folded in), which is
+ * also what keeps SwiftShader from losing a vec2 uniform next to three-mesh-bvh's traversal loop.
  */
 export const common = /* glsl */`
 #define MB_PI 3.14159265358979
@@ -13,8 +15,6 @@ export const common = /* glsl */`
 #define MB_HALF_PI 1.57079632679490
 
 uniform sampler2D envMap;
-uniform float envFlipY;
-uniform vec2 envRotation;
 uniform float exposureScale;
 uniform bool outputSRGB;
 
@@ -73,13 +73,11 @@ vec3 uvToDir( vec2 uv ) {
 	return vec3( s * sin( phi ), cos( theta ), - s * cos( phi ) );
 }
 
-// Radiance arriving from world direction d: the inverse rotation about +Y, then bilinear at mip 0
+// Radiance arriving from direction d of the map's own frame (EnvMap::radiance after to_map),
+// bilinear at mip 0
 vec3 envRadiance( vec3 d ) {
-	float c = envRotation.x, s = envRotation.y;
-	vec3 m = normalizeOr( vec3( c * d.x - s * d.z, d.y, s * d.x + c * d.z ), vec3( 0.0, 1.0, 0.0 ) );
-	vec2 uv = dirToUv( m );
-	if ( envFlipY > 0.5 ) uv.y = 1.0 - uv.y;
-	return textureLod( envMap, uv, 0.0 ).rgb;
+	vec2 uv = dirToUv( normalizeOr( d, vec3( 0.0, 1.0, 0.0 ) ) );
+	return textureLod( envMap, vec2( uv.x, 1.0 - uv.y ), 0.0 ).rgb;
 }
 
 float srgbEncode( float c ) {

@@ -2,7 +2,7 @@
  * The mirror object's vertex and fragment shaders, one `#if` branch per mode (SPEC "Modes every
  * renderer offers"), as crates/mirrorbake-render/src/modes/*.rs shade a camera sample. All
  * geometry is in the object's own space, where the table was baked; only the directions handed
- * to the environment are turned into world space (mbObjectToWorld).
+ * to the environment are turned into its frame (mbObjectToEnv).
  *
  * Per expanded vertex (MirrorBakeGeometry): position, normal, mbCorners (the triangle's three
  * vertex indices), mbBary (this corner's barycentric one-hot), mbFaceNormal (the triangle's
@@ -11,6 +11,7 @@
 import { BVHShaderGLSL } from 'three-mesh-bvh';
 import { common } from './common.glsl.js';
 import { table } from './table.glsl.js';
+import { vertex } from './vertex.glsl.js';
 
 export const vertexShader = /* glsl */`
 in vec3 mbCorners;
@@ -18,14 +19,12 @@ in vec3 mbBary;
 in vec3 mbFaceNormal;
 
 out vec3 vPosition;
-out vec3 vNormal;
 out vec3 vBary;
 flat out uvec3 vCorners;
 flat out vec3 vFaceNormal;
 
 void main() {
 	vPosition = position;
-	vNormal = normal;
 	vBary = mbBary;
 	vCorners = uvec3( mbCorners );
 	vFaceNormal = mbFaceNormal;
@@ -35,10 +34,15 @@ void main() {
 
 const trace = /* glsl */`
 ${BVHShaderGLSL.common_functions}
-${BVHShaderGLSL.bvh_struct_definitions}
 ${BVHShaderGLSL.bvh_ray_functions}
 
-uniform BVH mbBVH;
+// three-mesh-bvh's packed BVH (MeshBVHUniformStruct's textures) as four plain sampler uniforms:
+// its BVH struct of samplers makes SwiftShader (through ANGLE) read other uniforms of the shader
+// as zero once the traversal loop is in
+uniform highp usampler2D mbBVHIndex;
+uniform highp sampler2D mbBVHPosition;
+uniform highp sampler2D mbBVHBounds;
+uniform highp usampler2D mbBVHContents;
 uniform float mbOffset;
 
 // Tracer::follow from a first reflection at p (geometric normal ng facing the camera): reflect
@@ -52,10 +56,10 @@ vec3 mbTrace( vec3 p, vec3 ng, vec3 r, out int bounces ) {
 		vec3 faceNormal, bary;
 		float side, dist;
 		bounces = k;
-		if ( ! bvhIntersectFirstHit( mbBVH, origin, dir, faceIndices, faceNormal, bary, side, dist ) ) return envObject( dir );
+		if ( ! _bvhIntersectFirstHit( mbBVHPosition, mbBVHIndex, mbBVHBounds, mbBVHContents, origin, dir, faceIndices, faceNormal, bary, side, dist ) ) return envObject( dir );
 		if ( k >= MB_MAX_BOUNCES ) return vec3( 0.0 );
 		// faceNormal already faces the ray; the shading normal turns with it (two-sided mirror)
-		vec3 hitP = textureSampleBarycoord( mbBVH.position, bary, faceIndices.xyz ).xyz;
+		vec3 hitP = textureSampleBarycoord( mbBVHPosition, bary, faceIndices.xyz ).xyz;
 		vec3 n = side * normalize( textureSampleBarycoord( mbNormals, bary, faceIndices.xyz ).xyz );
 		vec3 rNext = normalize( reflectDir( dir, n ) );
 		origin = hitP + ( dot( rNext, faceNormal ) >= 0.0 ? mbOffset : - mbOffset ) * faceNormal;
@@ -71,12 +75,24 @@ precision highp int;
 
 ${common}
 
-uniform mat3 mbObjectToWorld;
+// Directions of the object's space → the environment map's frame: the object's rotation, then
+// the inverse of the environment's rotation about +Y (EnvMap::to_map)
+uniform mat3 mbObjectToEnv;
 uniform vec3 mbEye;
+// The camera as the CPU's CameraRays, in the object's space: forward, right × tan(fov/2) · aspect,
+// up × tan(fov/2), and the viewport (x, y from the bottom, width, height) in framebuffer pixels;
+// mbExactRays is false for cameras it cannot describe (then the interpolated position is used)
+uniform vec3 mbRayForward;
+uniform vec3 mbRayRight;
+uniform vec3 mbRayUp;
+uniform vec4 mbViewport;
+uniform bool mbExactRays;
+
+${vertex}
 
 // A direction of the object's space, looked up in the world's environment
 vec3 envObject( vec3 d ) {
-	return envRadiance( mbObjectToWorld * d );
+	return envRadiance( mbObjectToEnv * d );
 }
 
 #ifndef MB_ENVMAP
@@ -93,16 +109,44 @@ uniform highp sampler2D mbVertexDirection;
 uniform vec3 mbTracedTint;
 #endif
 
+layout( location = 0 ) out highp vec4 mbColor;
+
 in vec3 vPosition;
-in vec3 vNormal;
 in vec3 vBary;
 flat in uvec3 vCorners;
 flat in vec3 vFaceNormal;
 
+// The camera ray through this fragment's pixel centre (CameraRays::direction)
+vec3 mbCameraRay() {
+	if ( ! mbExactRays ) return normalize( vPosition - mbEye );
+	float px = gl_FragCoord.x - mbViewport.x;
+	float py = mbViewport.w - ( gl_FragCoord.y - mbViewport.y );
+	float sx = 2.0 * px / mbViewport.z - 1.0;
+	float sy = 1.0 - 2.0 * py / mbViewport.w;
+	return normalize( mbRayForward + sx * mbRayRight + sy * mbRayUp );
+}
+
 void main() {
-	// The camera sample: its ray, the shading and geometric normals facing it, the mirror direction
-	vec3 d = normalize( vPosition - mbEye );
-	vec3 n = normalize( vNormal );
+	// The camera sample where its ray meets the rasterised triangle, solved as the CPU's ray cast
+	// solves it (obvhs' triangle test: e1 = p0 − p1, e2 = p2 − p0): the rasteriser's interpolated
+	// barycentrics are ~1e-6 off, enough to part multi-bounce paths. Edge-on, its own stand.
+	vec3 d = mbCameraRay();
+	vec3 p0 = mbFetchF( mbPositions, vCorners.x ).xyz, p1 = mbFetchF( mbPositions, vCorners.y ).xyz, p2 = mbFetchF( mbPositions, vCorners.z ).xyz;
+	vec3 bary = vBary;
+	{
+		vec3 e1 = p0 - p1, e2 = p2 - p0;
+		vec3 c = p0 - mbEye;
+		vec3 rc = cross( d, c );
+		float det = dot( cross( e1, e2 ), d );
+		if ( det != 0.0 ) {
+			float invDet = 1.0 / det;
+			float b1 = dot( rc, e2 ) * invDet, b2 = dot( rc, e1 ) * invDet;
+			bary = vec3( 1.0 - b1 - b2, b1, b2 );
+		}
+	}
+	vec3 position = p0 * bary.x + p1 * bary.y + p2 * bary.z;
+	// The shading and geometric normals facing the camera, the mirror direction
+	vec3 n = normalizeOr( mbFetchF( mbNormals, vCorners.x ).xyz * bary.x + mbFetchF( mbNormals, vCorners.y ).xyz * bary.y + mbFetchF( mbNormals, vCorners.z ).xyz * bary.z, vFaceNormal );
 	vec3 ng = vFaceNormal;
 	bool backFacing = dot( d, ng ) > 0.0;
 	if ( backFacing ) {
@@ -126,7 +170,7 @@ void main() {
 		radiance = vec3( 0.0 );
 		for ( int i = 0; i < 3; i ++ ) {
 			uint v = vCorners[ i ];
-			float w = vBary[ i ];
+			float w = bary[ i ];
 			if ( ! mbMayEverSelfReflect( v ) ) {
 				k1Weight += w;
 				continue;
@@ -154,10 +198,10 @@ void main() {
 		} else if ( single && a0.w == 0.0 ) {
 			radiance = vec3( 0.0 );
 		} else if ( single ) {
-			vec3 dir = vBary.x * mbFetchF( mbVertexDirection, vCorners.x ).xyz + vBary.y * mbFetchF( mbVertexDirection, vCorners.y ).xyz + vBary.z * mbFetchF( mbVertexDirection, vCorners.z ).xyz;
+			vec3 dir = bary.x * mbFetchF( mbVertexDirection, vCorners.x ).xyz + bary.y * mbFetchF( mbVertexDirection, vCorners.y ).xyz + bary.z * mbFetchF( mbVertexDirection, vCorners.z ).xyz;
 			radiance = envObject( normalizeOr( dir, r ) );
 		} else {
-			radiance = vBary.x * a0.rgb + vBary.y * a1.rgb + vBary.z * a2.rgb;
+			radiance = bary.x * a0.rgb + bary.y * a1.rgb + bary.z * a2.rgb;
 		}
 	}
 
@@ -172,13 +216,13 @@ void main() {
 	traced = true;
 #endif
 	int bounces = 1;
-	radiance = traced ? mbTrace( vPosition, ng, r, bounces ) : envObject( r );
+	radiance = traced ? mbTrace( position, ng, r, bounces ) : envObject( r );
 #endif
 
-	gl_FragColor = encodeOutput( radiance );
+	mbColor = encodeOutput( radiance );
 #ifdef MB_SHOW_TRACED
 	// Debug view: traced samples tinted, for the traced-share readout
-	gl_FragColor = traced ? vec4( mbTracedTint, 1.0 ) : vec4( 0.0, 0.0, 0.0, 1.0 );
+	mbColor = traced ? vec4( mbTracedTint, 1.0 ) : vec4( 0.0, 0.0, 0.0, 1.0 );
 #endif
 }
 `;

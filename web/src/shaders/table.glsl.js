@@ -6,11 +6,9 @@
  *   mbMask        R32UI, V·W words: bit b of word w of vertex v is set where sample 32w + b has k ≠ 1
  *   mbWordOffsets R32UI, V·W words: entry index of the word's first flagged sample
  *   mbEntries     R32UI: per flagged sample k << 16 | exit index
- *   mbNormals     RGBA32F: vertex normal n, w = 1 where any sample of the vertex has k ≠ 1
- *   mbTangents    RGBA32F: the bake's tangent t (TANGENT), w its bitangent sign: b = cross(n, t) · w
- *   mbPositions   RGBA32F: vertex position (table-vertex's per-vertex pass)
  *
- * Expects envObject( d ) (a direction of the object's space → radiance) to be declared first.
+ * and the vertex data of vertex.glsl.js.
+ * Expects envObject( d ) (a direction of the object's space → radiance) and vertex.glsl.js first.
  * Defines: MB_WORDS (W), MB_AZIMUTHS, MB_RINGS (sample grid), MB_EXIT_AZIMUTHS, MB_EXIT_RINGS,
  * MB_FLAG_ONLY when the table holds flags only.
  */
@@ -20,19 +18,6 @@ export const table = /* glsl */`
 uniform highp usampler2D mbMask;
 uniform highp usampler2D mbWordOffsets;
 uniform highp usampler2D mbEntries;
-uniform highp sampler2D mbNormals;
-uniform highp sampler2D mbTangents;
-uniform highp sampler2D mbPositions;
-
-uint mbFetchU( highp usampler2D tex, uint i ) {
-	uint w = uint( textureSize( tex, 0 ).x );
-	return texelFetch( tex, ivec2( int( i % w ), int( i / w ) ), 0 ).r;
-}
-
-vec4 mbFetchF( highp sampler2D tex, uint i ) {
-	uint w = uint( textureSize( tex, 0 ).x );
-	return texelFetch( tex, ivec2( int( i % w ), int( i / w ) ), 0 );
-}
 
 // Set bits of x (GLSL ES 3.00 has no bitCount)
 uint mbPopcount( uint x ) {
@@ -71,13 +56,6 @@ vec3 mbExitDir( uint i ) {
 	return uvToDir( vec2( float( az ) / float( MB_EXIT_AZIMUTHS ), float( ring + 1u ) / float( MB_EXIT_RINGS + 1 ) ) );
 }
 
-// The vertex's frame (t, b, n) as the bake built it
-void mbFrame( uint v, out vec3 t, out vec3 b, out vec3 n ) {
-	n = mbFetchF( mbNormals, v ).xyz;
-	vec4 tw = mbFetchF( mbTangents, v );
-	t = tw.xyz;
-	b = cross( n, t ) * tw.w;
-}
 
 uint mbSampleIndex( float ring, uint az ) {
 	return ring < 0.0 ? 0u : 1u + uint( ring ) * uint( MB_AZIMUTHS ) + az;

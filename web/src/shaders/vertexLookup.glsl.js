@@ -7,6 +7,7 @@
  */
 import { common } from './common.glsl.js';
 import { table } from './table.glsl.js';
+import { vertex } from './vertex.glsl.js';
 
 export const vertexLookupVertexShader = /* glsl */`
 void main() {
@@ -20,23 +21,27 @@ precision highp int;
 
 ${common}
 
-uniform mat3 mbObjectToWorld;
+// Directions of the object's space → the environment map's frame: the object's rotation, then
+// the inverse of the environment's rotation about +Y (EnvMap::to_map)
+uniform mat3 mbObjectToEnv;
 uniform vec3 mbEye;
 uniform int mbVertexCount;
 
 vec3 envObject( vec3 d ) {
-	return envRadiance( mbObjectToWorld * d );
+	return envRadiance( mbObjectToEnv * d );
 }
 
+${vertex}
 ${table}
 
-layout( location = 1 ) out vec4 mbDirection;
+layout( location = 0 ) out highp vec4 mbColor;
+layout( location = 1 ) out highp vec4 mbDirection;
 
 void main() {
 	ivec2 texel = ivec2( gl_FragCoord.xy );
 	int v = texel.y * int( textureSize( mbPositions, 0 ).x ) + texel.x;
 	if ( v >= mbVertexCount ) {
-		gl_FragColor = vec4( 0.0, 0.0, 0.0, - 1.0 );
+		mbColor = vec4( 0.0, 0.0, 0.0, - 1.0 );
 		mbDirection = vec4( 0.0 );
 		return;
 	}
@@ -44,7 +49,7 @@ void main() {
 	vec3 n = mbFetchF( mbNormals, uint( v ) ).xyz;
 	vec3 wo = normalizeOr( mbEye - p, n );
 	MBLookup l = mbLookup( uint( v ), wo, reflectDir( - wo, n ) );
-	gl_FragColor = vec4( mbLookupRadiance( l ), l.len == 1 ? float( l.k[ 0 ] ) : - 1.0 );
+	mbColor = vec4( mbLookupRadiance( l ), l.len == 1 ? float( l.k[ 0 ] ) : - 1.0 );
 	mbDirection = vec4( l.len == 1 ? l.dir[ 0 ] : vec3( 0.0 ), 0.0 );
 }
 `;

@@ -1,0 +1,152 @@
+// The three.js addon in a real browser (Debian's chromium, WebGL2 on SwiftShader): exported
+// GLBs of the teapot and the bunny rendered at 512 × 512, read back from the canvas and compared
+// with the CPU renderer for the same camera and environment (masked PSNR, `mirrorbake compare`):
+// envmap, table-vertex and table-pixel against the CPU's same mode, hybrid against the CPU's
+// raytrace. And a damaged GLB: one warning, an envmap image, no exception.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { mirrorbake, REPO_ROOT, SHARED, WEB_ROOT } from './helpers/cli.mjs';
+import { chromiumPath, openHarness } from './helpers/browser.mjs';
+import { encodePng } from './helpers/png.mjs';
+
+const OUT = path.join( WEB_ROOT, 'test/out/browser' );
+const ENV = path.join( REPO_ROOT, 'crates/mirrorbake-assets/data/env' );
+const SIZE = 512;
+/** The bar the issue sets: far above the table's own error, far below a wrong convention. */
+const MIN_PSNR_DB = 35;
+const WEB_MODES = [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid' ];
+const CPU_MODE = { 'envmap': 'envmap', 'table-vertex': 'table-vertex', 'table-pixel': 'table-pixel', 'hybrid': 'raytrace' };
+
+const scenes = [ { name: 'teapot', mesh: 'teapot', env: 'city', camera: { origin: [ 2.6, 1.6, 4.2 ], target: [ 0, 0, 0 ], up: [ 0, 1, 0 ], fov: 35 } } ];
+const bunny = path.join( SHARED, 'assets/mesh/bunny.obj' );
+if ( fs.existsSync( bunny ) ) {
+
+	const ref = JSON.parse( fs.readFileSync( path.join( SHARED, 'reference/scenes.json' ), 'utf8' ) ).scenes.find( ( s ) => s.name === 'bunny_city_k8' );
+	scenes.push( { name: 'bunny', mesh: bunny, env: 'city', camera: { origin: ref.camera.origin, target: ref.camera.target, up: ref.camera.up, fov: ref.camera.vfov } } );
+
+} else {
+
+	console.log( `# skipping the bunny: ${bunny} is absent` );
+
+}
+
+const skip = chromiumPath() ? false : 'no chromium (apt-get install chromium)';
+let harness;
+before( async () => {
+
+	if ( skip ) return;
+	fs.mkdirSync( OUT, { recursive: true } );
+	harness = await openHarness( { out: OUT, env: ENV } );
+
+} );
+after( async () => harness?.close() );
+
+const cameraArgs = ( c ) => [ '--origin', c.origin.join( ',' ), '--target', c.target.join( ',' ), '--up', c.up.join( ',' ), '--fov', c.fov ];
+
+function savePixels( file, base64 ) {
+
+	fs.writeFileSync( file, encodePng( SIZE, SIZE, Buffer.from( base64, 'base64' ) ) );
+
+}
+
+for ( const scene of scenes ) {
+
+	test( `${scene.name}: every mode matches the CPU renderer`, { skip, timeout: 600_000 }, async () => {
+
+		const glb = path.join( OUT, `${scene.name}.glb` );
+		mirrorbake( 'export', scene.mesh, '-o', glb );
+		const mask = path.join( OUT, `${scene.name}_mask.png` );
+		for ( const mode of new Set( Object.values( CPU_MODE ) ) ) {
+
+			mirrorbake( 'render', glb, '--table', glb, '--mode', mode, '--env', scene.env, ...cameraArgs( scene.camera ), '--size', `${SIZE}x${SIZE}`, '--spp', 1, '-o', path.join( OUT, `${scene.name}_cpu_${mode}.png` ), '--mask', mask );
+
+		}
+
+		const result = await harness.render( { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: WEB_MODES, camera: scene.camera, width: SIZE, height: SIZE } );
+		assert.deepEqual( result.warnings, [] );
+		assert.deepEqual( harness.errors, [] );
+		assert.equal( result.materials, 1 );
+		const summary = {};
+		for ( const r of result.results ) {
+
+			assert.equal( r.effectiveMode, r.mode );
+			const web = path.join( OUT, `${scene.name}_web_${r.mode}.png` );
+			savePixels( web, r.pixels );
+			const cpu = path.join( OUT, `${scene.name}_cpu_${CPU_MODE[ r.mode ]}.png` );
+			const metrics = JSON.parse( mirrorbake( 'compare', web, cpu, '--mask', mask, '--heatmap', path.join( OUT, `${scene.name}_flip_${r.mode}.png` ) ) );
+			summary[ r.mode ] = { psnr_masked_db: +metrics.psnr_masked_db.toFixed( 2 ), flip_masked: metrics.flip_masked, against: `cpu ${CPU_MODE[ r.mode ]}`, traced_share: r.traced ? +r.traced.share.toFixed( 4 ) : undefined };
+
+		}
+
+		console.log( `# ${scene.name}: ${JSON.stringify( summary )}` );
+		fs.writeFileSync( path.join( OUT, `${scene.name}_psnr.json` ), JSON.stringify( summary, null, 1 ) );
+		for ( const [ mode, m ] of Object.entries( summary ) ) assert.ok( m.psnr_masked_db >= MIN_PSNR_DB, `${scene.name} ${mode}: ${m.psnr_masked_db} dB against the CPU's ${CPU_MODE[ mode ]} (need ${MIN_PSNR_DB})` );
+
+	} );
+
+}
+
+test( 'a damaged GLB warns once and renders as envmap, never blank', { skip, timeout: 300_000 }, async () => {
+
+	const good = path.join( OUT, 'sphere.glb' );
+	mirrorbake( 'export', 'sphere', '-o', good );
+	const bytes = fs.readFileSync( good );
+	// The extension's data: cut the binary chunk short, so the entries run past the file
+	const jsonLength = bytes.readUInt32LE( 12 );
+	const json = JSON.parse( bytes.subarray( 20, 20 + jsonLength ).toString() );
+	const variants = {
+		truncated: () => {
+
+			const ext = json.meshes[ 0 ].primitives[ 0 ].extensions.MIRRORBAKE_self_reflection;
+			const copy = structuredClone( json );
+			copy.bufferViews[ ext.mask ].byteLength -= 8;
+			return copy;
+
+		},
+		version: () => {
+
+			const copy = structuredClone( json );
+			copy.meshes[ 0 ].primitives[ 0 ].extensions.MIRRORBAKE_self_reflection.version = 99;
+			return copy;
+
+		},
+		mismatch: () => {
+
+			const copy = structuredClone( json );
+			copy.meshes[ 0 ].primitives[ 0 ].extensions.MIRRORBAKE_self_reflection.meshCrc32 ^= 1;
+			return copy;
+
+		},
+	};
+	const camera = { origin: [ 0, 0.5, 3.5 ], target: [ 0, 0, 0 ], up: [ 0, 1, 0 ], fov: 35 };
+	const reference = await harness.render( { glb: '/out/sphere.glb', env: '/env/city.exr', modes: [ 'envmap' ], camera, width: 64, height: 64 } );
+	for ( const [ name, make ] of Object.entries( variants ) ) {
+
+		let text = JSON.stringify( make() );
+		while ( text.length % 4 ) text += ' ';
+		const bin = bytes.subarray( 20 + jsonLength );
+		const out = Buffer.concat( [ bytes.subarray( 0, 12 ), Buffer.alloc( 8 ), Buffer.from( text ), bin ] );
+		out.writeUInt32LE( text.length, 12 );
+		out.write( 'JSON', 16, 'ascii' );
+		out.writeUInt32LE( out.length, 8 );
+		fs.writeFileSync( path.join( OUT, `sphere_${name}.glb` ), out );
+		const r = await harness.render( { glb: `/out/sphere_${name}.glb`, env: '/env/city.exr', modes: [ 'table-pixel', 'hybrid' ], camera, width: 64, height: 64 } );
+		assert.equal( r.warnings.length, 1, `${name}: ${JSON.stringify( r.warnings )}` );
+		assert.match( r.warnings[ 0 ], /MIRRORBAKE_self_reflection: .*rendering envmap/ );
+		for ( const v of r.results ) {
+
+			assert.equal( v.effectiveMode, 'envmap', name );
+			assert.equal( v.pixels, reference.results[ 0 ].pixels, `${name} ${v.mode}: not the envmap image` );
+
+		}
+
+	}
+
+	assert.deepEqual( harness.errors, [] );
+	// And the envmap image is not blank: the sphere reflects the city
+	const px = Buffer.from( reference.results[ 0 ].pixels, 'base64' );
+	assert.ok( new Set( px ).size > 20 );
+
+} );
