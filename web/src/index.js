@@ -4,7 +4,7 @@
  * MIRRORBAKE_self_reflection extension.
  */
 export { GLTFMirrorBakeExtension } from './GLTFMirrorBakeExtension.js';
-export { MirrorBakeMaterial, MODES } from './MirrorBakeMaterial.js';
+export { MirrorBakeMaterial, MODES, envRotationInverse } from './MirrorBakeMaterial.js';
 export { MirrorBakeMesh, applyMirrorBake } from './MirrorBakeMesh.js';
 export { MirrorBakeBackground } from './MirrorBakeBackground.js';
 export { createMirrorBakeGeometry } from './MirrorBakeGeometry.js';

@@ -216,7 +216,9 @@ void main() {
 	traced = true;
 #endif
 	int bounces = 1;
-	radiance = traced ? mbTrace( position, ng, r, bounces ) : envObject( r );
+	// An if, not ?: (whose two sides a compiler may both evaluate): untraced fragments must not pay for the trace
+	if ( traced ) radiance = mbTrace( position, ng, r, bounces );
+	else radiance = envObject( r );
 #endif
 
 	mbColor = encodeOutput( radiance );

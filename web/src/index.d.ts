@@ -1,0 +1,138 @@
+// Types of mirrorbake-three, the three.js addon for tables baked by mirrorbake.
+import { BufferGeometry, Camera, Mesh, ShaderMaterial, Texture, WebGLRenderer, Object3D, Matrix3 } from 'three';
+import { GLTFLoaderPlugin, GLTFParser, GLTF } from 'three/examples/jsm/loaders/GLTFLoader.js';
+
+/** The glTF extension's name: `MIRRORBAKE_self_reflection`. */
+export const EXTENSION_NAME: 'MIRRORBAKE_self_reflection';
+/** The extension version this reader accepts. */
+export const EXTENSION_VERSION: 1;
+/** k of a sample still on the object after K reflections (rendered black). */
+export const TRAPPED: 0;
+
+/** The rendering modes. */
+export type MirrorBakeMode = 'envmap' | 'table-vertex' | 'table-pixel' | 'hybrid' | 'raytrace';
+export const MODES: readonly MirrorBakeMode[];
+
+/** Why a baked table could not be used; the object then renders as envmap. */
+export class MirrorBakeError extends Error {
+	name: 'MirrorBakeError';
+}
+
+/** IEEE CRC-32 over the bytes of the given chunks, in order. */
+export function crc32( chunks: Iterable<ArrayBufferView> ): number;
+
+/** The extension's buffer views. */
+export interface MirrorBakeTableViews {
+	mask: ArrayBuffer;
+	wordOffsets?: ArrayBuffer;
+	entries?: ArrayBuffer;
+}
+
+/** The primitive's accessors the table was baked for (checked against meshCrc32). */
+export interface MirrorBakeMeshArrays {
+	position: Float32Array;
+	normal: Float32Array;
+	tangent: Float32Array;
+	index: Uint32Array;
+}
+
+/** A baked self-reflection table in the extension's texture layout, checked on construction. */
+export class MirrorBakeTable {
+	/** @throws {MirrorBakeError} naming the field that does not add up. */
+	constructor( ext: object, views: MirrorBakeTableViews, mesh: MirrorBakeMeshArrays );
+	readonly flagOnly: boolean;
+	readonly vertexCount: number;
+	readonly sampleAzimuths: number;
+	readonly sampleRings: number;
+	/** S: azimuths × rings + 1. */
+	readonly sampleCount: number;
+	readonly exitAzimuths: number;
+	readonly exitRings: number;
+	/** D: azimuths × rings + 2. */
+	readonly exitCount: number;
+	/** K. */
+	readonly maxBounces: number;
+	/** Secondary-ray offset as a fraction of the bounding-box diagonal. */
+	readonly offsetScale: number;
+	readonly wordsPerVertex: number;
+	readonly flaggedSamples: number;
+	readonly meshFingerprint: string;
+	readonly mask: Uint32Array;
+	readonly wordOffsets: Uint32Array;
+	readonly entries: Uint32Array;
+	/** 1 where any sample of the vertex has k ≠ 1. */
+	readonly vertexSelfReflects: Uint8Array;
+	/** k (0 = trapped) and exit index of sample `s` of vertex `v`. */
+	sample( v: number, s: number ): { k: number; exit: number };
+	/** Entry 0: trapped samples; entry k: samples with k reflections. */
+	kHistogram(): number[];
+}
+
+export interface MirrorBakeMaterialParameters {
+	/** Equirectangular environment (linear RGB), in mirrorbake's convention. */
+	envMap?: Texture | null;
+	/** Default `table-pixel` with a full table, else `envmap`. */
+	mode?: MirrorBakeMode;
+	/** Stops: the output is radiance × 2^exposure. Default 0. */
+	exposure?: number;
+	/** Degrees about +Y. Default 0. */
+	envRotation?: number;
+}
+
+/** Every mode of mirrorbake as a three.js material (WebGL2). */
+export class MirrorBakeMaterial extends ShaderMaterial {
+	constructor( parameters: MirrorBakeMaterialParameters & { geometry: BufferGeometry; table?: MirrorBakeTable | null; tableError?: Error | null } );
+	readonly isMirrorBakeMaterial: true;
+	readonly table: MirrorBakeTable | null;
+	readonly sourceGeometry: BufferGeometry;
+	/** The requested mode. */
+	mode: MirrorBakeMode;
+	/** What renders: the requested mode, or envmap when it cannot be served. */
+	readonly effectiveMode: MirrorBakeMode;
+	/** Why the requested mode fell back to envmap, or null. */
+	readonly fallbackReason: string | null;
+	envMap: Texture | null;
+	exposure: number;
+	envRotation: number;
+	/** Clamp and sRGB-encode (an 8-bit canvas, the default) or write linear radiance. */
+	outputSRGB: boolean;
+	/** K: the table's, else 8. */
+	readonly maxBounces: number;
+	/** The share of `object`'s pixels that hybrid traces from `camera`, counted at width × height. */
+	measureTracedShare( renderer: WebGLRenderer, object: Object3D, camera: Camera, width?: number, height?: number ): { objectPixels: number; tracedPixels: number; share: number };
+}
+
+/** World directions → the environment map's frame for a rotation of `degrees` about +Y. */
+export function envRotationInverse( degrees: number, target?: Matrix3 ): Matrix3;
+
+/** A mirror object: `geometry` (indexed, with NORMAL and TANGENT) drawn with a MirrorBakeMaterial. */
+export class MirrorBakeMesh extends Mesh<BufferGeometry, MirrorBakeMaterial> {
+	constructor( geometry: BufferGeometry, table: MirrorBakeTable | null, parameters?: MirrorBakeMaterialParameters );
+	readonly isMirrorBakeMesh: true;
+}
+
+/** Turns `mesh` into a mirror object in place; returns its new material. */
+export function applyMirrorBake( mesh: Mesh, table: MirrorBakeTable | null, parameters?: MirrorBakeMaterialParameters & { tableError?: Error | null } ): MirrorBakeMaterial;
+
+/** The geometry a MirrorBakeMaterial draws: triangles unshared, with corner indices and barycentrics. */
+export function createMirrorBakeGeometry( geometry: BufferGeometry ): BufferGeometry;
+
+/** The environment behind everything, in mirrorbake's equirectangular convention. */
+export class MirrorBakeBackground extends Mesh {
+	constructor( parameters?: { envMap?: Texture | null; exposure?: number; envRotation?: number } );
+	readonly isMirrorBakeBackground: true;
+	envMap: Texture | null;
+	exposure: number;
+	envRotation: number;
+	outputSRGB: boolean;
+}
+
+/** GLTFLoader plugin: primitives with MIRRORBAKE_self_reflection become mirror objects. */
+export class GLTFMirrorBakeExtension implements GLTFLoaderPlugin {
+	constructor( parser: GLTFParser, options?: MirrorBakeMaterialParameters );
+	readonly name: 'MIRRORBAKE_self_reflection';
+	readonly parser: GLTFParser;
+	/** Why each unusable table was refused, in file order (the first is also logged once). */
+	readonly errors: MirrorBakeError[];
+	afterRoot( result: GLTF ): Promise<void>;
+}
