@@ -150,3 +150,51 @@ test( 'a damaged GLB warns once and renders as envmap, never blank', { skip, tim
 	assert.ok( new Set( px ).size > 20 );
 
 } );
+
+test( 'exposure and environment rotation match the CPU\'s --exposure and --env-rotate', { skip, timeout: 300_000 }, async () => {
+
+	const scene = scenes[ 0 ];
+	const glb = path.join( OUT, `${scene.name}.glb` );
+	if ( ! fs.existsSync( glb ) ) mirrorbake( 'export', scene.mesh, '-o', glb );
+	const mask = path.join( OUT, 'rotated_mask.png' );
+	const view = [ '--env', scene.env, ...cameraArgs( scene.camera ), '--size', `${SIZE}x${SIZE}`, '--spp', 1, '--exposure', 1, '--env-rotate', 90 ];
+	for ( const mode of [ 'envmap', 'table-pixel' ] ) mirrorbake( 'render', glb, '--table', glb, '--mode', mode, ...view, '-o', path.join( OUT, `rotated_cpu_${mode}.png` ), '--mask', mask );
+	const result = await harness.render( { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: [ 'envmap', 'table-pixel' ], camera: scene.camera, width: SIZE, height: SIZE, exposure: 1, envRotation: 90 } );
+	for ( const r of result.results ) {
+
+		const web = path.join( OUT, `rotated_web_${r.mode}.png` );
+		savePixels( web, r.pixels );
+		const metrics = JSON.parse( mirrorbake( 'compare', web, path.join( OUT, `rotated_cpu_${r.mode}.png` ), '--mask', mask ) );
+		assert.ok( metrics.psnr_masked_db >= MIN_PSNR_DB, `${r.mode}, exposure 1, rotation 90°: ${metrics.psnr_masked_db.toFixed( 2 )} dB` );
+
+	}
+
+} );
+
+test( 'moving the object and the camera together changes nothing', { skip, timeout: 300_000 }, async () => {
+
+	// The table is looked up in the object's own space: translating both, or turning both and the
+	// environment about +Y, must give the same image (up to float rounding)
+	const scene = scenes[ 0 ];
+	const size = 128;
+	const base = { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: [ 'table-pixel', 'hybrid' ], width: size, height: size };
+	const reference = await harness.render( { ...base, camera: scene.camera } );
+	const shift = [ 1.5, - 0.5, 2 ];
+	const moved = await harness.render( { ...base, camera: { ...scene.camera, origin: scene.camera.origin.map( ( x, i ) => x + shift[ i ] ), target: scene.camera.target.map( ( x, i ) => x + shift[ i ] ) }, objectPosition: shift } );
+	const a = 40 * Math.PI / 180;
+	const turn = ( [ x, y, z ] ) => [ Math.cos( a ) * x + Math.sin( a ) * z, y, - Math.sin( a ) * x + Math.cos( a ) * z ];
+	const turned = await harness.render( { ...base, camera: { ...scene.camera, origin: turn( scene.camera.origin ), target: turn( scene.camera.target ) }, objectRotationY: 40, envRotation: 40 } );
+	for ( const [ name, other ] of [ [ 'translated', moved ], [ 'rotated', turned ] ] ) {
+
+		for ( let i = 0; i < reference.results.length; i ++ ) {
+
+			const x = Buffer.from( reference.results[ i ].pixels, 'base64' ), y = Buffer.from( other.results[ i ].pixels, 'base64' );
+			let differ = 0;
+			for ( let p = 0; p < x.length; p += 4 ) if ( Math.abs( x[ p ] - y[ p ] ) + Math.abs( x[ p + 1 ] - y[ p + 1 ] ) + Math.abs( x[ p + 2 ] - y[ p + 2 ] ) > 6 ) differ ++;
+			assert.ok( differ <= size * size * 0.005, `${name} ${reference.results[ i ].mode}: ${differ} of ${size * size} pixels differ` );
+
+		}
+
+	}
+
+} );

@@ -82,7 +82,7 @@ fn every_subcommand_has_help() {
     let top = bin().arg("--help").output().unwrap();
     assert_ok(&top, "--help");
     let text = String::from_utf8_lossy(&top.stdout).into_owned();
-    for sub in ["bake", "info", "render", "compare", "demo", "bench"] {
+    for sub in ["bake", "info", "render", "compare", "demo", "bench", "export"] {
         assert!(text.contains(sub), "top-level help does not list {sub}:\n{text}");
         let o = bin().args([sub, "--help"]).output().unwrap();
         assert_ok(&o, &format!("{sub} --help"));
@@ -340,4 +340,37 @@ fn failed_render_leaves_an_existing_output_untouched() {
     // And the same output is overwritten by a render that succeeds (the file was writable).
     assert_ok(&run_in(p, &["render", "corner", "--mode", "envmap", "--size", "8x8", "-o", "o.png"]), "render over o.png");
     assert!(std::fs::read(p.join("o.png")).unwrap() != old);
+}
+
+#[test]
+fn exported_glb_carries_the_table_and_renders_like_the_table_file() {
+    let f = fixtures();
+    let dir = tempfile::tempdir().unwrap();
+    let glb = dir.path().join("corner.glb");
+    assert_ok(&run_in(dir.path(), &["export", "corner", "--table", s(&f.corner), "-o", s(&glb)]), "export");
+    // The GLB is both the mesh and the table: the same hybrid image as from the table file
+    let common = ["--mode", "table-pixel", "--size", "48x48", "--spp", "1"];
+    let from_file = dir.path().join("file.exr");
+    let from_glb = dir.path().join("glb.exr");
+    assert_ok(&run_in(dir.path(), &[&["render", "corner", "--table", s(&f.corner), "-o", s(&from_file)][..], &common].concat()), "render with the .mbt");
+    assert_ok(&run_in(dir.path(), &[&["render", s(&glb), "--table", s(&glb), "-o", s(&from_glb)][..], &common].concat()), "render with the .glb");
+    assert_eq!(std::fs::read(&from_file).unwrap(), std::fs::read(&from_glb).unwrap(), "the exported mesh and table render other bytes");
+    // A flags export drives hybrid only
+    let flags = dir.path().join("flags.glb");
+    assert_ok(&run_in(dir.path(), &["export", "corner", "--table", s(&f.corner), "--preset", "flags", "-o", s(&flags)]), "export --preset flags");
+    let o = run_in(dir.path(), &["render", s(&flags), "--table", s(&flags), "--mode", "table-pixel", "--size", "8x8", "-o", "x.png"]);
+    assert_rejected(&o, "table-pixel with a flags GLB", "flag-only");
+}
+
+#[test]
+fn bad_exports_are_rejected_and_leave_no_file() {
+    let f = fixtures();
+    rejects("export of a missing mesh", &[], &["export", "missing.obj", "-o", "o.glb"], "missing.obj");
+    for (what, name, bytes, needle) in BAD_MESHES {
+        rejects(&format!("export of a {what}"), &[(name, bytes)], &["export", name, "-o", "o.glb"], needle);
+    }
+    rejects("export with another mesh's table", &[], &["export", "sphere", "--table", s(&f.corner), "-o", "o.glb"], "another mesh");
+    rejects("export with a damaged table", &[("bad.mbt", b"MIRRBAKE not really")], &["export", "corner", "--table", "bad.mbt", "-o", "o.glb"], "bad.mbt");
+    rejects("export to another format", &[], &["export", "corner", "--table", s(&f.corner), "-o", "o.gltf"], ".glb");
+    rejects("export --preset paper", &[], &["export", "corner", "--preset", "paper", "-o", "o.glb"], "texture layout");
 }
