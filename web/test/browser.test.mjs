@@ -198,3 +198,48 @@ test( 'moving the object and the camera together changes nothing', { skip, timeo
 	}
 
 } );
+
+/** A Radiance .hdr (flat RGBE, top row first) of a smooth pattern that tells up from down and east from west. */
+function writeTestHdr( file, width = 128, height = 64 ) {
+
+	const header = Buffer.from( `#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y ${height} +X ${width}\n`, 'ascii' );
+	const pixels = Buffer.alloc( 4 * width * height );
+	for ( let y = 0; y < height; y ++ ) {
+
+		for ( let x = 0; x < width; x ++ ) {
+
+			const u = ( x + 0.5 ) / width, v = ( y + 0.5 ) / height;
+			const rgb = [ 0.2 + 1.5 * ( 1 - v ) ** 2, 0.1 + 0.8 * ( 0.5 + 0.5 * Math.sin( 2 * Math.PI * u ) ), 0.15 + 0.6 * v * ( 0.5 + 0.5 * Math.cos( 4 * Math.PI * u ) ) ];
+			const max = Math.max( ...rgb );
+			const e = Math.ceil( Math.log2( max ) + 1e-9 );
+			const scale = 256 / 2 ** e;
+			const o = 4 * ( y * width + x );
+			for ( let c = 0; c < 3; c ++ ) pixels[ o + c ] = Math.min( 255, Math.floor( rgb[ c ] * scale ) );
+			pixels[ o + 3 ] = e + 128;
+
+		}
+
+	}
+
+	fs.writeFileSync( file, Buffer.concat( [ header, pixels ] ) );
+
+}
+
+test( 'a Radiance .hdr environment through three\'s HDRLoader matches the CPU', { skip, timeout: 300_000 }, async () => {
+
+	const hdr = path.join( OUT, 'pattern.hdr' );
+	writeTestHdr( hdr );
+	const glb = path.join( OUT, 'sphere.glb' );
+	mirrorbake( 'export', 'sphere', '-o', glb );
+	const camera = { origin: [ 0.8, 1.2, 3.2 ], target: [ 0, 0, 0 ], up: [ 0, 1, 0 ], fov: 40 };
+	const size = 256;
+	const mask = path.join( OUT, 'pattern_mask.png' );
+	mirrorbake( 'render', glb, '--mode', 'envmap', '--env', hdr, ...cameraArgs( camera ), '--size', `${size}x${size}`, '--spp', 1, '-o', path.join( OUT, 'pattern_cpu.png' ), '--mask', mask );
+	const r = await harness.render( { glb: '/out/sphere.glb', env: '/out/pattern.hdr', modes: [ 'envmap' ], camera, width: size, height: size } );
+	const web = path.join( OUT, 'pattern_web.png' );
+	fs.writeFileSync( web, encodePng( size, size, Buffer.from( r.results[ 0 ].pixels, 'base64' ) ) );
+	// The whole image: the background shows the map directly, the sphere all of it mirrored
+	const metrics = JSON.parse( mirrorbake( 'compare', web, path.join( OUT, 'pattern_cpu.png' ), '--mask', mask ) );
+	assert.ok( metrics.psnr_db >= MIN_PSNR_DB && metrics.psnr_masked_db >= MIN_PSNR_DB, JSON.stringify( metrics ) );
+
+} );
