@@ -3,7 +3,8 @@
  * - bytes: the exported GLB, its table and mesh parts, gzip -9 of it (what a server sends),
  *   and the compact .mbt table of the same bake;
  * - headless Chromium (WebGL2 on SwiftShader, so only ratios mean anything): load to first
- *   frame, and the median frame time per mode over FRAMES frames at 512 × 512, as a ratio to envmap.
+ *   frame, and the median frame time per mode over FRAMES frames at 512 × 512 (the modes in
+ *   turn, frame after frame, so that the machine's load falls on all alike), as a ratio to envmap.
  * Writes bench/out/frame-times.json and prints a table.
  */
 import fs from 'node:fs';
