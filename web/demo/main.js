@@ -14,7 +14,8 @@ const splitLine = document.getElementById( 'split' );
 const labels = document.getElementById( 'labels' );
 const params = new URLSearchParams( location.search );
 
-const renderer = new THREE.WebGLRenderer( { canvas, antialias: false } );
+// A stencil buffer lets hybrid trace only the flagged fragments (MirrorBakeMaterial.hybridStencil)
+const renderer = new THREE.WebGLRenderer( { canvas, antialias: false, stencil: true } );
 renderer.setPixelRatio( Math.min( window.devicePixelRatio, 2 ) );
 const scene = new THREE.Scene();
 const camera = new THREE.PerspectiveCamera( 35, 1, 0.01, 1000 );

@@ -1,10 +1,11 @@
 import {
 	ClampToEdgeWrapping, DataTexture, FloatType, GLSL3, LinearFilter, Matrix3, Matrix4, NearestFilter,
 	RedIntegerFormat, RGBAFormat, ShaderMaterial, UnsignedIntType, Vector3, Vector4, RepeatWrapping,
-	DoubleSide, BufferAttribute, WebGLRenderTarget, UnsignedByteType, Color,
+	DoubleSide, BufferAttribute, WebGLRenderTarget, UnsignedByteType, Color, AlwaysStencilFunc, NotEqualStencilFunc,
+	ReplaceStencilOp, KeepStencilOp, EqualDepth, LessEqualDepth,
 } from 'three';
 import { MeshBVH, MeshBVHUniformStruct } from 'three-mesh-bvh';
-import { vertexShader, fragmentShader } from './shaders/modes.glsl.js';
+import { vertexShader, fragmentShader, depthFragmentShader } from './shaders/modes.glsl.js';
 import { VertexLookupPass } from './VertexLookupPass.js';
 
 /** The rendering modes (SPEC "Modes every renderer offers"). */
@@ -14,6 +15,8 @@ const MODE_DEFINES = { 'envmap': 'MB_ENVMAP', 'table-vertex': 'MB_TABLE_VERTEX',
 const DEFAULT_MAX_BOUNCES = 8;
 /** The bake's default secondary-ray offset, as a fraction of the bounding-box diagonal. */
 const DEFAULT_OFFSET_SCALE = 1e-4;
+/** The stencil bit hybrid's passes use (the rest of the stencil buffer is left alone). */
+const STENCIL_BIT = 0x80;
 /** Rows of the 1-D data textures: every WebGL2 implementation allows at least 4096. */
 const TEXTURE_WIDTH = 4096;
 
@@ -127,6 +130,16 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		this.envMap = envMap;
 		this._bvh = null;
 		this._vertexPass = null;
+		/**
+		 * hybrid in three passes where the render target has a stencil buffer (create the
+		 * WebGLRenderer with `stencil: true`): depth, then the untraced fragments (marking them in
+		 * the stencil), then the trace, which the stencil test lets reach the flagged fragments
+		 * only; elsewhere one pass, in which a GPU pays for the trace per warp or SIMD group that
+		 * has a flagged fragment (SwiftShader: per draw). Same image either way.
+		 */
+		this.hybridStencil = true;
+		this._passes = null;
+		this._stencilPath = false;
 		this.tableError = tableError;
 		this._warned = new Set();
 		this._setupVertexData();
@@ -229,6 +242,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		};
 		if ( t?.flagOnly ) defines.MB_FLAG_ONLY = '';
 		if ( this._showTraced ) defines.MB_SHOW_TRACED = '';
+		else if ( this._stencilPath ) defines.MB_FLAG_PASS = '';
 		this.defines = defines;
 		this.needsUpdate = true;
 
@@ -287,6 +301,15 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		this.uniforms.mbObjectToEnv.value.copy( objectToWorld ).premultiply( envRotationInverse( this.envRotation, _m3 ) );
 		this._updateCameraRays( renderer, camera, objectToWorld.transpose() );
 		this.uniforms.exposureScale.value = 2 ** this.exposure;
+		this._setStencilPath( this.effectiveMode === 'hybrid' && this.hybridStencil && ! this._showTraced && hasStencil( renderer ) );
+		if ( this._stencilPath ) {
+
+			// Pass 1 of 3: the object's depth, clearing our stencil bit where it covers
+			const passes = this._hybridPasses();
+			renderer.renderBufferDirect( camera, scene, geometry, passes.depth, object, null );
+
+		}
+
 		if ( this.effectiveMode === 'table-vertex' ) {
 
 			this._vertexPass ??= new VertexLookupPass( this );
@@ -295,6 +318,47 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 			this.uniforms.mbVertexDirection.value = this._vertexPass.direction;
 
 		}
+
+	}
+
+	/** Called by the mesh after its draw (applyMirrorBake sets `onAfterRender`): hybrid's trace pass. */
+	afterDraw( renderer, scene, camera, geometry, object ) {
+
+		if ( ! this._stencilPath ) return;
+		// Pass 3 of 3: the trace, where the stencil says the untraced pass left the fragment
+		renderer.renderBufferDirect( camera, scene, geometry, this._hybridPasses().trace, object, null );
+
+	}
+
+	/** Switches this material between hybrid's one pass and its stencil passes (pass 2 of 3). */
+	_setStencilPath( on ) {
+
+		if ( on === this._stencilPath ) return;
+		this._stencilPath = on;
+		this.stencilWrite = on;
+		this.stencilFunc = AlwaysStencilFunc;
+		this.stencilRef = STENCIL_BIT;
+		this.stencilWriteMask = STENCIL_BIT;
+		this.stencilZPass = ReplaceStencilOp;
+		this.depthFunc = on ? EqualDepth : LessEqualDepth;
+		this.depthWrite = ! on;
+		this._updateDefines();
+
+	}
+
+	/** The depth pre-pass and the trace pass of hybrid's stencil path, sharing this material's uniforms. */
+	_hybridPasses() {
+
+		if ( this._passes && this._passes.version === this.version ) return this._passes;
+		this._passes?.depth.dispose();
+		this._passes?.trace.dispose();
+		const common = { glslVersion: GLSL3, vertexShader, side: DoubleSide, stencilWrite: true, stencilFuncMask: STENCIL_BIT };
+		const depth = new ShaderMaterial( { ...common, fragmentShader: depthFragmentShader, colorWrite: false, stencilRef: 0, stencilWriteMask: STENCIL_BIT, stencilFunc: AlwaysStencilFunc, stencilZPass: ReplaceStencilOp } );
+		const defines = { ...this.defines, MB_TRACE_PASS: '' };
+		delete defines.MB_FLAG_PASS;
+		const trace = new ShaderMaterial( { ...common, fragmentShader, uniforms: this.uniforms, defines, depthFunc: EqualDepth, depthWrite: false, stencilRef: STENCIL_BIT, stencilWriteMask: 0, stencilFunc: NotEqualStencilFunc, stencilFail: KeepStencilOp, stencilZFail: KeepStencilOp, stencilZPass: KeepStencilOp } );
+		this._passes = { depth, trace, version: this.version };
+		return this._passes;
 
 	}
 
@@ -369,9 +433,19 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
 		this._bvhTextures?.dispose();
 		this._vertexPass?.dispose();
+		this._passes?.depth.dispose();
+		this._passes?.trace.dispose();
 		super.dispose();
 
 	}
+
+}
+
+/** Whether what the renderer draws into now has a stencil buffer. */
+function hasStencil( renderer ) {
+
+	const target = renderer.getRenderTarget();
+	return target ? target.stencilBuffer === true : renderer.getContext().getContextAttributes()?.stencil === true;
 
 }
 

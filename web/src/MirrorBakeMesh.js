@@ -18,6 +18,7 @@ export class MirrorBakeMesh extends Mesh {
 
 		super( createMirrorBakeGeometry( geometry ), new MirrorBakeMaterial( { ...parameters, geometry, table } ) );
 		this.isMirrorBakeMesh = true;
+		this.onAfterRender = afterRender;
 
 	}
 
@@ -34,6 +35,14 @@ export function applyMirrorBake( mesh, table, parameters = {} ) {
 	const material = new MirrorBakeMaterial( { ...parameters, geometry: source, table } );
 	mesh.geometry = createMirrorBakeGeometry( source );
 	mesh.material = material;
+	mesh.onAfterRender = afterRender;
 	return material;
+
+}
+
+/** A mirror object's onAfterRender: the material's last pass (hybrid's trace, when it draws in passes). */
+function afterRender( renderer, scene, camera, geometry, material ) {
+
+	if ( material?.isMirrorBakeMaterial ) material.afterDraw( renderer, scene, camera, geometry, this );
 
 }

@@ -243,3 +243,17 @@ test( 'a Radiance .hdr environment through three\'s HDRLoader matches the CPU', 
 	assert.ok( metrics.psnr_db >= MIN_PSNR_DB && metrics.psnr_masked_db >= MIN_PSNR_DB, JSON.stringify( metrics ) );
 
 } );
+
+test( 'hybrid draws the same image in one pass and in its stencil passes', { skip, timeout: 300_000 }, async () => {
+
+	const scene = scenes[ 0 ];
+	const base = { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: [ 'hybrid' ], camera: scene.camera, width: 192, height: 192 };
+	const passes = await harness.render( { ...base, hybridStencil: true } );
+	const single = await harness.render( { ...base, hybridStencil: false } );
+	const a = Buffer.from( passes.results[ 0 ].pixels, 'base64' ), b = Buffer.from( single.results[ 0 ].pixels, 'base64' );
+	let differ = 0;
+	for ( let i = 0; i < a.length; i += 4 ) if ( a[ i ] !== b[ i ] || a[ i + 1 ] !== b[ i + 1 ] || a[ i + 2 ] !== b[ i + 2 ] ) differ ++;
+	assert.equal( differ, 0, `${differ} pixels differ` );
+	assert.deepEqual( harness.errors, [] );
+
+} );

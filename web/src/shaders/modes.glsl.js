@@ -23,6 +23,9 @@ out vec3 vBary;
 flat out uvec3 vCorners;
 flat out vec3 vFaceNormal;
 
+// The same depth in the depth pre-pass and the hybrid passes (depthFunc EQUAL)
+invariant gl_Position;
+
 void main() {
 	vPosition = position;
 	vBary = mbBary;
@@ -206,7 +209,7 @@ void main() {
 	}
 
 #elif defined( MB_HYBRID ) || defined( MB_RAYTRACE )
-#ifdef MB_HYBRID
+#if defined( MB_HYBRID ) && ! defined( MB_TRACE_PASS )
 	// The flag: the back of a triangle (no table), a mirror direction below the triangle itself
 	// (it hits the neighbours, which no vertex table knows), or a corner of the view direction's
 	// cell with k ≠ 1 in any of the three vertex tables
@@ -216,9 +219,16 @@ void main() {
 	traced = true;
 #endif
 	int bounces = 1;
+#ifdef MB_FLAG_PASS
+	// Stencil path, first colour pass: flagged fragments are left to the trace pass, which the
+	// stencil lets reach only them (MirrorBakeMaterial's hybrid passes)
+	if ( traced ) discard;
+	radiance = envObject( r );
+#else
 	// An if, not ?: (whose two sides a compiler may both evaluate): untraced fragments must not pay for the trace
 	if ( traced ) radiance = mbTrace( position, ng, r, bounces );
 	else radiance = envObject( r );
+#endif
 #endif
 
 	mbColor = encodeOutput( radiance );
@@ -227,4 +237,9 @@ void main() {
 	mbColor = traced ? vec4( mbTracedTint, 1.0 ) : vec4( 0.0, 0.0, 0.0, 1.0 );
 #endif
 }
+`;
+
+/** The depth pre-pass of hybrid's stencil path: the object's depth, nothing else. */
+export const depthFragmentShader = /* glsl */`
+void main() {}
 `;
