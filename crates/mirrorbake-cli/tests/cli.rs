@@ -355,6 +355,10 @@ fn exported_glb_carries_the_table_and_renders_like_the_table_file() {
     assert_ok(&run_in(dir.path(), &[&["render", "corner", "--table", s(&f.corner), "-o", s(&from_file)][..], &common].concat()), "render with the .mbt");
     assert_ok(&run_in(dir.path(), &[&["render", s(&glb), "--table", s(&glb), "-o", s(&from_glb)][..], &common].concat()), "render with the .glb");
     assert_eq!(std::fs::read(&from_file).unwrap(), std::fs::read(&from_glb).unwrap(), "the exported mesh and table render other bytes");
+    // Without --table, the GLB's own table is used (no bake: the same bytes again)
+    let implicit = dir.path().join("implicit.exr");
+    assert_ok(&run_in(dir.path(), &[&["render", s(&glb), "-o", s(&implicit)][..], &common].concat()), "render of the .glb alone");
+    assert_eq!(std::fs::read(&from_file).unwrap(), std::fs::read(&implicit).unwrap(), "the GLB's own table was not used");
     // A flags export drives hybrid only
     let flags = dir.path().join("flags.glb");
     assert_ok(&run_in(dir.path(), &["export", "corner", "--table", s(&f.corner), "--preset", "flags", "-o", s(&flags)]), "export --preset flags");

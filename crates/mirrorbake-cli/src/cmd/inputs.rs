@@ -46,6 +46,22 @@ pub fn read_table(path: &Path) -> Result<Table> {
     Ok(Table::read(path)?)
 }
 
+/// `mesh_spec` itself when it is a GLB from `mirrorbake export`, which carries its table: a
+/// render of it needs no `--table`.
+pub fn embedded_table(mesh_spec: &str) -> Option<std::path::PathBuf> {
+    let path = Path::new(mesh_spec);
+    let is_glb = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    if !is_glb {
+        return None;
+    }
+    // The extension's name in the JSON chunk (whose length is the u32 at byte 12) marks it
+    let bytes = std::fs::read(path).ok()?;
+    let json_len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
+    let json = bytes.get(20..20usize.checked_add(json_len)?)?;
+    let name = mirrorbake_assets::baked_glb::EXTENSION.as_bytes();
+    json.windows(name.len()).any(|w| w == name).then(|| path.to_path_buf())
+}
+
 /// The table at `path`, or one baked now with the bake's defaults when `path` is `None`.
 pub fn table_for(mesh: &Mesh, path: Option<&Path>, max_bounces: u8, threads: Option<usize>) -> Result<(Table, String)> {
     match path {

@@ -28,7 +28,7 @@ pub struct Args {
     /// Output image: .png (tone-mapped sRGB) or .exr (linear).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Baked table. Default: bake one now with the bake's defaults (table modes only).
+    /// Baked table (.mbt, or a GLB from `mirrorbake export`). Default: the one in MESH when it is such a GLB, else bake one now with the bake's defaults (table modes only).
     #[arg(long)]
     pub table: Option<PathBuf>,
     #[command(flatten)]
@@ -222,10 +222,11 @@ pub fn run(a: Args) -> Result<()> {
     if ext != "png" && ext != "exr" {
         bail!("{}: the output must end in .png or .exr", a.output.display());
     }
-    let mesh = inputs::load_mesh(a.mesh.as_deref().or(file.mesh.as_deref()).unwrap_or("teapot"))?;
+    let mesh_spec = a.mesh.as_deref().or(file.mesh.as_deref()).unwrap_or("teapot");
+    let mesh = inputs::load_mesh(mesh_spec)?;
     let env = inputs::load_env(a.env.as_deref().or(file.env.as_deref()))?;
     let view = a.view.resolve(&file, &mesh)?;
-    let table_path = a.table.clone().or(file.table.clone());
+    let table_path = a.table.clone().or(file.table.clone()).or_else(|| inputs::embedded_table(mesh_spec));
     let table = if mode.needs_table() { Some(inputs::table_for(&mesh, table_path.as_deref(), view.max_bounces, a.threads)?) } else { None };
     let (table, table_name) = match table {
         Some((t, n)) => (Some(t), n),

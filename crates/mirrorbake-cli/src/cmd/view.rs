@@ -15,7 +15,7 @@ pub struct Args {
     /// Environment maps to cycle through with E (files or built-in names). Default: city and studio.
     #[arg(long)]
     pub env: Vec<String>,
-    /// Baked table. Default: bake one now.
+    /// Baked table (.mbt, or a GLB from `mirrorbake export`). Default: the one in MESH when it is such a GLB, else bake one now.
     #[arg(long)]
     pub table: Option<PathBuf>,
     /// The first mode shown (envmap, table-vertex, table-pixel). Default: table-pixel.
@@ -33,7 +33,8 @@ pub fn run(a: Args) -> Result<()> {
     let mesh = inputs::load_mesh(&a.mesh)?;
     let names = if a.env.is_empty() { mirrorbake_assets::BUILTIN_ENVS.iter().map(|s| s.to_string()).collect() } else { a.env.clone() };
     let envs = names.iter().map(|n| Ok((n.clone(), inputs::load_env(Some(n))?))).collect::<Result<Vec<_>>>()?;
-    let (table, _) = inputs::table_for(&mesh, a.table.as_deref(), 8, None)?;
+    let table_path = a.table.clone().or_else(|| inputs::embedded_table(&a.mesh));
+    let (table, _) = inputs::table_for(&mesh, table_path.as_deref(), 8, None)?;
     let mode = a.mode.as_deref().map(str::parse::<Mode>).transpose().map_err(anyhow::Error::msg)?;
     let screenshot = match a.screenshot {
         Some(v) => Some((PathBuf::from(&v[0]), v[1].parse::<u32>().map_err(|_| anyhow::anyhow!("--screenshot: '{}' is not a frame count", v[1]))?)),
