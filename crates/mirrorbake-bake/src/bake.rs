@@ -2,17 +2,20 @@
 //! rays, reflect the view ray about the vertex normal, follow the mirror path on the object, and
 //! store its reflection count k and, for k ≥ 2, the quantized exit direction.
 //! Parallel over vertices with rayon; each vertex writes only its own slice, so the table is
-//! the same byte for byte at any thread count.
+//! the same byte for byte at any thread count. For the same reason a range of vertices can be
+//! baked on its own ([`bake_shard`]) and the shards joined ([`mirrorbake_core::table::merge`])
+//! into the same bytes as one bake.
 
 use crate::bvh::{Bvh, LeafSkip};
 use crate::report::BakeReport;
 use crate::trace::{PathEnd, Tracer};
 use mirrorbake_core::frame::{reflect, Frame};
 use mirrorbake_core::mesh::Mesh;
-use mirrorbake_core::table::{BakeParams, Table, TableHeader, FORMAT_VERSION, TRAPPED};
 use mirrorbake_core::table::ENCODING_DENSE;
+use mirrorbake_core::table::{BakeParams, Shard, Table, TableHeader, FORMAT_VERSION, TRAPPED};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -25,6 +28,10 @@ pub enum BakeError {
     TooLarge { needed_mib: u64, available_mib: u64 },
     #[error("could not start {threads} bake threads: {reason}")]
     Threads { threads: usize, reason: String },
+    #[error("vertices {start}..{end}: {reason}")]
+    Range { start: usize, end: usize, reason: String },
+    #[error("the bake was cancelled")]
+    Cancelled,
 }
 
 /// Progress callback: (vertices done, vertices in all). Called from worker threads.
@@ -36,6 +43,9 @@ pub struct BakeOptions {
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
     pub progress: Option<ProgressFn>,
+    /// Set it (from any thread) to stop the bake: it returns [`BakeError::Cancelled`] after the
+    /// vertices already started (at most 64 per thread).
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 #[derive(Debug)]
@@ -44,12 +54,45 @@ pub struct BakeOutput {
     pub report: BakeReport,
 }
 
+/// A baked range of vertices: the shard and its report.
+#[derive(Debug)]
+pub struct ShardOutput {
+    pub shard: Shard,
+    pub report: BakeReport,
+}
+
 /// Bakes the self-reflection table of `mesh`.
 ///
 /// # Errors
 /// [`BakeError`] for K = 0, an invalid sample layout, a table larger than the machine's memory,
-/// or a thread pool that cannot start.
+/// a thread pool that cannot start, or a cancelled bake.
 pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<BakeOutput, BakeError> {
+    let (table, report) = bake_range(mesh, params, 0..mesh.vertex_count(), options)?;
+    Ok(BakeOutput { table, report })
+}
+
+/// Bakes the vertices `vertices` of `mesh` only: a shard, which [`mirrorbake_core::table::merge`]
+/// joins with the shards of the other vertices into the table [`bake`] gives, byte for byte.
+///
+/// # Errors
+/// As [`bake`], and [`BakeError::Range`] for an empty range or one past the mesh's vertices.
+pub fn bake_shard(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions) -> Result<ShardOutput, BakeError> {
+    let n = mesh.vertex_count();
+    let range_err = |reason: String| BakeError::Range { start: vertices.start, end: vertices.end, reason };
+    if vertices.start >= vertices.end {
+        return Err(range_err("the range is empty".into()));
+    }
+    if vertices.end > n {
+        return Err(range_err(format!("the mesh has only {n} vertices (0..{n})")));
+    }
+    let first_vertex = vertices.start as u32;
+    let (table, mut report) = bake_range(mesh, params, vertices.clone(), options)?;
+    report.shard = Some([vertices.start, vertices.end]);
+    Ok(ShardOutput { shard: Shard { table, first_vertex, mesh_vertex_count: n as u32 }, report })
+}
+
+/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's).
+fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions) -> Result<(Table, BakeReport), BakeError> {
     let start = Instant::now();
     // Check parameters and the memory the table needs
     params.layout.validate().map_err(BakeError::Params)?;
@@ -66,7 +109,7 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
         return Err(BakeError::Params("--threads must be at least 1".into()));
     }
     let s = params.layout.count();
-    let v_count = mesh.vertex_count();
+    let v_count = vertices.len();
     let needed = (v_count as u64).saturating_mul(s as u64).saturating_mul(3 + 3);
     let available = total_memory_bytes();
     if needed > available / 2 {
@@ -93,12 +136,16 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
     let done = AtomicU64::new(0);
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
+    let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     pool.install(|| {
         k.par_chunks_mut(s * CHUNK).zip(exit.par_chunks_mut(s * CHUNK)).enumerate().for_each(|(chunk, (k_chunk, exit_chunk))| {
+            if cancelled() {
+                return;
+            }
             let mut chunk_rays = 0u64;
             let mut skip = LeafSkip::default();
             for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
-                let v = chunk * CHUNK + i;
+                let v = vertices.start + chunk * CHUNK + i;
                 bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut skip);
             }
             rays.fetch_add(chunk_rays, Ordering::Relaxed);
@@ -108,6 +155,9 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
             }
         });
     });
+    if cancelled() {
+        return Err(BakeError::Cancelled);
+    }
     let trace_secs = trace_start.elapsed().as_secs_f64();
     let rays_traced = rays.into_inner();
 
@@ -122,7 +172,7 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
     };
     let table = Table { header, k, exit };
     let report = BakeReport::new(mesh, &table, threads, bvh_secs, trace_secs, start.elapsed().as_secs_f64());
-    Ok(BakeOutput { table, report })
+    Ok((table, report))
 }
 
 /// One vertex: S sample rays, each reflected at the vertex and followed on the object.

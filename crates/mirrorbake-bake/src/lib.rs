@@ -19,7 +19,8 @@ pub mod first_hit;
 pub mod report;
 pub mod trace;
 
-pub use bake::{bake, BakeError, BakeOptions, BakeOutput, ProgressFn};
+pub use bake::{bake, bake_shard, BakeError, BakeOptions, BakeOutput, ProgressFn, ShardOutput};
+pub use mirrorbake_core::table::{merge, MergeError, Shard};
 pub use bvh::{Bvh, Hit};
 pub use report::BakeReport;
 pub use trace::{PathEnd, SurfacePoint, Tracer};

@@ -7,7 +7,11 @@ use std::fmt;
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BakeReport {
     pub mesh: String,
+    /// Vertices baked: the mesh's, or a shard's.
     pub vertices: usize,
+    /// A shard's vertex range [first, end) of the mesh's vertices; absent for a whole bake.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<[usize; 2]>,
     pub triangles: usize,
     pub degenerate_dropped: usize,
     pub samples_per_vertex: usize,
@@ -30,7 +34,8 @@ impl BakeReport {
         let samples = table.k.len() as u64;
         BakeReport {
             mesh: mesh.source().to_string(),
-            vertices: mesh.vertex_count(),
+            vertices: table.vertex_count(),
+            shard: None,
             triangles: mesh.triangle_count(),
             degenerate_dropped: mesh.degenerate_dropped(),
             samples_per_vertex: table.sample_count(),
@@ -50,7 +55,10 @@ impl BakeReport {
 
 impl fmt::Display for BakeReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "mesh           {} ({} vertices, {} triangles, {} degenerate dropped)", self.mesh, self.vertices, self.triangles, self.degenerate_dropped)?;
+        match self.shard {
+            Some([first, end]) => writeln!(f, "mesh           {} (shard: vertices {first}..{end}, {} triangles, {} degenerate dropped)", self.mesh, self.triangles, self.degenerate_dropped)?,
+            None => writeln!(f, "mesh           {} ({} vertices, {} triangles, {} degenerate dropped)", self.mesh, self.vertices, self.triangles, self.degenerate_dropped)?,
+        }
         writeln!(f, "samples        {} per vertex, {} in all", self.samples_per_vertex, self.samples)?;
         writeln!(f, "rays traced    {} ({:.2} M rays/s on {} threads)", self.rays_traced, self.rays_per_sec / 1e6, self.threads)?;
         writeln!(f, "time           {:.3} s (BVH {:.3} s, trace {:.3} s)", self.bake_secs, self.bvh_secs, self.trace_secs)?;

@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// Bake the self-reflection table of a mesh (the paper's precomputation).
     Bake(cmd::bake::Args),
+    /// Join the shards of `bake --vertices A..B` into the whole table (the same bytes as one bake).
+    Merge(cmd::merge::Args),
     /// Print a table's header and statistics.
     Info(cmd::info::Args),
     /// Render a mesh in one mode to PNG (tone-mapped) or EXR (linear).
@@ -39,6 +41,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bake(a) => cmd::bake::run(a),
+        Command::Merge(a) => cmd::merge::run(a),
         Command::Info(a) => cmd::info::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Compare(a) => cmd::compare::run(a),

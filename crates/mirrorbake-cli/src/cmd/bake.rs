@@ -9,10 +9,14 @@
 //! | `paper` | `dense+latlong16+raw+full` | the paper's table exactly: every sample's k and 16-bit exit index |
 //! | `compact` (default) | `sparse+latlong16+zstd+full` | the same table, lossless: only k ≠ 1 samples, zstd |
 //! | `flags` | `dense+latlong16+zstd+flag-only` | 1 bit per sample (k ≠ 1), zstd: for `hybrid` only |
+//!
+//! `--vertices A..B` bakes only those vertices: a shard, which `mirrorbake merge` joins with the
+//! other shards into the same bytes as one bake (`docs/table-format.md`, "Shards").
 
 use super::inputs;
 use anyhow::{Context, Result};
-use mirrorbake_core::table::{Encoding, FORMAT_VERSION};
+use mirrorbake_core::table::Encoding;
+use std::ops::Range;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -40,16 +44,25 @@ pub struct Args {
     /// Print the report as JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Bake only vertices A..B (A included, B not): a shard for `mirrorbake merge`. Default: every vertex.
+    #[arg(long, value_parser = parse_range)]
+    pub vertices: Option<Range<usize>>,
 }
 
 /// The encoding of a `--preset` name.
 pub fn preset_encoding(preset: &str) -> Result<Encoding> {
-    match preset {
-        "paper" => Ok(Encoding::DENSE),
-        "compact" => Ok(Encoding::COMPACT),
-        "flags" => Ok(Encoding::FLAGS),
-        other => anyhow::bail!("--preset {other}: expected paper, compact or flags"),
+    Encoding::preset(preset).map_err(anyhow::Error::msg).context("--preset")
+}
+
+/// `A..B` → A..B.
+pub fn parse_range(s: &str) -> Result<Range<usize>, String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("'{s}': expected FIRST..END, e.g. 0..6400"))?;
+    let a: usize = a.trim().parse().map_err(|_| format!("'{s}': '{a}' is not a vertex index"))?;
+    let b: usize = b.trim().parse().map_err(|_| format!("'{s}': '{b}' is not a vertex index"))?;
+    if a >= b {
+        return Err(format!("'{s}': the range is empty (END must be greater than FIRST)"));
     }
+    Ok(a..b)
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -63,26 +76,31 @@ pub fn run(a: Args) -> Result<()> {
         let stem = std::path::Path::new(&a.mesh).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "table".into());
         PathBuf::from(format!("{stem}.mbt"))
     });
-    let mut out = inputs::bake_with_progress(&mesh, &params, a.threads)?;
-    // Store with the chosen encoding
-    let encode_start = std::time::Instant::now();
-    let mut table = out.table;
-    if encoding.contents == mirrorbake_core::table::Contents::FlagOnly {
-        table = table.to_flag_only();
-    }
-    table.header.version = FORMAT_VERSION;
-    table.header.encoding = encoding.to_bits();
-    let bytes = table.to_bytes();
-    let encode_secs = encode_start.elapsed().as_secs_f64();
+    // Bake (all vertices, or a shard), and store with the chosen encoding
+    let (bytes, mut report, encode_secs) = match a.vertices {
+        None => {
+            let out = inputs::bake_with_progress(&mesh, &params, a.threads)?;
+            let encode_start = std::time::Instant::now();
+            let bytes = out.table.with_encoding(encoding).to_bytes();
+            (bytes, out.report, encode_start.elapsed().as_secs_f64())
+        }
+        Some(range) => {
+            let mut out = inputs::bake_shard_with_progress(&mesh, &params, range, a.threads)?;
+            let encode_start = std::time::Instant::now();
+            out.shard.table = out.shard.table.with_encoding(encoding);
+            let bytes = out.shard.to_bytes();
+            (bytes, out.report, encode_start.elapsed().as_secs_f64())
+        }
+    };
     mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("writing {}", output.display()))?;
-    out.report.table_bytes = bytes.len() as u64;
+    report.table_bytes = bytes.len() as u64;
     if a.json {
-        let mut v = serde_json::to_value(&out.report)?;
+        let mut v = serde_json::to_value(&report)?;
         v["encoding"] = serde_json::Value::String(encoding.to_string());
         v["encode_secs"] = serde_json::json!(encode_secs);
         println!("{v}");
     } else {
-        println!("{}", out.report);
+        println!("{report}");
         println!("encoding       {encoding} ({:.3} s to encode)", encode_secs);
         println!("wrote          {}", output.display());
     }

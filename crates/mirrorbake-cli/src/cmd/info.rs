@@ -1,12 +1,13 @@
 //! `mirrorbake info TABLE`: header, encoding, a per-part size breakdown and statistics.
 
-use anyhow::Result;
-use mirrorbake_core::table::{BakedMesh, Contents, Table};
+use anyhow::{Context, Result};
+use mirrorbake_core::table::shard::is_shard_file;
+use mirrorbake_core::table::{BakedMesh, Contents, Shard, Table};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A table written by `mirrorbake bake`.
+    /// A table (or shard) written by `mirrorbake bake`.
     pub table: PathBuf,
     /// Also check that the table belongs to this mesh (file or built-in name).
     #[arg(long)]
@@ -14,7 +15,16 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (table, parts) = Table::read_with_parts(&a.table)?;
+    let name = a.table.display().to_string();
+    let bytes = std::fs::read(&a.table).with_context(|| format!("{name}: cannot read"))?;
+    let (table, parts, shard) = if is_shard_file(&bytes) {
+        let (shard, parts) = Shard::from_bytes_with_parts(&name, &bytes)?;
+        let range = shard.vertices();
+        (shard.table, parts, Some((range, shard.mesh_vertex_count)))
+    } else {
+        let (table, parts) = Table::from_bytes_with_parts(&name, &bytes)?;
+        (table, parts, None)
+    };
     let h = &table.header;
     let enc = h.encoding();
     let total: u64 = parts.iter().map(|p| p.stored_bytes).sum();
@@ -27,7 +37,13 @@ pub fn run(a: Args) -> Result<()> {
             Contents::FlagOnly => "flag-only: 1 bit per sample, k ≠ 1 (hybrid only)",
         }
     );
-    println!("mesh           fingerprint {:016x}, {} vertices, {} triangles", h.mesh_fingerprint, h.vertex_count, h.triangle_count);
+    match &shard {
+        Some((range, mesh_vertices)) => {
+            println!("shard          vertices {}..{} of {mesh_vertices} (join the shards with `mirrorbake merge`)", range.start, range.end);
+            println!("mesh           fingerprint {:016x}, {mesh_vertices} vertices, {} triangles", h.mesh_fingerprint, h.triangle_count);
+        }
+        None => println!("mesh           fingerprint {:016x}, {} vertices, {} triangles", h.mesh_fingerprint, h.vertex_count, h.triangle_count),
+    }
     println!("samples        {} ({} per vertex)", h.params.layout, h.params.layout.count());
     println!("max bounces    K = {}", h.params.max_bounces);
     println!("exit grid      {} × {} + 2 = {} directions (max error {:.2}°)", h.params.quantizer.azimuths, h.params.quantizer.rings, h.params.quantizer.count(), h.params.quantizer.max_error_rad().to_degrees());
@@ -54,7 +70,16 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(spec) = a.mesh {
         let mesh = mirrorbake_assets::load_mesh(&spec)?;
-        BakedMesh::new(mesh, table, &a.table.display().to_string())?;
+        match &shard {
+            Some((_, mesh_vertices)) => {
+                if h.mesh_fingerprint != mesh.fingerprint() || *mesh_vertices as usize != mesh.vertex_count() {
+                    anyhow::bail!("shard {name} was baked from another mesh (fingerprint {:016x}, {mesh_vertices} vertices) than {spec} (fingerprint {:016x}, {} vertices)", h.mesh_fingerprint, mesh.fingerprint(), mesh.vertex_count());
+                }
+            }
+            None => {
+                BakedMesh::new(mesh, table, &name)?;
+            }
+        }
         println!("mesh check     {spec}: matches");
     }
     Ok(())

@@ -2,7 +2,7 @@
 
 use crate::progress;
 use anyhow::{Context, Result};
-use mirrorbake_bake::{bake, BakeOptions, BakeOutput};
+use mirrorbake_bake::{bake, bake_shard, BakeOptions, BakeOutput, ShardOutput};
 use mirrorbake_core::dirs::SampleLayout;
 use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::table::{BakeParams, Table};
@@ -29,8 +29,18 @@ pub fn bake_params(samples: &str, max_bounces: u32) -> Result<BakeParams> {
 pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>) -> Result<BakeOutput> {
     let pb = progress::bar(mesh.vertex_count() as u64, "baking");
     let pb2 = pb.clone();
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))) };
+    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), ..Default::default() };
     let out = bake(mesh, params, &options).with_context(|| format!("baking {}", mesh.source()))?;
+    pb.finish_and_clear();
+    Ok(out)
+}
+
+/// Bakes the vertices `range` only (a shard), with a progress bar on a terminal.
+pub fn bake_shard_with_progress(mesh: &Mesh, params: &BakeParams, range: std::ops::Range<usize>, threads: Option<usize>) -> Result<ShardOutput> {
+    let pb = progress::bar(range.len() as u64, "baking");
+    let pb2 = pb.clone();
+    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), ..Default::default() };
+    let out = bake_shard(mesh, params, range.clone(), &options).with_context(|| format!("baking vertices {range:?} of {}", mesh.source()))?;
     pb.finish_and_clear();
     Ok(out)
 }

@@ -7,6 +7,7 @@ pub mod demo;
 pub mod export;
 pub mod info;
 pub mod inputs;
+pub mod merge;
 pub mod render;
 pub mod study;
 pub mod view;

@@ -63,6 +63,21 @@ impl Encoding {
     /// The flag-only table for `hybrid`: the bit mask, zstd.
     pub const FLAGS: Encoding = Encoding { storage: Storage::Dense, exits: ExitEncoding::LatLong16, compression: Compression::Zstd, contents: Contents::FlagOnly };
 
+    /// The encoding of a `mirrorbake bake --preset` (`docs/table-format.md`, "Presets"):
+    /// `paper` ([`Encoding::DENSE`]), `compact` ([`Encoding::COMPACT`]) or `flags`
+    /// ([`Encoding::FLAGS`]).
+    ///
+    /// # Errors
+    /// A message naming the unknown preset.
+    pub fn preset(name: &str) -> Result<Encoding, String> {
+        match name {
+            "paper" => Ok(Encoding::DENSE),
+            "compact" => Ok(Encoding::COMPACT),
+            "flags" => Ok(Encoding::FLAGS),
+            other => Err(format!("preset '{other}': expected paper, compact or flags")),
+        }
+    }
+
     /// The header word. Bits 0–1 storage, 2–3 exits, 4–5 compression, 6–7 contents; the rest 0.
     pub fn to_bits(self) -> u32 {
         let storage = match self.storage {

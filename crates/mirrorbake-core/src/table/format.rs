@@ -27,6 +27,12 @@ pub const HEADER_BYTES: usize = 96;
 const CHECKSUM_BYTES: usize = 4;
 /// One v2 directory entry: stored length u64, raw (decompressed) length u64.
 const DIR_ENTRY_BYTES: usize = 16;
+/// Bit 8 of a v2 encoding word: the file is a shard ([`super::shard::Shard`]), a table of a range
+/// of the mesh's vertices with a `shard` section first. Not part of [`Encoding`]: an in-memory
+/// [`Table`] is never a shard, and [`Table::from_bytes`] refuses shard files.
+pub const SHARD_FLAG: u32 = 1 << 8;
+/// The raw `shard` section: first vertex u32, the whole mesh's vertex count u32.
+const SHARD_SECTION_BYTES: u64 = 8;
 
 /// The table header: what the table was baked from and with, and how it is (or will be) stored.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,6 +80,10 @@ pub enum TableError {
     BadSection { path: String, section: &'static str, reason: String },
     #[error("{path}: vertex {vertex} sample {sample}: {reason}")]
     BadSample { path: String, vertex: usize, sample: usize, reason: String },
+    #[error("{path}: a shard (vertices {first}..{end} of {mesh_vertices}), not a whole table: join all the shards first (`mirrorbake merge SHARD... -o TABLE`, or `Table.merge` in Python)")]
+    Shard { path: String, first: u32, end: u32, mesh_vertices: u32 },
+    #[error("{path}: a whole table, not a shard (`mirrorbake merge` joins the shards of `mirrorbake bake --vertices A..B`)")]
+    NotShard { path: String },
     #[error("table {path} was baked from another mesh (fingerprint {table:016x}, {table_vertices} vertices) than {mesh} (fingerprint {mesh_fp:016x}, {mesh_vertices} vertices)")]
     MeshMismatch { path: String, mesh: String, table: u64, mesh_fp: u64, table_vertices: u32, mesh_vertices: usize },
 }
@@ -89,13 +99,16 @@ pub struct Part {
     pub stored_bytes: u64,
 }
 
-/// The v2 sections an encoding stores, in file order.
-fn section_names(enc: Encoding) -> &'static [&'static str] {
-    match (enc.contents, enc.storage) {
+/// The v2 sections an encoding stores, in file order; a shard has its `shard` section first.
+fn section_names(enc: Encoding, shard: bool) -> Vec<&'static str> {
+    let table: &[&str] = match (enc.contents, enc.storage) {
         (Contents::FlagOnly, _) => &["mask"],
         (Contents::Full, Storage::Dense) => &["k", "exits"],
         (Contents::Full, Storage::Sparse) => &["offsets", "mask", "k", "exits"],
-    }
+    };
+    let mut names = if shard { vec!["shard"] } else { vec![] };
+    names.extend_from_slice(table);
+    names
 }
 
 /// Raw byte length of a v2 section for `v` vertices × `s` samples, `f` samples with k ≠ 1 and
@@ -103,6 +116,7 @@ fn section_names(enc: Encoding) -> &'static [&'static str] {
 fn section_raw_len(name: &str, storage: Storage, v: u64, s: u64, f: u64, e: u64) -> u64 {
     let n = v * s;
     match (name, storage) {
+        ("shard", _) => SHARD_SECTION_BYTES,
         ("offsets", _) => 4 * (v + 1),
         ("mask", _) => v * s.div_ceil(8),
         ("k", Storage::Dense) => n,
@@ -231,6 +245,12 @@ impl Table {
 
     /// As [`Table::encode`], with the size of each part.
     pub fn encode_with_parts(&self, enc: Encoding) -> (Vec<u8>, Vec<Part>) {
+        self.encode_v2(enc, None)
+    }
+
+    /// Version 2 with `enc`; `shard` = (first vertex, the mesh's vertex count) writes a shard
+    /// file: [`SHARD_FLAG`] in the encoding word and the `shard` section first.
+    pub(crate) fn encode_v2(&self, enc: Encoding, shard: Option<(u32, u32)>) -> (Vec<u8>, Vec<Part>) {
         let mut enc = enc;
         if self.is_flag_only() || enc.contents == Contents::FlagOnly {
             enc = Encoding { compression: enc.compression, ..Encoding::FLAGS };
@@ -270,7 +290,7 @@ impl Table {
         };
         let flagged = self.k.iter().filter(|&&k| k != 1).count() as u64;
         let exits = if enc.contents == Contents::FlagOnly { 0 } else { self.k.iter().filter(|&&k| k >= 2).count() as u64 };
-        let sections: Vec<(&'static str, Vec<u8>)> = match (enc.contents, enc.storage) {
+        let mut sections: Vec<(&'static str, Vec<u8>)> = match (enc.contents, enc.storage) {
             (Contents::FlagOnly, _) => vec![("mask", build_mask())],
             (Contents::Full, Storage::Dense) => {
                 let n = self.k.len();
@@ -296,6 +316,11 @@ impl Table {
                 vec![("offsets", offsets), ("mask", build_mask()), ("k", k), ("exits", ex)]
             }
         };
+        if let Some((first, mesh_vertices)) = shard {
+            let mut raw = first.to_le_bytes().to_vec();
+            raw.extend_from_slice(&mesh_vertices.to_le_bytes());
+            sections.insert(0, ("shard", raw));
+        }
         // Compress each section on its own (one zstd frame each)
         let mut stored: Vec<Vec<u8>> = Vec::with_capacity(sections.len());
         if enc.compression == Compression::Zstd {
@@ -315,7 +340,8 @@ impl Table {
         // Header, directory, sections, checksum
         let dir_len = DIR_ENTRY_BYTES * sections.len();
         let payload_len = dir_len + stored.iter().map(Vec::len).sum::<usize>();
-        let mut out = header_bytes(&self.header, FORMAT_VERSION, enc.to_bits(), payload_len as u64, (flagged, exits));
+        let word = enc.to_bits() | if shard.is_some() { SHARD_FLAG } else { 0 };
+        let mut out = header_bytes(&self.header, FORMAT_VERSION, word, payload_len as u64, (flagged, exits));
         out.reserve(payload_len + CHECKSUM_BYTES);
         for ((_, raw), st) in sections.iter().zip(&stored) {
             out.extend_from_slice(&(st.len() as u64).to_le_bytes());
@@ -349,7 +375,7 @@ impl Table {
         let flagged = self.k.iter().filter(|&&k| k != 1).count() as u64;
         let exits = self.k.iter().filter(|&&k| k >= 2).count() as u64;
         let enc = if self.is_flag_only() { Encoding::FLAGS } else { enc };
-        let names = section_names(enc);
+        let names = section_names(enc, false);
         let raw: u64 = names.iter().map(|name| section_raw_len(name, enc.storage, self.vertex_count() as u64, self.sample_count() as u64, flagged, exits)).sum();
         HEADER_BYTES + DIR_ENTRY_BYTES * names.len() + raw as usize + CHECKSUM_BYTES
     }
@@ -366,8 +392,17 @@ impl Table {
     /// As [`Table::from_bytes`], with the size of each part of the file.
     ///
     /// # Errors
-    /// See [`Table::from_bytes`].
+    /// See [`Table::from_bytes`]; a shard file is [`TableError::Shard`].
     pub fn from_bytes_with_parts(path: &str, bytes: &[u8]) -> Result<(Table, Vec<Part>), TableError> {
+        match Table::decode(path, bytes)? {
+            (table, None, parts) => Ok((table, parts)),
+            (table, Some((first, mesh_vertices)), _) => Err(TableError::Shard { path: path.to_string(), first, end: first + table.header.vertex_count, mesh_vertices }),
+        }
+    }
+
+    /// Parses a whole table or a shard: the table of the vertices the file holds, and for a
+    /// shard (first vertex, the mesh's vertex count).
+    pub(crate) fn decode(path: &str, bytes: &[u8]) -> Result<(Table, Option<(u32, u32)>, Vec<Part>), TableError> {
         let path_s = || path.to_string();
         let len = bytes.len() as u64;
         // Magic, version, length, checksum
@@ -404,7 +439,9 @@ impl Table {
         }
         // Fields
         let bad = |field: &'static str, reason: String| TableError::BadField { path: path_s(), field, reason };
-        let encoding_bits = u32_at(12);
+        let word = u32_at(12);
+        let is_shard = version != FORMAT_VERSION_V1 && word & SHARD_FLAG != 0;
+        let encoding_bits = if is_shard { word & !SHARD_FLAG } else { word };
         let enc = if version == FORMAT_VERSION_V1 {
             if encoding_bits != ENCODING_DENSE {
                 return Err(bad("encoding", format!("{encoding_bits} is not a known version-1 encoding (0 = dense)")));
@@ -468,7 +505,7 @@ impl Table {
                 Part { name: "exits", raw_bytes: 2 * n as u64, stored_bytes: 2 * n as u64 },
                 Part { name: "checksum", raw_bytes: 4, stored_bytes: 4 },
             ];
-            return Ok((Table { header, k, exit }, parts));
+            return Ok((Table { header, k, exit }, None, parts));
         }
 
         // Version 2: counts and the section directory
@@ -480,7 +517,7 @@ impl Table {
         if exits > flagged || (enc.contents == Contents::FlagOnly && exits != 0) {
             return Err(bad("exit_samples", format!("{exits} with {flagged} flagged samples ({})", enc.contents_name())));
         }
-        let names = section_names(enc);
+        let names = section_names(enc, is_shard);
         let dir_len = DIR_ENTRY_BYTES * names.len();
         if (payload.len()) < dir_len {
             return Err(bad("payload_bytes", format!("{payload_len} bytes cannot hold the {dir_len}-byte section directory")));
@@ -521,6 +558,19 @@ impl Table {
             return Err(bad("payload_bytes", format!("{payload_len} bytes, but the directory accounts for {at}")));
         }
         parts.push(Part { name: "checksum", raw_bytes: 4, stored_bytes: 4 });
+
+        // A shard's range: inside the mesh, and not empty
+        let shard = if is_shard {
+            let raw = raw_sections.remove(0);
+            let first = u32::from_le_bytes(raw[..4].try_into().unwrap());
+            let mesh_vertices = u32::from_le_bytes(raw[4..8].try_into().unwrap());
+            if vertex_count == 0 || first as u64 + vertex_count as u64 > mesh_vertices as u64 {
+                return Err(sec_err_shard(path, format!("vertices {first}..{} do not lie in the mesh's 0..{mesh_vertices}, or are none", first as u64 + vertex_count as u64)));
+            }
+            Some((first, mesh_vertices))
+        } else {
+            None
+        };
 
         // Decode the sections into the dense in-memory table
         let v_count = vertex_count as usize;
@@ -594,7 +644,7 @@ impl Table {
                 (k, exit)
             }
         };
-        Ok((Table { header, k, exit }, parts))
+        Ok((Table { header, k, exit }, shard, parts))
     }
 
     /// Writes the table atomically ([`Table::to_bytes`]): to a temporary file in the same
@@ -632,6 +682,10 @@ impl Encoding {
             Contents::FlagOnly => "flag-only: no exits",
         }
     }
+}
+
+fn sec_err_shard(path: &str, reason: String) -> TableError {
+    TableError::BadSection { path: path.to_string(), section: "shard", reason }
 }
 
 /// What sample checks need to know, and how they name a sample in errors.
