@@ -11,6 +11,25 @@ _Path = Union[str, "os.PathLike[str]"]
 _Vec3 = Union[Sequence[float], npt.NDArray[np.floating[Any]]]
 _Image = Union[npt.ArrayLike, _Path]
 
+__all__ = [
+    "BUILTIN_ENVS",
+    "BUILTIN_MESHES",
+    "Camera",
+    "EnvMap",
+    "MODES",
+    "Mesh",
+    "Table",
+    "TableError",
+    "__version__",
+    "bake",
+    "compare",
+    "load_env",
+    "load_mesh",
+    "read_image",
+    "render",
+    "write_image",
+]
+
 __version__: str
 BUILTIN_MESHES: list[str]
 BUILTIN_ENVS: list[str]
@@ -97,7 +116,7 @@ class Table:
     def rays_traced(self) -> int: ...
     @property
     def source(self) -> str: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
     __hash__: None  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[Any, ...]]: ...
 
@@ -122,7 +141,7 @@ class Camera:
     def up(self) -> Tuple[float, float, float]: ...
     @property
     def fov(self) -> float: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
     __hash__: None  # type: ignore[assignment]
     def __reduce__(self) -> Tuple[Any, Tuple[Any, ...]]: ...
 

@@ -17,18 +17,22 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyAnyMethods;
 
-/// `obj` as an ndarray: itself, or `numpy.asarray(obj, dtype)` for list-likes.
-fn as_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str, list_dtype: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
+/// `obj` as an ndarray: itself, or `numpy.asarray(obj, dtype)` for list-likes (`dtype` None:
+/// numpy's choice, so that a list of floats given as indices stays float and is refused rather
+/// than truncated).
+fn as_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str, list_dtype: Option<&str>) -> PyResult<Bound<'py, PyUntypedArray>> {
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
         return Ok(a.clone());
     }
     let np = obj.py().import("numpy")?;
     let kwargs = pyo3::types::PyDict::new(obj.py());
-    kwargs.set_item("dtype", list_dtype)?;
+    if let Some(d) = list_dtype {
+        kwargs.set_item("dtype", d)?;
+    }
     let arr = np.call_method("asarray", (obj,), Some(&kwargs)).map_err(|e| {
         let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_default();
         if e.is_instance_of::<pyo3::exceptions::PyValueError>(obj.py()) || e.is_instance_of::<PyTypeError>(obj.py()) {
-            PyTypeError::new_err(format!("{what}: cannot convert a {ty} to a numpy array of {list_dtype}: {}", e.value(obj.py())))
+            PyTypeError::new_err(format!("{what}: cannot convert a {ty} to a numpy array{}: {}", list_dtype.map(|d| format!(" of {d}")).unwrap_or_default(), e.value(obj.py())))
         } else {
             e
         }
@@ -55,7 +59,10 @@ fn check_shape(a: &Bound<'_, PyUntypedArray>, what: &str, rank: usize, cols: usi
 
 /// A float array of shape `shape_text` as f32, row-major.
 pub fn floats(obj: &Bound<'_, PyAny>, what: &str, rank: usize, cols: usize, shape_text: &str) -> PyResult<(Vec<usize>, Vec<f32>)> {
-    let a = as_ndarray(obj, what, "float64")?;
+    let a = as_ndarray(obj, what, Some("float64"))?;
+    if a.len() == 0 && rank == 2 {
+        return Ok((check_shape(&a, what, rank, cols, shape_text)?, vec![]));
+    }
     let d = a.dtype();
     match (d.kind(), d.itemsize()) {
         (b'f', 2) => {
@@ -83,7 +90,11 @@ pub fn floats(obj: &Bound<'_, PyAny>, what: &str, rank: usize, cols: usize, shap
 
 /// An integer index array of shape (M, 3) as u32 triples.
 pub fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[u32; 3]>> {
-    let a = as_ndarray(obj, what, "int64")?;
+    let a = as_ndarray(obj, what, None)?;
+    if a.len() == 0 {
+        check_shape(&a, what, 2, 3, "(M, 3)")?;
+        return Ok(vec![]);
+    }
     match a.dtype().kind() {
         b'i' | b'u' => {}
         _ => return Err(PyTypeError::new_err(format!("{what} must be an integer array (vertex indices), got {}", dtype_name(&a)))),

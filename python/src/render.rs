@@ -34,7 +34,7 @@ fn vec3(v: [f32; 3]) -> Vec3 {
 #[pymethods]
 impl PyCamera {
     #[new]
-    #[pyo3(signature = (origin, target = (0.0, 0.0, 0.0), up = (0.0, 1.0, 0.0), fov = 35.0))]
+    #[pyo3(signature = (origin, target = (0.0, 0.0, 0.0), up = (0.0, 1.0, 0.0), fov = 35.0), text_signature = "(origin, target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=35.0)")]
     fn new(origin: [f32; 3], target: (f32, f32, f32), up: (f32, f32, f32), fov: f32) -> PyResult<PyCamera> {
         let camera = Camera { origin: vec3(origin), target: Vec3::new(target.0, target.1, target.2), up: Vec3::new(up.0, up.1, up.2), fov_y_deg: fov };
         camera.try_build(1, 1).map_err(errors::value)?;
@@ -193,7 +193,10 @@ fn to_array<'py>(py: Python<'py>, img: &RgbImage) -> PyResult<Bound<'py, PyArray
 /// Renders `mesh` in `mode` and returns the linear radiance × 2^exposure, (H, W, 3) float32,
 /// row 0 at the top: the image `mirrorbake render … -o out.exr` writes at exposure 0.
 #[pyfunction]
-#[pyo3(signature = (mesh, table = None, env = None, mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0, threads = None))]
+#[pyo3(
+    signature = (mesh, table = None, env = None, mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0, threads = None),
+    text_signature = "(mesh, table=None, env=None, mode='table-pixel', camera=None, size=(512, 512), spp=4, max_bounces=None, exposure=0.0, env_rotate=0.0, threads=None)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
     py: Python<'py>,
