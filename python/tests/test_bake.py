@@ -176,3 +176,24 @@ def test12_the_gil_is_released_while_baking_and_rendering(teapot: mb.Mesh, teapo
 
     assert count_while(lambda: mb.bake(teapot, samples="coarse", progress=False)) > 10_000
     assert count_while(lambda: mb.render(teapot, teapot_coarse, mode="raytrace", size=(128, 128), spp=4)) > 10_000
+
+
+def test13_the_progress_bar_draws_only_on_a_terminal() -> None:
+    import io
+
+    from mirrorbake._progress import ProgressBar, progress_enabled
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    assert not progress_enabled(io.StringIO())  # a file or pipe: no bar
+    assert progress_enabled(Tty())
+    s = Tty()
+    bar = ProgressBar("baking teapot", stream=s)
+    bar.update(0, 100)
+    bar.update(50, 100)
+    bar.update(100, 100)
+    assert "baking teapot [===============>" in s.getvalue() and "50/100" in s.getvalue() and "100/100" in s.getvalue()
+    bar.close()
+    assert s.getvalue().endswith("\r")  # cleared

@@ -82,7 +82,7 @@ fn every_subcommand_has_help() {
     let top = bin().arg("--help").output().unwrap();
     assert_ok(&top, "--help");
     let text = String::from_utf8_lossy(&top.stdout).into_owned();
-    for sub in ["bake", "info", "render", "compare", "demo", "bench"] {
+    for sub in ["bake", "merge", "info", "render", "compare", "demo", "bench"] {
         assert!(text.contains(sub), "top-level help does not list {sub}:\n{text}");
         let o = bin().args([sub, "--help"]).output().unwrap();
         assert_ok(&o, &format!("{sub} --help"));
@@ -340,4 +340,66 @@ fn failed_render_leaves_an_existing_output_untouched() {
     // And the same output is overwritten by a render that succeeds (the file was writable).
     assert_ok(&run_in(p, &["render", "corner", "--mode", "envmap", "--size", "8x8", "-o", "o.png"]), "render over o.png");
     assert!(std::fs::read(p.join("o.png")).unwrap() != old);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sharded bakes: `bake --vertices A..B` and `merge`
+
+#[test]
+fn shards_merged_by_the_cli_are_the_whole_bake_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    // The teapot (12,802 vertices) at the coarse layout; splits off the bake's 64-vertex chunks
+    assert_ok(&run_in(p, &["bake", "teapot", "--samples", "coarse", "-o", "whole.mbt"]), "bake teapot");
+    let whole = std::fs::read(p.join("whole.mbt")).unwrap();
+    for (split, ranges, threads) in [("halves", &["0..6401", "6401..12802"][..], "1"), ("uneven", &["0..1", "1..5000", "5000..12801", "12801..12802"][..], "2")] {
+        let mut names = vec![];
+        for (i, r) in ranges.iter().enumerate() {
+            let name = format!("{split}-{i}.mbt");
+            assert_ok(&run_in(p, &["bake", "teapot", "--samples", "coarse", "--vertices", r, "--threads", threads, "-o", &name]), &format!("bake --vertices {r}"));
+            names.push(name);
+        }
+        names.reverse(); // any order
+        let out = format!("{split}.mbt");
+        let mut args = vec!["merge"];
+        args.extend(names.iter().map(String::as_str));
+        args.extend(["-o", &out]);
+        assert_ok(&run_in(p, &args), &format!("merge {split}"));
+        assert!(std::fs::read(p.join(&out)).unwrap() == whole, "{split}: the merged table differs from the whole bake");
+    }
+    // info describes a shard
+    let o = run_in(p, &["info", "halves-1.mbt", "--mesh", "teapot"]);
+    assert_ok(&o, "info on a shard");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("vertices 6401..12802 of 12802") && text.contains("matches"), "{text}");
+}
+
+#[test]
+fn bad_shards_are_rejected_naming_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    for (mesh, r, out) in [("corner", "0..40", "a.mbt"), ("corner", "40..75", "b.mbt"), ("corner", "30..75", "c.mbt"), ("sphere", "40..75", "s.mbt")] {
+        assert_ok(&run_in(p, &["bake", mesh, "--samples", "coarse", "--vertices", r, "-o", out]), &format!("bake {mesh} --vertices {r}"));
+    }
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "-K", "4", "--vertices", "40..75", "-o", "k4.mbt"]), "bake -K 4 shard");
+    let files: Vec<(String, Vec<u8>)> = ["a.mbt", "b.mbt", "c.mbt", "s.mbt", "k4.mbt"].iter().map(|n| (n.to_string(), std::fs::read(p.join(n)).unwrap())).collect();
+    let f: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (n.as_str(), b.as_slice())).collect();
+    rejects("a missing range", &f, &["merge", "a.mbt", "-o", "t.mbt"], "40..75");
+    rejects("overlapping shards", &f, &["merge", "a.mbt", "c.mbt", "-o", "t.mbt"], "c.mbt");
+    rejects("overlapping shards", &f, &["merge", "a.mbt", "c.mbt", "-o", "t.mbt"], "overlap");
+    rejects("shards of two meshes", &f, &["merge", "a.mbt", "s.mbt", "-o", "t.mbt"], "different meshes");
+    rejects("shards of two K", &f, &["merge", "a.mbt", "k4.mbt", "-o", "t.mbt"], "k4.mbt");
+    rejects("a missing shard file", &f, &["merge", "a.mbt", "nope.mbt", "-o", "t.mbt"], "nope.mbt");
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "-o", "whole.mbt"]), "bake corner");
+    let whole = std::fs::read(p.join("whole.mbt")).unwrap();
+    let mut f2 = f.clone();
+    f2.push(("whole.mbt", &whole));
+    rejects("a whole table given to merge", &f2, &["merge", "a.mbt", "whole.mbt", "-o", "t.mbt"], "whole.mbt: a whole table, not a shard");
+    // A shard is no table: render, info --mesh of the wrong mesh and export refuse it
+    rejects("render with a shard", &f, &["render", "corner", "--table", "b.mbt", "--size", "8x8", "-o", "o.png"], "b.mbt: a shard (vertices 40..75 of 75)");
+    rejects("render with a shard", &f, &["render", "corner", "--table", "b.mbt", "--size", "8x8", "-o", "o.png"], "mirrorbake merge");
+    rejects("info --mesh with another mesh", &f, &["info", "s.mbt", "--mesh", "corner"], "s.mbt");
+    rejects("bad ranges", &[], &["bake", "corner", "--vertices", "10..10", "-o", "t.mbt"], "empty");
+    rejects("bad ranges", &[], &["bake", "corner", "--vertices", "0..76", "-o", "t.mbt"], "only 75 vertices");
+    rejects("bad ranges", &[], &["bake", "corner", "--vertices", "5-9", "-o", "t.mbt"], "FIRST..END");
 }
