@@ -38,7 +38,12 @@ A bake is independent per vertex: ``bake(mesh, vertices=range(a, b))`` bakes a s
 
 from __future__ import annotations
 
-from typing import Callable, Optional, Tuple, Union
+import os
+from typing import TYPE_CHECKING, Callable, Optional, Tuple, Union
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
 
 from . import _mirrorbake
 from ._mirrorbake import (
@@ -55,7 +60,6 @@ from ._mirrorbake import (
     load_env,
     load_mesh,
     read_image,
-    render,
     write_image,
 )
 from ._progress import ProgressBar, progress_enabled
@@ -149,6 +153,59 @@ def bake(
     finally:
         if bar is not None:
             bar.close()
+
+
+def render(
+    mesh: Mesh,
+    table: Optional[Table] = None,
+    env: Union[str, "os.PathLike[str]", EnvMap, "npt.ArrayLike"] = "city",
+    mode: str = "table-pixel",
+    camera: Optional[Camera] = None,
+    size: Tuple[int, int] = (512, 512),
+    spp: int = 4,
+    max_bounces: Optional[int] = None,
+    exposure: float = 0.0,
+    env_rotate: float = 0.0,
+    threads: Optional[int] = None,
+) -> "npt.NDArray[np.float32]":
+    """Renders ``mesh`` in ``mode``: the image ``mirrorbake render ... -o out.exr`` writes.
+
+    Args:
+        mesh: the mesh.
+        table: its table (``bake``, ``Table.load``), for the modes that read one:
+            ``table-vertex``, ``table-pixel``, ``hybrid`` (a flags table: ``hybrid`` only).
+        env: the environment: a built-in name (``"city"``, ``"studio"``), an image file, an
+            ``EnvMap`` or an (H, 2H, 3) linear float array.
+        mode: ``envmap``, ``table-vertex`` (the paper), ``table-pixel`` (per pixel),
+            ``raytrace`` (the truth) or ``hybrid`` (traced where the table flags).
+        camera: the view; None frames the mesh as the CLI does (``Camera.auto``).
+        size: (width, height) in pixels.
+        spp: samples per pixel, stratified, box filter.
+        max_bounces: K; None: the table's K, else 8.
+        exposure: the result is linear radiance x 2^exposure (0: as the CLI's EXR).
+        env_rotate: rotates the environment about +Y, degrees.
+        threads: worker threads; None uses all cores.
+
+    Returns:
+        (height, width, 3) float32 linear RGB, row 0 at the top.
+
+    Raises:
+        ValueError: an unknown mode, a table mode without a table, a table baked with
+            another K, a bad camera or size. TableError: a table of another mesh, or a shard.
+    """
+    return _mirrorbake.render(
+        mesh,
+        table,
+        env=env,
+        mode=mode,
+        camera=camera,
+        size=size,
+        spp=spp,
+        max_bounces=max_bounces,
+        exposure=exposure,
+        env_rotate=env_rotate,
+        threads=threads,
+    )
 
 
 def _vertex_span(vertices: Union[range, Tuple[int, int], None]) -> Optional[Tuple[int, int]]:
