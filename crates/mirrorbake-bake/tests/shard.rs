@@ -50,7 +50,7 @@ fn bake_and_merge(mesh: &Mesh, params: &BakeParams, ranges: &[std::ops::Range<us
 fn merged_shards_are_the_whole_bake_byte_for_byte() {
     let (mesh, params, whole) = teapot();
     let n = mesh.vertex_count();
-    assert!(whole.k.iter().any(|&k| k >= 2) && whole.k.iter().any(|&k| k == 0), "the teapot must have self-reflecting and trapped samples");
+    assert!(whole.k.iter().any(|&k| k >= 2) && whole.k.contains(&0), "the teapot must have self-reflecting and trapped samples");
     // Splits: halves; a single vertex at each end and an uneven middle; boundaries off the
     // bake's 64-vertex chunks, given out of order; each at its own thread count.
     let splits: [(Vec<std::ops::Range<usize>>, usize); 3] = [

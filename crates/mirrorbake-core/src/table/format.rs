@@ -402,7 +402,7 @@ impl Table {
 
     /// Parses a whole table or a shard: the table of the vertices the file holds, and for a
     /// shard (first vertex, the mesh's vertex count).
-    pub(crate) fn decode(path: &str, bytes: &[u8]) -> Result<(Table, Option<(u32, u32)>, Vec<Part>), TableError> {
+    pub(crate) fn decode(path: &str, bytes: &[u8]) -> Result<Decoded, TableError> {
         let path_s = || path.to_string();
         let len = bytes.len() as u64;
         // Magic, version, length, checksum
@@ -683,6 +683,10 @@ impl Encoding {
         }
     }
 }
+
+/// A decoded file: the table of the vertices it holds, a shard's (first vertex, the mesh's
+/// vertex count), the size of each part.
+pub(crate) type Decoded = (Table, Option<(u32, u32)>, Vec<Part>);
 
 fn sec_err_shard(path: &str, reason: String) -> TableError {
     TableError::BadSection { path: path.to_string(), section: "shard", reason }
