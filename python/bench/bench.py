@@ -10,7 +10,9 @@ Bake: the teapot at the paper's settings (12,802 vertices x 257 samples, K = 8, 
 trace throughput each bake reports (rays/s, the same counter in both) and the wall time
 (Python: `bake()` + `save()`; CLI: the whole process, mesh built in). Render: table-pixel and
 raytrace at 512 x 512, 4 spp, the CLI's own render time (`--json` render_ms: the film only)
-and its process time, against `render()`'s call (scene set-up included: BVH and table). Medians
+and its process time, against `render()`'s call (the environment loaded once; the scene's
+set-up, BVH and table check, included in every call), and `Scene.render` (set up once: the
+film only, like render_ms). Medians
 of `--repeats` runs, Python and CLI interleaved.
 """
 
@@ -74,15 +76,22 @@ def bench_render(cli: Path, repeats: int, tmp: Path, table_path: Path) -> Dict[s
     mesh = mb.load_mesh("teapot")
     table = mb.Table.load(table_path)
     cam = mb.Camera((2.6, 1.6, 4.2), (0.0, 0.3, 0.0), fov=35.0)
+    city = mb.load_env("city")  # decoded once, as a Python session would
     out: Dict[str, Any] = {}
     for mode in ["table-pixel", "raytrace"]:
         py_ms: List[float] = []
+        scene_ms: List[float] = []
         cli_ms: List[float] = []
         cli_wall: List[float] = []
+        scene = mb.Scene(mesh, table, env=city)
         for _ in range(repeats):
             start = time.perf_counter()
-            img = mb.render(mesh, table, env="city", mode=mode, camera=cam, size=(512, 512), spp=4)
+            img = mb.render(mesh, table, env=city, mode=mode, camera=cam, size=(512, 512), spp=4)
             py_ms.append(1e3 * (time.perf_counter() - start))
+            start = time.perf_counter()
+            frame = scene.render(mode, camera=cam, size=(512, 512), spp=4)
+            scene_ms.append(1e3 * (time.perf_counter() - start))
+            assert (frame == img).all()
             start = time.perf_counter()
             r = run_cli(cli, "render", "teapot", "--mode", mode, "--table", str(table_path), "--env", "city", *VIEW, "--json", "-o", str(tmp / "cli.exr"))
             cli_wall.append(1e3 * (time.perf_counter() - start))
@@ -91,6 +100,7 @@ def bench_render(cli: Path, repeats: int, tmp: Path, table_path: Path) -> Dict[s
         assert (tmp / "py.exr").read_bytes() == (tmp / "cli.exr").read_bytes(), f"{mode}: images differ"
         out[mode] = {
             "python_call_ms": statistics.median(py_ms),
+            "python_scene_render_ms": statistics.median(scene_ms),
             "cli_render_ms": statistics.median(cli_ms),
             "cli_process_ms": statistics.median(cli_wall),
         }

@@ -60,7 +60,9 @@ def distributed_bake(client: Any, mesh: mb.Mesh, shards: Optional[int] = None, *
     if shards is None:
         threads = sum(client.nthreads().values()) or 1
         shards = 4 * threads
-    mesh_future = client.scatter(mesh, broadcast=True)
+    # hash=False: a key of its own, so a bake of the same mesh right after this one cannot race
+    # the release of this one's copy on the workers.
+    mesh_future = client.scatter(mesh, broadcast=True, hash=False)
     futures = [client.submit(bake_shard, mesh_future, a, b, options, pure=False) for a, b in shard_ranges(mesh.vertex_count, shards)]
     return mb.Table.merge(client.gather(futures))
 

@@ -18,6 +18,7 @@ __all__ = [
     "EnvMap",
     "MODES",
     "Mesh",
+    "Scene",
     "Table",
     "TableError",
     "__version__",
@@ -160,6 +161,28 @@ class EnvMap:
     def name(self) -> str: ...
     def radiance(self, directions: npt.ArrayLike) -> npt.NDArray[np.float32]: ...
     def __reduce__(self) -> Tuple[Any, Tuple[Any, ...]]: ...
+
+@final
+class Scene:
+    """A mesh, its BVH, table and environment, set up once to render many views."""
+
+    def __new__(
+        cls,
+        mesh: Mesh,
+        table: Optional[Table] = None,
+        env: Union[str, "os.PathLike[str]", EnvMap, npt.ArrayLike, None] = None,
+        threads: Optional[int] = None,
+    ) -> "Scene": ...
+    def render(
+        self,
+        mode: str = "table-pixel",
+        camera: Optional[Camera] = None,
+        size: Tuple[int, int] = (512, 512),
+        spp: int = 4,
+        max_bounces: Optional[int] = None,
+        exposure: float = 0.0,
+        env_rotate: float = 0.0,
+    ) -> npt.NDArray[np.float32]: ...
 
 def load_mesh(path: _Path) -> Mesh: ...
 def load_env(path: _Path) -> EnvMap: ...

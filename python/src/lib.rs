@@ -26,7 +26,7 @@ mod _mirrorbake {
     #[pymodule_export]
     use crate::mesh::{load_mesh, PyMesh};
     #[pymodule_export]
-    use crate::render::{compare, load_env, read_image, render, write_image, PyCamera, PyEnvMap};
+    use crate::render::{compare, load_env, read_image, render, write_image, PyCamera, PyEnvMap, PyScene};
     #[pymodule_export]
     use crate::table::{_table_from_pickle, bake, PyTable};
 

@@ -190,6 +190,93 @@ fn to_array<'py>(py: Python<'py>, img: &RgbImage) -> PyResult<Bound<'py, PyArray
     Ok(PyArray1::from_vec(py, data).reshape([img.height as usize, img.width as usize, 3])?)
 }
 
+/// The table of a table mode, with its name, or None.
+fn table_for(table: Option<&Bound<'_, PyTable>>) -> PyResult<Option<(mirrorbake_core::table::Table, String)>> {
+    table.map(|t| Ok((t.get().whole()?.clone(), t.get().source.clone()))).transpose()
+}
+
+/// A mesh with its BVH, table and environment, set up once to render many views (a turntable,
+/// a parameter sweep): `Scene(mesh, table, env).render(camera=...)` is `render(mesh, table,
+/// env, camera=...)` without building the BVH and checking the table every call. `env` None is
+/// the built-in city. TableError for a table of another mesh or a shard.
+#[pyclass(frozen, module = "mirrorbake", name = "Scene")]
+pub struct PyScene {
+    scene: Scene,
+    /// The table's K, the default of `render`'s `max_bounces`.
+    table_k: Option<u8>,
+}
+
+impl PyScene {
+    fn build(py: Python<'_>, mesh: &Bound<'_, PyMesh>, table: Option<&Bound<'_, PyTable>>, env: Option<&Bound<'_, PyAny>>, threads: Option<usize>) -> PyResult<PyScene> {
+        let env = match env {
+            Some(e) if !e.is_none() => env_of(e)?,
+            _ => mirrorbake_assets::load_env(mirrorbake_assets::DEFAULT_ENV).map_err(errors::asset)?,
+        };
+        let table = table_for(table)?;
+        let table_k = table.as_ref().map(|(t, _)| t.header.params.max_bounces);
+        let mesh = &mesh.get().mesh;
+        let mut scene = py.detach(|| {
+            let (table, name) = match table {
+                Some((t, n)) => (Some(t), n),
+                None => (None, String::new()),
+            };
+            Scene::with_table_name(mesh.clone(), table, env, &name)
+        }).map_err(errors::render)?;
+        scene.threads = threads;
+        Ok(PyScene { scene, table_k })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    /// `max_bounces` None: `table_k` (the table's K), else 8.
+    #[allow(clippy::too_many_arguments)]
+    fn render_view<'py>(&self, py: Python<'py>, mode: &str, camera: Option<&Bound<'py, PyCamera>>, size: (u32, u32), spp: u32, max_bounces: Option<u32>, exposure: f32, env_rotate: f32, table_k: Option<u8>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let mode: Mode = mode.parse().map_err(errors::value)?;
+        // The table's K unless given: a table answers for the K it was baked with only
+        let max_bounces = max_bounces.unwrap_or_else(|| table_k.map_or(8, u32::from));
+        if max_bounces == 0 || max_bounces > 255 {
+            return Err(errors::value(format!("max_bounces {max_bounces}: K must lie in 1..=255")));
+        }
+        let camera = camera.map_or_else(|| mirrorbake_render::auto_camera(self.scene.mesh(), 35.0), |c| c.get().camera);
+        let (width, height) = size;
+        if width == 0 || height == 0 || width > 16384 || height > 16384 {
+            return Err(errors::value(format!("size {width}x{height}: each side must lie in 1..=16384 pixels")));
+        }
+        let view = View { camera, width, height, spp, max_bounces: max_bounces as u8, exposure, env_rotate_deg: env_rotate };
+        let image = py.detach(|| {
+            let mut image = self.scene.render(mode, &view).map_err(errors::render)?.image;
+            if exposure != 0.0 {
+                let scale = exposure.exp2();
+                image.pixels.iter_mut().for_each(|p| *p *= scale);
+            }
+            Ok::<_, PyErr>(image)
+        })?;
+        to_array(py, &image)
+    }
+}
+
+#[pymethods]
+impl PyScene {
+    #[new]
+    #[pyo3(signature = (mesh, table = None, env = None, threads = None))]
+    fn new(py: Python<'_>, mesh: &Bound<'_, PyMesh>, table: Option<&Bound<'_, PyTable>>, env: Option<&Bound<'_, PyAny>>, threads: Option<usize>) -> PyResult<PyScene> {
+        PyScene::build(py, mesh, table, env, threads)
+    }
+
+    /// One view: as the module's ``render``, (H, W, 3) float32 linear × 2^exposure.
+    #[pyo3(
+        signature = (mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0),
+        text_signature = "(self, mode='table-pixel', camera=None, size=(512, 512), spp=4, max_bounces=None, exposure=0.0, env_rotate=0.0)"
+    )]
+    #[allow(clippy::too_many_arguments)]
+    fn render<'py>(&self, py: Python<'py>, mode: &str, camera: Option<&Bound<'py, PyCamera>>, size: (u32, u32), spp: u32, max_bounces: Option<u32>, exposure: f32, env_rotate: f32) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        self.render_view(py, mode, camera, size, spp, max_bounces, exposure, env_rotate, self.table_k)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Scene({:?}, table: {}, env {}×{})", self.scene.mesh().source(), if self.scene.baked().is_some() { "yes" } else { "none" }, self.scene.env().width(), self.scene.env().height())
+    }
+}
+
 /// Renders `mesh` in `mode` and returns the linear radiance × 2^exposure, (H, W, 3) float32,
 /// row 0 at the top: the image `mirrorbake render … -o out.exr` writes at exposure 0.
 #[pyfunction]
@@ -212,42 +299,11 @@ pub fn render<'py>(
     env_rotate: f32,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let mode: Mode = mode.parse().map_err(errors::value)?;
-    let mesh = &mesh.get().mesh;
-    let env = match env {
-        Some(e) if !e.is_none() => env_of(e)?,
-        _ => mirrorbake_assets::load_env(mirrorbake_assets::DEFAULT_ENV).map_err(errors::asset)?,
-    };
-    // The table's K unless given: a table answers for the K it was baked with only
-    let table = match table {
-        Some(t) if mode.needs_table() => Some((t.get().whole()?.clone(), t.get().source.clone())),
-        _ => None,
-    };
-    let max_bounces = max_bounces.unwrap_or_else(|| table.as_ref().map_or(8, |(t, _)| t.header.params.max_bounces as u32));
-    if max_bounces == 0 || max_bounces > 255 {
-        return Err(errors::value(format!("max_bounces {max_bounces}: K must lie in 1..=255")));
-    }
-    let camera = camera.map_or_else(|| mirrorbake_render::auto_camera(mesh, 35.0), |c| c.get().camera);
-    let (width, height) = size;
-    if width == 0 || height == 0 || width > 16384 || height > 16384 {
-        return Err(errors::value(format!("size {width}x{height}: each side must lie in 1..=16384 pixels")));
-    }
-    let view = View { camera, width, height, spp, max_bounces: max_bounces as u8, exposure, env_rotate_deg: env_rotate };
-    let image = py.detach(|| {
-        let (table, name) = match table {
-            Some((t, n)) => (Some(t), n),
-            None => (None, String::new()),
-        };
-        let mut scene = Scene::with_table_name(mesh.clone(), table, env, &name).map_err(errors::render)?;
-        scene.threads = threads;
-        let mut image = scene.render(mode, &view).map_err(errors::render)?.image;
-        if exposure != 0.0 {
-            let scale = exposure.exp2();
-            image.pixels.iter_mut().for_each(|p| *p *= scale);
-        }
-        Ok::<_, PyErr>(image)
-    })?;
-    to_array(py, &image)
+    let parsed: Mode = mode.parse().map_err(errors::value)?;
+    let table_k = table.map(|t| t.get().table.header.params.max_bounces);
+    // Only the table modes read the table (the CLI loads none for the others)
+    let scene = PyScene::build(py, mesh, if parsed.needs_table() { table } else { None }, env, threads)?;
+    scene.render_view(py, mode, camera, size, spp, max_bounces, exposure, env_rotate, table_k)
 }
 
 /// How far image `a` is from the reference `b` (arrays (H, W, 3) linear, or image files): the

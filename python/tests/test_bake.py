@@ -194,6 +194,6 @@ def test13_the_progress_bar_draws_only_on_a_terminal() -> None:
     bar.update(0, 100)
     bar.update(50, 100)
     bar.update(100, 100)
-    assert "baking teapot [===============>" in s.getvalue() and "50/100" in s.getvalue() and "100/100" in s.getvalue()
+    assert "baking teapot [==============>               ] 50/100" in s.getvalue() and "50/100" in s.getvalue() and "100/100" in s.getvalue()
     bar.close()
     assert s.getvalue().endswith("\r")  # cleared

@@ -60,3 +60,10 @@ def test04_the_command_line_of_the_example(tmp_path: Path, teapot_coarse: mb.Tab
     assert run.returncode == 0, run.stderr
     assert "on 2 workers" in run.stdout
     assert out.read_bytes() == teapot_coarse.to_bytes()
+
+
+def test05_the_same_mesh_twice_in_a_row(client, corner: mb.Mesh) -> None:
+    # Scattering the same mesh again while the first copy is being released must not lose it.
+    a = distributed_bake(client, corner, samples="coarse")
+    b = distributed_bake(client, corner, samples="coarse")
+    assert a == b

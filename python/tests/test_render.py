@@ -118,3 +118,17 @@ def test07_render_options(teapot: mb.Mesh, teapot_coarse: mb.Table) -> None:
     np.testing.assert_array_equal(mb.render(teapot, flags, mode="hybrid", **VIEW), mb.render(teapot, teapot_coarse, mode="hybrid", **VIEW))
     with pytest.raises(ValueError, match="flag-only"):
         mb.render(teapot, flags, mode="table-pixel", size=(8, 8), spp=1)
+
+
+def test08_a_scene_renders_what_render_renders(teapot: mb.Mesh, teapot_coarse: mb.Table) -> None:
+    scene = mb.Scene(teapot, teapot_coarse, env="studio")
+    for mode in ["table-pixel", "hybrid", "raytrace"]:
+        np.testing.assert_array_equal(scene.render(mode, **VIEW), mb.render(teapot, teapot_coarse, env="studio", mode=mode, **VIEW))
+    # Turntable: the same scene, many cameras
+    frames = [scene.render(camera=mb.Camera((4 * np.sin(a), 1.5, 4 * np.cos(a))), size=(16, 16), spp=1) for a in np.linspace(0, 2 * np.pi, 4, endpoint=False)]
+    assert len({f.tobytes() for f in frames}) == 4
+    assert "teapot" in repr(scene)
+    with pytest.raises(mb.TableError, match="another mesh"):
+        mb.Scene(mb.load_mesh("corner"), teapot_coarse)
+    with pytest.raises(ValueError, match="needs a baked table"):
+        mb.Scene(teapot).render("table-pixel", size=(8, 8))
