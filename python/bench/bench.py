@@ -12,7 +12,7 @@ trace throughput each bake reports (rays/s, the same counter in both) and the wa
 raytrace at 512 x 512, 4 spp, the CLI's own render time (`--json` render_ms: the film only)
 and its process time, against `render()`'s call (the environment loaded once; the scene's
 set-up, BVH and table check, included in every call), and `Scene.render` (set up once: the
-film only, like render_ms). Medians
+film only, like render_ms). Medians and bests
 of `--repeats` runs, Python and CLI interleaved.
 """
 
@@ -37,6 +37,11 @@ VIEW = ["--origin", "2.6,1.6,4.2", "--target", "0,0.3,0", "--fov", "35", "--size
 
 def median_of(repeats: int, f: Callable[[], float]) -> float:
     return statistics.median(f() for _ in range(repeats))
+
+
+def stats(xs: List[float]) -> Dict[str, float]:
+    """Median and best of repeated runs (the best is the one least disturbed by other load)."""
+    return {"median": statistics.median(xs), "best": min(xs)}
 
 
 def run_cli(cli: Path, *args: str) -> subprocess.CompletedProcess:
@@ -65,10 +70,10 @@ def bench_bake(cli: Path, repeats: int, tmp: Path) -> Dict[str, Any]:
         cli_rays.append(json.loads(out.stdout)["rays_per_sec"])
     assert (tmp / "py.mbt").read_bytes() == (tmp / "cli.mbt").read_bytes(), "Python and CLI tables differ"
     return {
-        "python_Mrays_per_s": statistics.median(py_rays) / 1e6,
-        "cli_Mrays_per_s": statistics.median(cli_rays) / 1e6,
-        "python_wall_s": statistics.median(py_wall),
-        "cli_wall_s": statistics.median(cli_wall),
+        "python_Mrays_per_s": {"median": statistics.median(py_rays) / 1e6, "best": max(py_rays) / 1e6},
+        "cli_Mrays_per_s": {"median": statistics.median(cli_rays) / 1e6, "best": max(cli_rays) / 1e6},
+        "python_wall_s": stats(py_wall),
+        "cli_wall_s": stats(cli_wall),
     }
 
 
@@ -99,10 +104,10 @@ def bench_render(cli: Path, repeats: int, tmp: Path, table_path: Path) -> Dict[s
         mb.write_image(tmp / "py.exr", img)
         assert (tmp / "py.exr").read_bytes() == (tmp / "cli.exr").read_bytes(), f"{mode}: images differ"
         out[mode] = {
-            "python_call_ms": statistics.median(py_ms),
-            "python_scene_render_ms": statistics.median(scene_ms),
-            "cli_render_ms": statistics.median(cli_ms),
-            "cli_process_ms": statistics.median(cli_wall),
+            "python_call_ms": stats(py_ms),
+            "python_scene_render_ms": stats(scene_ms),
+            "cli_render_ms": stats(cli_ms),
+            "cli_process_ms": stats(cli_wall),
         }
     return out
 
