@@ -201,8 +201,12 @@ fn bad_fields_behind_a_valid_checksum_are_named() {
     assert!(matches!(err, TableError::Version { found: 3, .. }), "{err}");
     let err = edit(Encoding::COMPACT, &|b| b[12] = 0x03);
     assert!(matches!(err, TableError::BadField { field: "encoding", .. }) && err.to_string().contains("storage"), "{err}");
-    let err = edit(Encoding::COMPACT, &|b| b[13] = 0x01);
+    // Bit 8 is the shard flag (docs/table-format.md, "Shards"): 9–31 are reserved
+    let err = edit(Encoding::COMPACT, &|b| b[13] = 0x02);
     assert!(matches!(err, TableError::BadField { field: "encoding", .. }) && err.to_string().contains("reserved"), "{err}");
+    // The shard flag on a whole table: its first section is no shard section
+    let err = edit(Encoding::COMPACT, &|b| b[13] = 0x01);
+    assert!(matches!(err, TableError::BadSection { section: "shard", .. }), "{err}");
     let err = edit(Encoding::COMPACT, &|b| b[12] = 0x21);
     assert!(err.to_string().contains("compression"), "{err}");
     // Flag-only must be dense
