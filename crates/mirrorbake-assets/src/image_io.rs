@@ -1,8 +1,10 @@
 //! Image files: linear RGB in ([`read_image`]: EXR and Radiance HDR as stored, PNG/JPEG decoded
 //! from sRGB), coverage masks ([`read_mask`]), and output by extension ([`write_image`]: `.png`
 //! tone-mapped with SPEC's `linear × 2^exposure`, clamp, sRGB; `.exr` linear f32, lossless ZIP).
-//! Every write is atomic: the bytes are encoded in memory, written to a temporary file in the
-//! target's directory and renamed over the target, so a failed write leaves the old file intact.
+//! Every write goes through [`mirrorbake_core::output::write_output`]: the bytes are encoded in
+//! memory, then written to a temporary file in the target's directory and renamed over the
+//! target (a failed write leaves the old file intact), or written through to standard output
+//! (`-`), a device or a FIFO.
 
 use crate::error::{extension, read_bytes, AssetError};
 use exr::prelude::{self as exrp, ReadChannels, ReadLayers, WritableImage};
@@ -80,12 +82,39 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
 /// If the extension is neither, or the file cannot be written.
 pub fn write_image(path: &Path, img: &RgbImage, exposure_stops: f32) -> Result<(), AssetError> {
     let file = path.display().to_string();
-    let bytes = match extension(path).as_str() {
-        "png" => encode_png_rgb8(&file, img.width, img.height, &img.to_srgb8(exposure_stops))?,
-        "exr" => encode_exr_rgb(&file, img)?,
-        ext => return Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".png, .exr" }),
+    let bytes = match output_image_format(path)? {
+        ImageFormat::Png => encode_png_rgb8(&file, img.width, img.height, &img.to_srgb8(exposure_stops))?,
+        ImageFormat::Exr => encode_exr_rgb(&file, img)?,
     };
     write_file(path, &bytes)
+}
+
+/// The formats [`write_image`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    Png,
+    Exr,
+}
+
+/// What [`write_image`] writes to `path`: by extension (`.png`, `.exr`); a stream without one
+/// (`-` for standard output, `/dev/stdout`, a device, a FIFO) gets PNG.
+///
+/// # Errors
+/// Any other extension on a file, or a directory (see [`mirrorbake_core::output::classify`]).
+pub fn output_image_format(path: &Path) -> Result<ImageFormat, AssetError> {
+    let file = path.display().to_string();
+    match extension(path).as_str() {
+        "png" => Ok(ImageFormat::Png),
+        "exr" => Ok(ImageFormat::Exr),
+        ext => {
+            let target = mirrorbake_core::output::classify(path).map_err(|source| AssetError::Write { file: file.clone(), source })?;
+            if ext.is_empty() && target.is_stream() {
+                Ok(ImageFormat::Png)
+            } else {
+                Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".png, .exr (or no extension for a stream such as - or /dev/stdout: PNG)" })
+            }
+        }
+    }
 }
 
 /// Writes an already 8-bit, interleaved RGB picture (`width × height × 3` bytes) as PNG, atomically.

@@ -12,7 +12,7 @@ use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::table::{BakeParams, Table, TableHeader, FORMAT_VERSION, TRAPPED};
 use mirrorbake_core::table::ENCODING_DENSE;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -25,6 +25,9 @@ pub enum BakeError {
     TooLarge { needed_mib: u64, available_mib: u64 },
     #[error("could not start {threads} bake threads: {reason}")]
     Threads { threads: usize, reason: String },
+    /// [`BakeOptions::cancel`] was set: the bake stopped early and returned no table.
+    #[error("the bake was cancelled")]
+    Cancelled,
 }
 
 /// Progress callback: (vertices done, vertices in all). Called from worker threads.
@@ -36,6 +39,9 @@ pub struct BakeOptions {
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
     pub progress: Option<ProgressFn>,
+    /// Set from another thread (a Ctrl-C handler) to stop the bake: workers check it before
+    /// every vertex, so it returns [`BakeError::Cancelled`] within one vertex's work.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 #[derive(Debug)]
@@ -48,7 +54,7 @@ pub struct BakeOutput {
 ///
 /// # Errors
 /// [`BakeError`] for K = 0, an invalid sample layout, a table larger than the machine's memory,
-/// or a thread pool that cannot start.
+/// a thread pool that cannot start, or a cancel ([`BakeOptions::cancel`]).
 pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<BakeOutput, BakeError> {
     let start = Instant::now();
     // Check parameters and the memory the table needs
@@ -93,11 +99,15 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
     let done = AtomicU64::new(0);
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
+    let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     pool.install(|| {
         k.par_chunks_mut(s * CHUNK).zip(exit.par_chunks_mut(s * CHUNK)).enumerate().for_each(|(chunk, (k_chunk, exit_chunk))| {
             let mut chunk_rays = 0u64;
             let mut skip = LeafSkip::default();
             for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
+                if cancelled() {
+                    return;
+                }
                 let v = chunk * CHUNK + i;
                 bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut skip);
             }
@@ -108,6 +118,9 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
             }
         });
     });
+    if cancelled() {
+        return Err(BakeError::Cancelled);
+    }
     let trace_secs = trace_start.elapsed().as_secs_f64();
     let rays_traced = rays.into_inner();
 

@@ -191,9 +191,9 @@ fn bounce_limit_traps_paths() {
 fn bake_is_identical_at_any_thread_count() {
     let mesh = corner();
     let params = BakeParams::paper();
-    let one = bake(&mesh, &params, &BakeOptions { threads: Some(1), progress: None }).unwrap().table.to_bytes();
-    let two = bake(&mesh, &params, &BakeOptions { threads: Some(2), progress: None }).unwrap().table.to_bytes();
-    let three = bake(&mesh, &params, &BakeOptions { threads: Some(3), progress: None }).unwrap().table.to_bytes();
+    let one = bake(&mesh, &params, &BakeOptions { threads: Some(1), progress: None, ..Default::default() }).unwrap().table.to_bytes();
+    let two = bake(&mesh, &params, &BakeOptions { threads: Some(2), progress: None, ..Default::default() }).unwrap().table.to_bytes();
+    let three = bake(&mesh, &params, &BakeOptions { threads: Some(3), progress: None, ..Default::default() }).unwrap().table.to_bytes();
     assert!(one == two && two == three);
 }
 
@@ -206,7 +206,7 @@ fn absurd_parameters_are_refused() {
     assert!(bake(&mesh, &huge, &BakeOptions::default()).unwrap_err().to_string().contains("memory"));
     let zero = BakeParams { layout: SampleLayout::LatLong { azimuths: 0, rings: 4 }, ..BakeParams::paper() };
     assert!(bake(&mesh, &zero, &BakeOptions::default()).is_err());
-    assert!(bake(&mesh, &BakeParams::paper(), &BakeOptions { threads: Some(0), progress: None }).is_err());
+    assert!(bake(&mesh, &BakeParams::paper(), &BakeOptions { threads: Some(0), progress: None, ..Default::default() }).is_err());
 }
 
 #[test]

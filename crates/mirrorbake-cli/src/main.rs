@@ -2,6 +2,7 @@
 //! Each subcommand lives in `cmd/`; this file only parses and dispatches.
 
 mod cmd;
+mod interrupt;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +38,7 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    interrupt::install();
     let result = match cli.command {
         Command::Bake(a) => cmd::bake::run(a),
         Command::Info(a) => cmd::info::run(a),
@@ -48,6 +50,11 @@ fn main() -> std::process::ExitCode {
         Command::View(a) => cmd::view::run(a),
         Command::Export(a) => cmd::export::run(a),
     };
+    if interrupt::requested() {
+        // Ctrl-C: the bake stopped and no write went through (src/interrupt.rs).
+        eprintln!("mirrorbake: interrupted");
+        return std::process::ExitCode::from(interrupt::EXIT_INTERRUPTED);
+    }
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -3,7 +3,8 @@
 //! The conventions every mirrorbake renderer follows (`../shared/SPEC.md`, "Conventions") and
 //! the self-reflection tables of Nakatani et al. 2006: sample and exit-direction grids, per-vertex
 //! frames, the environment-map and camera conventions, the table file format and its lookup.
-//! Nothing here traces rays or touches files other than tables; it is the shared vocabulary of
+//! Nothing here traces rays or touches files other than tables (and [`output`], the crash-safe
+//! writer every command writes through); it is the shared vocabulary of
 //! the bake, the CPU and GPU renderers.
 //!
 //! ```
@@ -23,6 +24,7 @@ pub mod frame;
 pub mod image;
 pub mod mesh;
 pub mod mode;
+pub mod output;
 pub mod view;
 pub mod table;
 

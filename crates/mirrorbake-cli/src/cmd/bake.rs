@@ -19,7 +19,7 @@ use std::path::PathBuf;
 pub struct Args {
     /// Mesh file (OBJ, PLY, STL, glTF/GLB) or built-in name (teapot, sphere, mirrors, corner).
     pub mesh: String,
-    /// Output table. Default: the mesh's name with extension .mbt in the current folder.
+    /// Output table; `-` for standard output (the report then goes to standard error). Default: the mesh's name with extension .mbt in the current folder.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// What to bake and how to store it: paper (dense, 9.9 MB for the teapot), compact (sparse + zstd, the same table losslessly) or flags (1 bit per sample, hybrid only). All use the paper's sample layout. Default: compact.
@@ -63,6 +63,8 @@ pub fn run(a: Args) -> Result<()> {
         let stem = std::path::Path::new(&a.mesh).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "table".into());
         PathBuf::from(format!("{stem}.mbt"))
     });
+    // Refuse an output we cannot write before the bake, not after it
+    mirrorbake_core::output::preflight(&output).with_context(|| format!("writing {}", output.display()))?;
     let mut out = inputs::bake_with_progress(&mesh, &params, a.threads)?;
     // Store with the chosen encoding
     let encode_start = std::time::Instant::now();
@@ -76,15 +78,14 @@ pub fn run(a: Args) -> Result<()> {
     let encode_secs = encode_start.elapsed().as_secs_f64();
     mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("writing {}", output.display()))?;
     out.report.table_bytes = bytes.len() as u64;
-    if a.json {
+    let report = if a.json {
         let mut v = serde_json::to_value(&out.report)?;
         v["encoding"] = serde_json::Value::String(encoding.to_string());
         v["encode_secs"] = serde_json::json!(encode_secs);
-        println!("{v}");
+        v.to_string()
     } else {
-        println!("{}", out.report);
-        println!("encoding       {encoding} ({:.3} s to encode)", encode_secs);
-        println!("wrote          {}", output.display());
-    }
+        format!("{}\nencoding       {encoding} ({:.3} s to encode)\nwrote          {}", out.report, encode_secs, output.display())
+    };
+    super::report(&output, &report);
     Ok(())
 }

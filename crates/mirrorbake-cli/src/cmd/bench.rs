@@ -100,7 +100,7 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Res
         let mut rays = 0;
         let mut used_threads = 0;
         for _ in 0..repeat {
-            let out = bake(&mesh, &BakeParams::paper(), &BakeOptions { threads, progress: None })?;
+            let out = bake(&mesh, &BakeParams::paper(), &BakeOptions { threads, progress: None, ..Default::default() })?;
             secs.push(out.report.bake_secs);
             rate.push(out.report.rays_per_sec);
             rays = out.report.rays_traced;

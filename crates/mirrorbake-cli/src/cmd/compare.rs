@@ -14,7 +14,7 @@ pub struct Args {
     /// Coverage mask (PNG or EXR, first channel in [0, 1]): the masked metrics weigh pixels by it.
     #[arg(long)]
     pub mask: Option<PathBuf>,
-    /// Write the FLIP error map, magma-coloured, to this PNG.
+    /// Write the FLIP error map, magma-coloured, to this PNG (`-`: standard output; the JSON line then goes to standard error).
     #[arg(long)]
     pub heatmap: Option<PathBuf>,
     /// Exposure in stops applied to both images before 8-bit tone mapping. Default: 0.
@@ -26,6 +26,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    if let Some(path) = &a.heatmap {
+        mirrorbake_core::output::preflight(path).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
     let test = mirrorbake_assets::read_image(&a.test)?;
     let reference = mirrorbake_assets::read_image(&a.reference)?;
     let mask = match &a.mask {
@@ -44,7 +47,11 @@ pub fn run(a: Args) -> Result<()> {
         let map = flip_heatmap(&test, &reference, a.exposure)?;
         mirrorbake_assets::write_png_rgb8(path, map.width, map.height, &map.data)?;
     }
-    println!("{}", serde_json::to_string(&metrics)?);
+    let line = serde_json::to_string(&metrics)?;
+    match &a.heatmap {
+        Some(path) => super::report(path, &line),
+        None => println!("{line}"),
+    }
     if let Some(min) = a.min_psnr {
         let psnr = metrics.psnr_masked_db.unwrap_or(metrics.psnr_db);
         if psnr < min {

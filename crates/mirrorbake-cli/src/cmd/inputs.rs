@@ -25,14 +25,15 @@ pub fn bake_params(samples: &str, max_bounces: u32) -> Result<BakeParams> {
     Ok(BakeParams { layout, max_bounces: max_bounces as u8, ..BakeParams::paper() })
 }
 
-/// Bakes with a progress bar on a terminal.
+/// Bakes with a progress bar on a terminal; Ctrl-C cancels it.
 pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>) -> Result<BakeOutput> {
     let pb = progress::bar(mesh.vertex_count() as u64, "baking");
     let pb2 = pb.clone();
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))) };
-    let out = bake(mesh, params, &options).with_context(|| format!("baking {}", mesh.source()))?;
+    // Ctrl-C stops the bake within one vertex's work (src/interrupt.rs)
+    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()) };
+    let out = bake(mesh, params, &options);
     pb.finish_and_clear();
-    Ok(out)
+    out.with_context(|| format!("baking {}", mesh.source()))
 }
 
 /// The table at `path`: a table file, or the one a GLB from `mirrorbake export` carries.

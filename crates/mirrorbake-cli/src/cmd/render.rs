@@ -25,7 +25,7 @@ pub struct Args {
     /// envmap, table-vertex, table-pixel, raytrace or hybrid. Default: table-pixel.
     #[arg(long)]
     pub mode: Option<String>,
-    /// Output image: .png (tone-mapped sRGB) or .exr (linear).
+    /// Output image: .png (tone-mapped sRGB) or .exr (linear); `-` writes PNG to standard output.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Baked table. Default: bake one now with the bake's defaults (table modes only).
@@ -218,10 +218,12 @@ impl ViewArgs {
 pub fn run(a: Args) -> Result<()> {
     let file = a.view.scene_file()?;
     let mode: Mode = a.mode.as_deref().or(file.mode.as_deref()).unwrap_or("table-pixel").parse().map_err(anyhow::Error::msg)?;
-    let ext = a.output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    if ext != "png" && ext != "exr" {
-        bail!("{}: the output must end in .png or .exr", a.output.display());
+    // Fail before the work on an output we cannot write (a folder, an unknown extension)
+    mirrorbake_assets::image_io::output_image_format(&a.output)?;
+    for path in std::iter::once(&a.output).chain(a.mask.as_ref()) {
+        mirrorbake_core::output::preflight(path).with_context(|| format!("{}: cannot write", path.display()))?;
     }
+    let to_stdout = mirrorbake_core::output::is_stdout(&a.output);
     let mesh = inputs::load_mesh(a.mesh.as_deref().or(file.mesh.as_deref()).unwrap_or("teapot"))?;
     let env = inputs::load_env(a.env.as_deref().or(file.env.as_deref()))?;
     let view = a.view.resolve(&file, &mesh)?;
@@ -275,7 +277,13 @@ pub fn run(a: Args) -> Result<()> {
         mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string(&out.stats)?);
+        // Standard output carries the image with `-o -`: the statistics go to standard error then.
+        let line = serde_json::to_string(&out.stats)?;
+        if to_stdout {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
     } else {
         eprintln!("{} {}x{} at {} spp in {:.1} ms -> {}", mode, view.width, view.height, view.spp, out.stats.render_ms, a.output.display());
     }

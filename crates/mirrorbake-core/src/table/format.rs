@@ -3,16 +3,15 @@
 //! and a CRC-32 of everything before it. Version 1 is dense only; version 2 adds an encoding
 //! word ([`Encoding`]: dense or sparse, lat-long16 or octahedral exits, zstd, flag-only) and a
 //! section directory. Both are read; [`Table::to_bytes`] writes version 2 unless the header
-//! says version 1. Written to a temporary file beside the target and renamed, so a failed write
-//! never leaves a half-written table. Read back only after magic, version, length and checksum
-//! all check out; every count and offset is checked before it is used, so bad input gives a
+//! says version 1. Written through [`crate::output::write_output`] (a temporary file beside the
+//! target, fsynced and renamed), so a failed or killed write never leaves a half-written table.
+//! Read back only after magic, version, length and checksum all check out; every count and offset is checked before it is used, so bad input gives a
 //! [`TableError`] naming the file and the field, never a panic.
 
 use super::encoding::{Compression, Contents, Encoding, ExitEncoding, Storage};
 use super::octahedral::{decode_oct16, encode_oct16};
 use super::{BakeParams, Table, FLAGGED, TRAPPED};
 use crate::dirs::{ExitQuantizer, SampleLayout};
-use std::io::Write;
 use std::path::Path;
 
 pub const MAGIC: [u8; 8] = *b"MIRRBAKE";
@@ -597,8 +596,8 @@ impl Table {
         Ok((Table { header, k, exit }, parts))
     }
 
-    /// Writes the table atomically ([`Table::to_bytes`]): to a temporary file in the same
-    /// folder, then renamed over `path`.
+    /// Writes the table ([`Table::to_bytes`]) with [`crate::output::write_output`]: atomically
+    /// to a regular file, through to a device or FIFO.
     ///
     /// # Errors
     /// I/O errors, naming `path`.
@@ -692,23 +691,13 @@ impl Ctx<'_> {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary sibling file and a rename, so readers see the
-/// old file or the new one, never half of one.
+/// Writes `bytes` to `path` with [`crate::output::write_output`]: atomically (temporary sibling
+/// file, fsync, rename) for regular files, written through for standard output (`-`), devices and
+/// FIFOs; a directory is refused. Kept under this name for the callers that predate
+/// [`crate::output`].
+///
+/// # Errors
+/// See [`crate::output::write_output`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{file_name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    crate::output::write_output(path, bytes)
 }
