@@ -310,6 +310,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         other => return Err(bad(format!("{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""))),
     };
     let s = params.layout.count();
+    mirrorbake_core::limits::check_table(v_count as u64 * s as u64).map_err(|r| bad(format!("{EXTENSION}: {v_count} vertices × {s} samples: {r}")))?;
     let w = s.div_ceil(WORD_BITS);
     if field("wordsPerVertex")? as usize != w {
         return Err(bad(format!("{EXTENSION}.wordsPerVertex must be {w} for {s} samples")));

@@ -40,6 +40,7 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
     let (w, h, values) = match extension(path).as_str() {
         "exr" => {
             let bytes = read_bytes(path)?;
+            check_exr_header(&file, &bytes)?;
             let image = exrp::read()
                 .no_deep_data()
                 .largest_resolution_level()
@@ -55,8 +56,7 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
             (size.0 as u32, size.1 as u32, values)
         }
         "png" => {
-            let img = image::load_from_memory_with_format(&read_bytes(path)?, image::ImageFormat::Png)
-                .map_err(|e| AssetError::parse(&file, format!("not a valid PNG file: {e}")))?;
+            let img = limited_decode(&file, &read_bytes(path)?, Some(image::ImageFormat::Png), "PNG file")?;
             let (w, h) = (img.width(), img.height());
             let values = match img {
                 image::DynamicImage::ImageLuma16(_)
@@ -195,6 +195,7 @@ fn encode_exr_rgb(file: &str, img: &RgbImage) -> Result<Vec<u8>, AssetError> {
 /// Decodes an RGB(A) EXR from memory (any sample type and lossless or lossy compression the `exr`
 /// crate supports), alpha dropped.
 pub(crate) fn decode_exr_rgb(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
+    check_exr_header(file, bytes)?;
     let image = exrp::read()
         .no_deep_data()
         .largest_resolution_level()
@@ -211,16 +212,55 @@ pub(crate) fn decode_exr_rgb(file: &str, bytes: &[u8]) -> Result<RgbImage, Asset
     Ok(image.layer_data.channel_data.pixels)
 }
 
+/// Before the `exr` crate allocates a layer: every layer within the image limit, and the file
+/// long enough for the offset tables its headers promise (8 bytes per chunk).
+fn check_exr_header(file: &str, bytes: &[u8]) -> Result<(), AssetError> {
+    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
+        .map_err(|e| AssetError::parse(file, format!("not a readable RGB EXR file: {e}")))?;
+    let mut chunks = 0u64;
+    for header in meta.headers.iter() {
+        let size = header.layer_size;
+        mirrorbake_core::limits::check_image(size.0 as u64, size.1 as u64).map_err(|r| AssetError::parse(file, format!("EXR layer of {r}")))?;
+        chunks += header.chunk_count as u64;
+    }
+    if chunks.saturating_mul(8) > bytes.len() as u64 {
+        return Err(AssetError::parse(file, format!("truncated EXR: its headers promise {chunks} chunks, but the file has {} bytes", bytes.len())));
+    }
+    Ok(())
+}
+
+/// An `image` decoder for `bytes` in `format` (`None`: guessed), refusing images past the
+/// pixel limit before it allocates them.
+fn limited_decode(file: &str, bytes: &[u8], format: Option<image::ImageFormat>, what: &str) -> Result<image::DynamicImage, AssetError> {
+    let bad = |e: image::ImageError| AssetError::parse(file, format!("not a valid {what}: {e}"));
+    let reader = || -> Result<image::ImageReader<Cursor<&[u8]>>, AssetError> {
+        let mut r = image::ImageReader::new(Cursor::new(bytes));
+        match format {
+            Some(f) => r.set_format(f),
+            None => r = r.with_guessed_format().map_err(|e| AssetError::parse(file, format!("not a valid {what}: {e}")))?,
+        }
+        let max = mirrorbake_core::limits::get().max_image_pixels;
+        let mut limits = image::Limits::default();
+        // The decoded buffer, at most 16 bytes a pixel (RGBA f32), bounds every allocation
+        limits.max_alloc = Some(max.saturating_mul(16));
+        limits.max_image_width = Some(u32::try_from(max).unwrap_or(u32::MAX));
+        limits.max_image_height = Some(u32::try_from(max).unwrap_or(u32::MAX));
+        r.limits(limits);
+        Ok(r)
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
+    mirrorbake_core::limits::check_image(w as u64, h as u64).map_err(|r| AssetError::parse(file, format!("{what} of {r}")))?;
+    reader()?.decode().map_err(bad)
+}
+
 fn decode_hdr(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Hdr)
-        .map_err(|e| AssetError::parse(file, format!("not a valid Radiance HDR file: {e}")))?
-        .to_rgb32f();
+    let img = limited_decode(file, bytes, Some(image::ImageFormat::Hdr), "Radiance HDR file")?.to_rgb32f();
     let pixels = img.pixels().map(|p| Vec3::from_array(p.0)).collect();
     Ok(RgbImage { width: img.width(), height: img.height(), pixels })
 }
 
 fn decode_srgb(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    let img = image::load_from_memory(bytes).map_err(|e| AssetError::parse(file, format!("not a valid PNG/JPEG image: {e}")))?;
+    let img = limited_decode(file, bytes, None, "PNG/JPEG image")?;
     let (width, height) = (img.width(), img.height());
     let sixteen_bit = matches!(
         img,

@@ -12,6 +12,38 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    limits: LimitArgs,
+}
+
+/// The largest inputs accepted (`docs/hostile-input.md`): a file past them is refused before
+/// it is decoded. Global: they go before or after the subcommand.
+#[derive(clap::Args)]
+struct LimitArgs {
+    /// Largest image (environment map, mask, compared image) in pixels, width × height. Default: 134217728 (16384 × 8192).
+    #[arg(long, global = true, value_name = "N")]
+    max_image_pixels: Option<u64>,
+    /// Largest mesh in vertices. Default: 33554432 (2^25).
+    #[arg(long, global = true, value_name = "N")]
+    max_mesh_vertices: Option<u64>,
+    /// Largest mesh in triangles. Default: 67108864 (2^26).
+    #[arg(long, global = true, value_name = "N")]
+    max_mesh_triangles: Option<u64>,
+    /// Largest table read in samples, vertices × samples per vertex (3 bytes each in memory). Default: 268435456 (2^28).
+    #[arg(long, global = true, value_name = "N")]
+    max_table_samples: Option<u64>,
+}
+
+impl LimitArgs {
+    fn apply(&self) {
+        let d = mirrorbake_core::limits::Limits::DEFAULT;
+        mirrorbake_core::limits::set(mirrorbake_core::limits::Limits {
+            max_image_pixels: self.max_image_pixels.unwrap_or(d.max_image_pixels),
+            max_mesh_vertices: self.max_mesh_vertices.unwrap_or(d.max_mesh_vertices),
+            max_mesh_triangles: self.max_mesh_triangles.unwrap_or(d.max_mesh_triangles),
+            max_table_samples: self.max_table_samples.unwrap_or(d.max_table_samples),
+        });
+    }
 }
 
 #[derive(Subcommand)]
@@ -39,6 +71,7 @@ enum Command {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     interrupt::install();
+    cli.limits.apply();
     let result = match cli.command {
         Command::Bake(a) => cmd::bake::run(a),
         Command::Info(a) => cmd::info::run(a),

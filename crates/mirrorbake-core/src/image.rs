@@ -12,7 +12,9 @@ pub struct RgbImage {
 
 impl RgbImage {
     pub fn new(width: u32, height: u32) -> RgbImage {
-        RgbImage { width, height, pixels: vec![Vec3::ZERO; width as usize * height as usize] }
+        // Zeroed memory from the allocator: pages stay unmapped until a decoder writes them, so
+        // a file whose header claims more pixels than it holds costs only what it holds.
+        RgbImage { width, height, pixels: bytemuck::zeroed_vec(width as usize * height as usize) }
     }
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> Vec3 {

@@ -22,6 +22,7 @@ pub mod dirs;
 pub mod env;
 pub mod frame;
 pub mod image;
+pub mod limits;
 pub mod mesh;
 pub mod mode;
 pub mod output;

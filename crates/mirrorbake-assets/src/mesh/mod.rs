@@ -38,7 +38,7 @@ pub fn load_mesh(spec: &str) -> Result<Mesh, AssetError> {
     if ext.is_empty() && !path.exists() {
         return Err(AssetError::NotFound { name: spec.to_string(), known: BUILTIN_MESHES.join(", ") });
     }
-    match ext.as_str() {
+    let mesh = match ext.as_str() {
         "obj" => obj::load(path),
         "ply" => ply::load(path),
         "stl" => stl::load(path),
@@ -48,7 +48,10 @@ pub fn load_mesh(spec: &str) -> Result<Mesh, AssetError> {
             extension: ext,
             expected: ".obj, .ply, .stl, .gltf, .glb",
         }),
-    }
+    }?;
+    // The readers allocate only for data the file holds; the limits cap what it may hold
+    mirrorbake_core::limits::check_mesh(mesh.vertex_count() as u64, mesh.triangle_count() as u64).map_err(|r| AssetError::parse(spec, r))?;
+    Ok(mesh)
 }
 
 /// Collects the parts of a file (OBJ models, glTF primitives) into one mesh. Parts without

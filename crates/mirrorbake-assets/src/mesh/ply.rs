@@ -6,55 +6,125 @@ use super::fan;
 use crate::error::{read_bytes, AssetError};
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mesh::Mesh;
-use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{DefaultElement, Property};
+use ply_rs_bw::parser::{Parser, Reader};
+use ply_rs_bw::ply::{Property, PropertyAccess, PropertyAccessResult};
 use std::path::Path;
+
+/// One vertex as read: x, y, z, nx, ny, nz and which of them the file set. Typed elements
+/// instead of ply-rs's `DefaultElement` (a hash map per vertex, ~300 bytes): 1 MiB of ASCII
+/// vertices took 83 MiB that way, 18 MiB this way (`docs/hostile-input.md`).
+#[derive(Default)]
+struct PlyVertex {
+    values: [f32; 6],
+    /// Bit i: `values[i]` was set.
+    set: u8,
+    /// The first of the six that the file declares as a list.
+    list: Option<&'static str>,
+}
+
+const VERTEX_KEYS: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
+
+impl PropertyAccess for PlyVertex {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_property(&mut self, key: &str, property: Property) -> PropertyAccessResult {
+        let Some(i) = VERTEX_KEYS.iter().position(|&k| k == key) else { return PropertyAccessResult::Ignored };
+        match property.to_f32_lossy() {
+            Some(v) => {
+                self.values[i] = v;
+                self.set |= 1 << i;
+            }
+            None => self.list = self.list.or(Some(VERTEX_KEYS[i])),
+        }
+        PropertyAccessResult::Set
+    }
+}
+
+/// One face as read: its index list, if it has one of integers.
+#[derive(Default)]
+struct PlyFace {
+    indices: Option<Vec<i64>>,
+    not_integers: bool,
+}
+
+impl PropertyAccess for PlyFace {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_property(&mut self, key: &str, property: Property) -> PropertyAccessResult {
+        if key != "vertex_indices" && key != "vertex_index" {
+            return PropertyAccessResult::Ignored;
+        }
+        match index_list(&property) {
+            Some(list) => self.indices = Some(list),
+            None => self.not_integers = true,
+        }
+        PropertyAccessResult::Set
+    }
+}
+
+/// Any other element (materials, edges, ...): read past, nothing kept.
+struct Skipped;
+
+impl PropertyAccess for Skipped {
+    fn new() -> Self {
+        Skipped
+    }
+}
 
 pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let file = path.display().to_string();
     let bytes = read_bytes(path)?;
-    let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut bytes.as_slice())
-        .map_err(|e| AssetError::parse(&file, format!("not a valid PLY file: {e}")))?;
+    let invalid = |e: ply_rs_bw::parser::ParseError| AssetError::parse(&file, format!("not a valid PLY file: {e}"));
+    let mut reader = Reader::new(bytes.as_slice());
+    let header = Parser::<Skipped>::new().read_header(&mut reader).map_err(invalid)?;
+    let (mut vertices, mut faces, mut saw_vertex) = (Vec::new(), Vec::new(), false);
+    for element in header.elements.values() {
+        match element.name.as_str() {
+            "vertex" => {
+                vertices = Parser::<PlyVertex>::new().read_payload_for_element(&mut reader, element, &header).map_err(invalid)?;
+                saw_vertex = true;
+            }
+            "face" => faces = Parser::<PlyFace>::new().read_payload_for_element(&mut reader, element, &header).map_err(invalid)?,
+            _ => {
+                Parser::<Skipped>::new().read_payload_for_element(&mut reader, element, &header).map_err(invalid)?;
+            }
+        }
+    }
+    if !saw_vertex {
+        return Err(AssetError::parse(&file, "no \"vertex\" element"));
+    }
 
     // Vertices: x, y, z and optional nx, ny, nz
-    let vertices = ply.payload.get("vertex").ok_or_else(|| AssetError::parse(&file, "no \"vertex\" element"))?;
-    let scalar = |v: &DefaultElement, index: usize, key: &str| -> Result<Option<f32>, AssetError> {
-        match v.get(key) {
-            None => Ok(None),
-            Some(p) => p
-                .to_f32_lossy()
-                .map(Some)
-                .ok_or_else(|| AssetError::parse(&file, format!("vertex {index}: property {key} is a list, not a number"))),
-        }
-    };
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
     let mut has_normals = true;
     for (index, v) in vertices.iter().enumerate() {
-        let mut p = [0.0f32; 3];
-        for (c, key) in ["x", "y", "z"].iter().enumerate() {
-            p[c] = scalar(v, index, key)?
-                .ok_or_else(|| AssetError::parse(&file, format!("vertex {index} has no property {key}")))?;
+        if let Some(key) = v.list {
+            return Err(AssetError::parse(&file, format!("vertex {index}: property {key} is a list, not a number")));
         }
-        positions.push(Vec3::from_array(p));
-        match (scalar(v, index, "nx")?, scalar(v, index, "ny")?, scalar(v, index, "nz")?) {
-            (Some(x), Some(y), Some(z)) => normals.push(Vec3::new(x, y, z)),
-            _ => has_normals = false,
+        if let Some(c) = (0..3).find(|&c| v.set & (1 << c) == 0) {
+            return Err(AssetError::parse(&file, format!("vertex {index} has no property {}", VERTEX_KEYS[c])));
+        }
+        positions.push(Vec3::new(v.values[0], v.values[1], v.values[2]));
+        if v.set & 0b111000 == 0b111000 {
+            normals.push(Vec3::new(v.values[3], v.values[4], v.values[5]));
+        } else {
+            has_normals = false;
         }
     }
+    drop(vertices);
 
     // Faces: index lists, checked against the vertex count, fan-triangulated
-    let faces = ply.payload.get("face").map(Vec::as_slice).unwrap_or(&[]);
     let mut triangles = Vec::with_capacity(faces.len());
     for (f, face) in faces.iter().enumerate() {
-        let list = face
-            .get("vertex_indices")
-            .or_else(|| face.get("vertex_index"))
-            .ok_or_else(|| AssetError::parse(&file, format!("face {f} has no vertex_indices list")))?;
-        let indices = index_list(list).ok_or_else(|| AssetError::parse(&file, format!("face {f}: vertex_indices is not an integer list")))?;
+        if face.not_integers {
+            return Err(AssetError::parse(&file, format!("face {f}: vertex_indices is not an integer list")));
+        }
+        let indices = face.indices.as_ref().ok_or_else(|| AssetError::parse(&file, format!("face {f} has no vertex_indices list")))?;
         let mut polygon = Vec::with_capacity(indices.len());
-        for i in indices {
+        for &i in indices {
             if i < 0 || i as usize >= positions.len() {
                 return Err(AssetError::parse(
                     &file,

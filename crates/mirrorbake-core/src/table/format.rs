@@ -441,6 +441,7 @@ impl Table {
         if n64 > u32::MAX as u64 {
             return Err(bad("vertex_count", format!("{vertex_count} vertices × {s} samples exceed 2^32 samples")));
         }
+        crate::limits::check_table(n64).map_err(|r| bad("vertex_count", format!("{vertex_count} vertices × {s} samples: {r}")))?;
         let n = n64 as usize;
         let params = BakeParams { layout, max_bounces: max_bounces as u8, quantizer, offset_scale };
         let header = TableHeader { version, encoding: encoding_bits, mesh_fingerprint, vertex_count, triangle_count, params, rays_traced };
