@@ -27,8 +27,33 @@ pub fn backends_from_env() -> wgpu::Backends {
     wgpu::Backends::from_env().unwrap_or(DEFAULT_BACKENDS)
 }
 
+/// Keeps Mesa's implicit Vulkan layer `VK_LAYER_MESA_device_select` from printing
+/// `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` (twice, from
+/// `vkEnumeratePhysicalDevices`) where no Wayland compositor can exist: the layer calls
+/// `wl_display_connect` to find the GPU that drives the compositor, and libwayland-client logs
+/// that line when it cannot even look for one. Nothing failed, so nothing should say `error:`.
+///
+/// Only then, and only when nobody asked for the layer's choice (`MESA_VK_DEVICE_SELECT`,
+/// `DRI_PRIME`), the layer is disabled with its own switch `NODEVICE_SELECT=1`. It only reorders
+/// physical devices; mirrorbake picks its adapter itself (`WGPU_ADAPTER_NAME`, the power
+/// preference). Every other message of the driver stack still reaches stderr.
+fn quiet_device_select_probe() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let set = |name: &str| std::env::var_os(name).is_some_and(|v| !v.is_empty());
+        let runtime_dir_usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+        let wayland_possible = set("WAYLAND_DISPLAY") || runtime_dir_usable;
+        let layer_asked_for = set("MESA_VK_DEVICE_SELECT") || set("DRI_PRIME") || std::env::var_os("NODEVICE_SELECT").is_some();
+        if cfg!(target_os = "linux") && !wayland_possible && !layer_asked_for {
+            // Before the Vulkan loader reads its environment (at instance creation)
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    });
+}
+
 /// A new instance over [`backends_from_env`], with `display` for windowed use (GL needs it).
 pub fn create_instance(display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>) -> wgpu::Instance {
+    quiet_device_select_probe();
     let mut desc = match display {
         Some(display) => wgpu::InstanceDescriptor::new_with_display_handle(display),
         None => wgpu::InstanceDescriptor::new_without_display_handle(),
