@@ -10,3 +10,18 @@ cargo test --workspace
 echo "== JavaScript: web/ (node --test; the browser tests drive Debian's chromium)"
 cargo build -p mirrorbake-cli
 ( cd web && npm test )
+
+# Fuzz smoke run (docs/hostile-input.md, "Fuzzing"): every target for a few seconds from its
+# seeds and regression files, so a fixed crash that comes back fails the suite. Needs the
+# nightly toolchain and cargo-fuzz; skipped with a message where they are missing.
+# MIRRORBAKE_FUZZ_SECONDS sets the seconds per target (default 8; 0 skips).
+fuzz_secs=${MIRRORBAKE_FUZZ_SECONDS:-8}
+if [ "$fuzz_secs" = 0 ]; then
+  echo "== Fuzz: skipped (MIRRORBAKE_FUZZ_SECONDS=0)"
+elif cargo +nightly fuzz --version >/dev/null 2>&1; then
+  echo "== Fuzz: ${fuzz_secs} s per target (cargo +nightly fuzz)"
+  bash fuzz/seed.sh target/debug/mirrorbake >/dev/null
+  bash fuzz/run.sh "$fuzz_secs"
+else
+  echo "== Fuzz: skipped (needs 'rustup toolchain install nightly' and 'cargo install cargo-fuzz')"
+fi
