@@ -282,6 +282,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
     };
 
     // The mesh, as any reader sees it
+    crate::mesh::check_primitive(&primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
     let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
     let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
     let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();

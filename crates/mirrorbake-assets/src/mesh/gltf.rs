@@ -39,6 +39,7 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
                 continue;
             }
             let what = format!("mesh {} ({:?}) primitive {}: ", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
+            check_primitive(&primitive).map_err(|r| AssetError::parse(&file, format!("{what}{r}")))?;
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             // An untransformed node keeps its numbers bit for bit (even −0.0), so that a mesh
             // exported to GLB reads back with the same fingerprint; Mesh::new normalises normals
@@ -77,4 +78,26 @@ fn collect<'a>(node: &::gltf::Node<'a>, parent: Mat4, out: &mut Vec<(::gltf::Mes
     for child in node.children() {
         collect(&child, world, out, depth + 1);
     }
+}
+
+/// The accessor types the glTF spec requires of what we read (POSITION and NORMAL: VEC3 of
+/// FLOAT; indices: SCALAR of UNSIGNED_BYTE, _SHORT or _INT), checked before the `gltf` crate's
+/// reader, which assumes them: on others it panics (`unreachable!` for float indices, a size
+/// assertion for a VEC4 POSITION). Both found by the `mesh_gltf` and `baked_glb` fuzz targets
+/// (`fuzz/regressions/`).
+pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), String> {
+    use ::gltf::accessor::{DataType, Dimensions};
+    for (semantic, name) in [(::gltf::Semantic::Positions, "POSITION"), (::gltf::Semantic::Normals, "NORMAL")] {
+        if let Some(a) = primitive.get(&semantic) {
+            if a.dimensions() != Dimensions::Vec3 || a.data_type() != DataType::F32 || a.normalized() {
+                return Err(format!("{name} accessor {} is {:?} of {:?}, but glTF requires VEC3 of FLOAT", a.index(), a.dimensions(), a.data_type()));
+            }
+        }
+    }
+    if let Some(a) = primitive.indices() {
+        if a.dimensions() != Dimensions::Scalar || !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32) {
+            return Err(format!("index accessor {} is {:?} of {:?}, but glTF requires SCALAR of an unsigned integer type", a.index(), a.dimensions(), a.data_type()));
+        }
+    }
+    Ok(())
 }

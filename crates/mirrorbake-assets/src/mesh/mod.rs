@@ -4,6 +4,7 @@
 //! ones (SPEC "Conventions").
 
 mod gltf;
+pub(crate) use gltf::check_primitive;
 mod obj;
 mod ply;
 mod stl;
