@@ -253,7 +253,7 @@ fn extension_json(h: &TableHeader, table: &Table, layout: &TextureLayout, mesh_c
 /// checksums, or a mesh that is not the one the table was baked from.
 pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetError> {
     let bad = |reason: String| AssetError::parse(file, reason);
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(format!("not a valid glTF file: {e}")))?;
+    let gltf = crate::mesh::parse_gltf(bytes).map_err(bad)?;
     let blob = gltf.blob.as_deref().ok_or_else(|| bad("has no binary chunk".into()))?;
     let (primitive, ext) = gltf
         .document

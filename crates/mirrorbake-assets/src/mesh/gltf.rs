@@ -13,7 +13,7 @@ use std::path::Path;
 pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let file = path.display().to_string();
     let bytes = read_bytes(path)?;
-    let gltf = ::gltf::Gltf::from_slice(&bytes).map_err(|e| AssetError::parse(&file, format!("not a valid glTF file: {e}")))?;
+    let gltf = parse(&bytes).map_err(|r| AssetError::parse(&file, r))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let ::gltf::Gltf { document, blob } = gltf;
     let buffers = ::gltf::import_buffers(&document, Some(base), blob)
@@ -100,4 +100,38 @@ pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), Strin
         }
     }
     Ok(())
+}
+
+/// `gltf::Gltf::from_slice` after the checks it lacks (each a panic the `mesh_gltf` or
+/// `baked_glb` fuzz target found, `fuzz/regressions/`): a GLB header whose length is shorter
+/// than the header itself (gltf 1.4.1 subtracts unchecked), and a primitive attribute naming an
+/// accessor that does not exist (its validation indexes `accessors[POSITION]` before checking).
+///
+/// # Errors
+/// Why the file is not valid glTF.
+pub(crate) fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
+    let invalid = |e: &dyn std::fmt::Display| format!("not a valid glTF file: {e}");
+    let json: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
+        let length = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        match length {
+            Some(n) if n >= 12 => {}
+            Some(n) => return Err(format!("not a valid glTF file: the GLB header says {n} bytes, less than the 12-byte header")),
+            None => return Err("not a valid glTF file: the GLB header is truncated".to_string()),
+        }
+        ::gltf::binary::Glb::from_slice(bytes).map_err(|e| invalid(&e))?.json
+    } else {
+        std::borrow::Cow::Borrowed(bytes)
+    };
+    let root = ::gltf::json::Root::from_slice(&json).map_err(|e| invalid(&e))?;
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let targets = primitive.targets.iter().flatten().flat_map(|t| [t.positions, t.normals, t.tangents]).flatten();
+            let named = primitive.attributes.values().copied().chain(primitive.indices).chain(targets);
+            if let Some(bad) = named.map(|i| i.value()).find(|&i| i >= accessors) {
+                return Err(format!("mesh {m} primitive {p} refers to accessor {bad}, but there are {accessors}"));
+            }
+        }
+    }
+    ::gltf::Gltf::from_slice(bytes).map_err(|e| invalid(&e))
 }

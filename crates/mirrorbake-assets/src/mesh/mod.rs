@@ -4,7 +4,7 @@
 //! ones (SPEC "Conventions").
 
 mod gltf;
-pub(crate) use gltf::check_primitive;
+pub(crate) use gltf::{check_primitive, parse as parse_gltf};
 mod obj;
 mod ply;
 mod stl;
