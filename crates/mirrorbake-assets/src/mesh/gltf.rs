@@ -16,6 +16,7 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let gltf = parse(&bytes).map_err(|r| AssetError::parse(&file, r))?;
     let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let ::gltf::Gltf { document, blob } = gltf;
+    check_buffer_uris(&document).map_err(|r| AssetError::parse(&file, r))?;
     let buffers = ::gltf::import_buffers(&document, Some(base), blob)
         .map_err(|e| AssetError::parse(&file, format!("cannot load its buffers: {e}")))?;
 
@@ -134,4 +135,36 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
         }
     }
     ::gltf::Gltf::from_slice(bytes).map_err(|e| invalid(&e))
+}
+
+/// gltf 1.4.1's `import_buffers` unwraps the percent-decoding of a relative buffer URI, which
+/// panics when the decoded bytes are not UTF-8 (`"uri": "a%8A"`; found by `mesh_gltf`,
+/// `fuzz/regressions/`). The same decoding, checked.
+fn check_buffer_uris(document: &::gltf::Document) -> Result<(), String> {
+    for buffer in document.buffers() {
+        let ::gltf::buffer::Source::Uri(uri) = buffer.source() else { continue };
+        if uri.contains(':') {
+            continue; // data:, file: and other schemes are not percent-decoded
+        }
+        let bytes = uri.as_bytes();
+        let mut decoded = Vec::with_capacity(bytes.len());
+        let mut i = 0;
+        while i < bytes.len() {
+            let hex = |b: u8| (b as char).to_digit(16);
+            match (bytes[i], bytes.get(i + 1).copied().and_then(hex), bytes.get(i + 2).copied().and_then(hex)) {
+                (b'%', Some(hi), Some(lo)) => {
+                    decoded.push((hi * 16 + lo) as u8);
+                    i += 3;
+                }
+                (b, _, _) => {
+                    decoded.push(b);
+                    i += 1;
+                }
+            }
+        }
+        if std::str::from_utf8(&decoded).is_err() {
+            return Err(format!("buffer {}: its uri {uri:?} is not UTF-8 once percent-decoded", buffer.index()));
+        }
+    }
+    Ok(())
 }
