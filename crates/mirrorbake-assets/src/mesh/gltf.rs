@@ -86,18 +86,41 @@ fn collect<'a>(node: &::gltf::Node<'a>, parent: Mat4, out: &mut Vec<(::gltf::Mes
 /// reader, which assumes them: on others it panics (`unreachable!` for float indices, a size
 /// assertion for a VEC4 POSITION). Both found by the `mesh_gltf` and `baked_glb` fuzz targets
 /// (`fuzz/regressions/`).
+///
+/// Also each such accessor's extent: at least one element, a stride no smaller than an element,
+/// and `offset + stride × (count − 1) + size` within its buffer view, computed without overflow
+/// (the reader computes `count - 1` and that sum unchecked: a panic with overflow checks for a
+/// count of 0, found by `mesh_gltf`).
 pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), String> {
     use ::gltf::accessor::{DataType, Dimensions};
+    let mut read = Vec::new();
     for (semantic, name) in [(::gltf::Semantic::Positions, "POSITION"), (::gltf::Semantic::Normals, "NORMAL")] {
         if let Some(a) = primitive.get(&semantic) {
             if a.dimensions() != Dimensions::Vec3 || a.data_type() != DataType::F32 || a.normalized() {
                 return Err(format!("{name} accessor {} is {:?} of {:?}, but glTF requires VEC3 of FLOAT", a.index(), a.dimensions(), a.data_type()));
             }
+            read.push((name, a));
         }
     }
     if let Some(a) = primitive.indices() {
         if a.dimensions() != Dimensions::Scalar || !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32) {
             return Err(format!("index accessor {} is {:?} of {:?}, but glTF requires SCALAR of an unsigned integer type", a.index(), a.dimensions(), a.data_type()));
+        }
+        read.push(("index", a));
+    }
+    for (name, a) in read {
+        if a.count() == 0 {
+            return Err(format!("{name} accessor {} has no elements", a.index()));
+        }
+        let Some(view) = a.view() else { continue };
+        let size = a.size();
+        let stride = view.stride().unwrap_or(size);
+        if stride < size {
+            return Err(format!("{name} accessor {}: buffer view {} has a stride of {stride} bytes, less than an element's {size}", a.index(), view.index()));
+        }
+        let end = stride.checked_mul(a.count() - 1).and_then(|n| n.checked_add(a.offset())).and_then(|n| n.checked_add(size));
+        if end.is_none_or(|end| end > view.length()) {
+            return Err(format!("{name} accessor {}: {} elements at offset {} run past buffer view {} ({} bytes)", a.index(), a.count(), a.offset(), view.index(), view.length()));
         }
     }
     Ok(())
