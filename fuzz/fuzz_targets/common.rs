@@ -12,6 +12,7 @@ pub fn init() {
 }
 
 /// Writes `data` to a per-process file with extension `ext` and returns its path.
+#[allow(dead_code)] // not every target reads a file
 pub fn file_with(data: &[u8], ext: &str) -> PathBuf {
     let dir = if std::path::Path::new("/dev/shm").is_dir() { PathBuf::from("/dev/shm") } else { std::env::temp_dir() };
     let path = dir.join(format!("mirrorbake-fuzz-{}.{ext}", std::process::id()));

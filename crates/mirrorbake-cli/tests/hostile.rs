@@ -13,7 +13,9 @@ use std::process::Command;
 
 const PEAK_LIMIT_MIB: f64 = 64.0;
 
-/// Runs the binary with `args` in `dir`; (exit status, peak RSS in MiB, stderr).
+/// Runs the binary with `args` in `dir`; (exit status, peak RSS in MiB, stderr). The child is
+/// reaped by `wait4` (for its rusage), not by `Child::wait`.
+#[allow(clippy::zombie_processes)]
 fn run_measured(dir: &Path, args: &[&str]) -> (Option<i32>, f64, String) {
     let err_path = dir.join("stderr.txt");
     let child = Command::new(env!("CARGO_BIN_EXE_mirrorbake"))
@@ -136,7 +138,7 @@ fn table_v1(vertices: u32, payload_len: u64) -> Vec<u8> {
 
 fn glb(json: &str, bin: &[u8], chunk_len_lie: Option<u32>) -> Vec<u8> {
     let mut js = json.as_bytes().to_vec();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let total = 12 + 8 + js.len() + 8 + bin.len();
