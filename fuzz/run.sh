@@ -15,16 +15,16 @@ mkdir -p fuzz/logs
 for t in "${targets[@]}"; do
   mkdir -p "fuzz/corpus/$t"
   log="fuzz/logs/$t.log"
-  start=$(date +%s.%N)
+  start=$(date +%s%N)
   # -malloc_limit_mb: an allocation past 64 MiB from an input of at most 64 KiB is a bug (the
   # targets run under small limits, fuzz_targets/common.rs); -rss_limit_mb likewise.
   cargo +nightly fuzz run -s none "$t" "fuzz/corpus/$t" -- \
     -max_total_time="$secs" -max_len=65536 -malloc_limit_mb=64 -rss_limit_mb=512 -timeout=10 -print_final_stats=1 >"$log" 2>&1
   rc=$?
-  wall=$(echo "$(date +%s.%N) - $start" | bc)
+  wall_ms=$(( ($(date +%s%N) - start) / 1000000 ))
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
   crashes=$(ls "fuzz/artifacts/$t" 2>/dev/null | grep -c -E '^(crash|oom|leak|timeout|slow-unit)-' || true)
-  printf '%-12s executions %10s  wall %6.1f s  exit %d  artifacts %s\n' "$t" "${execs:-?}" "$wall" "$rc" "$crashes"
+  printf '%-12s executions %10s  wall %4d.%01d s  exit %d  artifacts %s\n' "$t" "${execs:-?}" $((wall_ms / 1000)) $((wall_ms % 1000 / 100)) "$rc" "$crashes"
   if [ $rc -ne 0 ]; then failed=1; grep -E -A3 'panicked at|ERROR: libFuzzer|out-of-memory|malloc\(' "$log" | head -20; grep -E -A1 '^Reproduce with' "$log"; fi
 done
 exit $failed
