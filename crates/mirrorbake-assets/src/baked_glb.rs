@@ -253,7 +253,7 @@ fn extension_json(h: &TableHeader, table: &Table, layout: &TextureLayout, mesh_c
 /// checksums, or a mesh that is not the one the table was baked from.
 pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetError> {
     let bad = |reason: String| AssetError::parse(file, reason);
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(format!("not a valid glTF file: {e}")))?;
+    let gltf = crate::mesh::parse_gltf(bytes).map_err(bad)?;
     let blob = gltf.blob.as_deref().ok_or_else(|| bad("has no binary chunk".into()))?;
     let (primitive, ext) = gltf
         .document
@@ -282,6 +282,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
     };
 
     // The mesh, as any reader sees it
+    crate::mesh::check_primitive(&primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
     let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
     let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
     let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();
@@ -310,6 +311,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         other => return Err(bad(format!("{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""))),
     };
     let s = params.layout.count();
+    mirrorbake_core::limits::check_table(v_count as u64 * s as u64).map_err(|r| bad(format!("{EXTENSION}: {v_count} vertices × {s} samples: {r}")))?;
     let w = s.div_ceil(WORD_BITS);
     if field("wordsPerVertex")? as usize != w {
         return Err(bad(format!("{EXTENSION}.wordsPerVertex must be {w} for {s} samples")));

@@ -1,8 +1,10 @@
 //! Image files: linear RGB in ([`read_image`]: EXR and Radiance HDR as stored, PNG/JPEG decoded
 //! from sRGB), coverage masks ([`read_mask`]), and output by extension ([`write_image`]: `.png`
 //! tone-mapped with SPEC's `linear × 2^exposure`, clamp, sRGB; `.exr` linear f32, lossless ZIP).
-//! Every write is atomic: the bytes are encoded in memory, written to a temporary file in the
-//! target's directory and renamed over the target, so a failed write leaves the old file intact.
+//! Every write goes through [`mirrorbake_core::output::write_output`]: the bytes are encoded in
+//! memory, then written to a temporary file in the target's directory and renamed over the
+//! target (a failed write leaves the old file intact), or written through to standard output
+//! (`-`), a device or a FIFO.
 
 use crate::error::{extension, read_bytes, AssetError};
 use exr::prelude::{self as exrp, ReadChannels, ReadLayers, WritableImage};
@@ -38,6 +40,7 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
     let (w, h, values) = match extension(path).as_str() {
         "exr" => {
             let bytes = read_bytes(path)?;
+            check_exr_header(&file, &bytes)?;
             let image = exrp::read()
                 .no_deep_data()
                 .largest_resolution_level()
@@ -53,8 +56,7 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
             (size.0 as u32, size.1 as u32, values)
         }
         "png" => {
-            let img = image::load_from_memory_with_format(&read_bytes(path)?, image::ImageFormat::Png)
-                .map_err(|e| AssetError::parse(&file, format!("not a valid PNG file: {e}")))?;
+            let img = limited_decode(&file, &read_bytes(path)?, Some(image::ImageFormat::Png), "PNG file")?;
             let (w, h) = (img.width(), img.height());
             let values = match img {
                 image::DynamicImage::ImageLuma16(_)
@@ -80,12 +82,39 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
 /// If the extension is neither, or the file cannot be written.
 pub fn write_image(path: &Path, img: &RgbImage, exposure_stops: f32) -> Result<(), AssetError> {
     let file = path.display().to_string();
-    let bytes = match extension(path).as_str() {
-        "png" => encode_png_rgb8(&file, img.width, img.height, &img.to_srgb8(exposure_stops))?,
-        "exr" => encode_exr_rgb(&file, img)?,
-        ext => return Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".png, .exr" }),
+    let bytes = match output_image_format(path)? {
+        ImageFormat::Png => encode_png_rgb8(&file, img.width, img.height, &img.to_srgb8(exposure_stops))?,
+        ImageFormat::Exr => encode_exr_rgb(&file, img)?,
     };
     write_file(path, &bytes)
+}
+
+/// The formats [`write_image`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    Png,
+    Exr,
+}
+
+/// What [`write_image`] writes to `path`: by extension (`.png`, `.exr`); a stream without one
+/// (`-` for standard output, `/dev/stdout`, a device, a FIFO) gets PNG.
+///
+/// # Errors
+/// Any other extension on a file, or a directory (see [`mirrorbake_core::output::classify`]).
+pub fn output_image_format(path: &Path) -> Result<ImageFormat, AssetError> {
+    let file = path.display().to_string();
+    match extension(path).as_str() {
+        "png" => Ok(ImageFormat::Png),
+        "exr" => Ok(ImageFormat::Exr),
+        ext => {
+            let target = mirrorbake_core::output::classify(path).map_err(|source| AssetError::Write { file: file.clone(), source })?;
+            if ext.is_empty() && target.is_stream() {
+                Ok(ImageFormat::Png)
+            } else {
+                Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".png, .exr (or no extension for a stream such as - or /dev/stdout: PNG)" })
+            }
+        }
+    }
 }
 
 /// Writes an already 8-bit, interleaved RGB picture (`width × height × 3` bytes) as PNG, atomically.
@@ -166,6 +195,7 @@ fn encode_exr_rgb(file: &str, img: &RgbImage) -> Result<Vec<u8>, AssetError> {
 /// Decodes an RGB(A) EXR from memory (any sample type and lossless or lossy compression the `exr`
 /// crate supports), alpha dropped.
 pub(crate) fn decode_exr_rgb(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
+    check_exr_header(file, bytes)?;
     let image = exrp::read()
         .no_deep_data()
         .largest_resolution_level()
@@ -182,16 +212,55 @@ pub(crate) fn decode_exr_rgb(file: &str, bytes: &[u8]) -> Result<RgbImage, Asset
     Ok(image.layer_data.channel_data.pixels)
 }
 
+/// Before the `exr` crate allocates a layer: every layer within the image limit, and the file
+/// long enough for the offset tables its headers promise (8 bytes per chunk).
+fn check_exr_header(file: &str, bytes: &[u8]) -> Result<(), AssetError> {
+    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false)
+        .map_err(|e| AssetError::parse(file, format!("not a readable RGB EXR file: {e}")))?;
+    let mut chunks = 0u64;
+    for header in meta.headers.iter() {
+        let size = header.layer_size;
+        mirrorbake_core::limits::check_image(size.0 as u64, size.1 as u64).map_err(|r| AssetError::parse(file, format!("EXR layer of {r}")))?;
+        chunks += header.chunk_count as u64;
+    }
+    if chunks.saturating_mul(8) > bytes.len() as u64 {
+        return Err(AssetError::parse(file, format!("truncated EXR: its headers promise {chunks} chunks, but the file has {} bytes", bytes.len())));
+    }
+    Ok(())
+}
+
+/// An `image` decoder for `bytes` in `format` (`None`: guessed), refusing images past the
+/// pixel limit before it allocates them.
+fn limited_decode(file: &str, bytes: &[u8], format: Option<image::ImageFormat>, what: &str) -> Result<image::DynamicImage, AssetError> {
+    let bad = |e: image::ImageError| AssetError::parse(file, format!("not a valid {what}: {e}"));
+    let reader = || -> Result<image::ImageReader<Cursor<&[u8]>>, AssetError> {
+        let mut r = image::ImageReader::new(Cursor::new(bytes));
+        match format {
+            Some(f) => r.set_format(f),
+            None => r = r.with_guessed_format().map_err(|e| AssetError::parse(file, format!("not a valid {what}: {e}")))?,
+        }
+        let max = mirrorbake_core::limits::get().max_image_pixels;
+        let mut limits = image::Limits::default();
+        // The decoded buffer, at most 16 bytes a pixel (RGBA f32), bounds every allocation
+        limits.max_alloc = Some(max.saturating_mul(16));
+        limits.max_image_width = Some(u32::try_from(max).unwrap_or(u32::MAX));
+        limits.max_image_height = Some(u32::try_from(max).unwrap_or(u32::MAX));
+        r.limits(limits);
+        Ok(r)
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
+    mirrorbake_core::limits::check_image(w as u64, h as u64).map_err(|r| AssetError::parse(file, format!("{what} of {r}")))?;
+    reader()?.decode().map_err(bad)
+}
+
 fn decode_hdr(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Hdr)
-        .map_err(|e| AssetError::parse(file, format!("not a valid Radiance HDR file: {e}")))?
-        .to_rgb32f();
+    let img = limited_decode(file, bytes, Some(image::ImageFormat::Hdr), "Radiance HDR file")?.to_rgb32f();
     let pixels = img.pixels().map(|p| Vec3::from_array(p.0)).collect();
     Ok(RgbImage { width: img.width(), height: img.height(), pixels })
 }
 
 fn decode_srgb(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    let img = image::load_from_memory(bytes).map_err(|e| AssetError::parse(file, format!("not a valid PNG/JPEG image: {e}")))?;
+    let img = limited_decode(file, bytes, None, "PNG/JPEG image")?;
     let (width, height) = (img.width(), img.height());
     let sixteen_bit = matches!(
         img,

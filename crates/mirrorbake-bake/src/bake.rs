@@ -43,8 +43,8 @@ pub struct BakeOptions {
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
     pub progress: Option<ProgressFn>,
-    /// Set it (from any thread) to stop the bake: it returns [`BakeError::Cancelled`] after the
-    /// vertices already started (at most 64 per thread).
+    /// Set it from any thread (a Ctrl-C handler) to stop the bake: workers check it before every
+    /// vertex, so it returns [`BakeError::Cancelled`] within one vertex's work.
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
@@ -145,6 +145,10 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
             let mut chunk_rays = 0u64;
             let mut skip = LeafSkip::default();
             for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
+                // Checked before every vertex, so a Ctrl-C stops the bake within one vertex's work
+                if cancelled() {
+                    return;
+                }
                 let v = vertices.start + chunk * CHUNK + i;
                 bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut skip);
             }

@@ -76,6 +76,8 @@ pub fn run(a: Args) -> Result<()> {
         let stem = std::path::Path::new(&a.mesh).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "table".into());
         PathBuf::from(format!("{stem}.mbt"))
     });
+    // Refuse an output we cannot write before the bake, not after it
+    mirrorbake_core::output::preflight(&output).with_context(|| format!("writing {}", output.display()))?;
     // Bake (all vertices, or a shard), and store with the chosen encoding
     let (bytes, mut report, encode_secs) = match a.vertices {
         None => {
@@ -94,15 +96,14 @@ pub fn run(a: Args) -> Result<()> {
     };
     mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("writing {}", output.display()))?;
     report.table_bytes = bytes.len() as u64;
-    if a.json {
+    let text = if a.json {
         let mut v = serde_json::to_value(&report)?;
         v["encoding"] = serde_json::Value::String(encoding.to_string());
         v["encode_secs"] = serde_json::json!(encode_secs);
-        println!("{v}");
+        v.to_string()
     } else {
-        println!("{report}");
-        println!("encoding       {encoding} ({:.3} s to encode)", encode_secs);
-        println!("wrote          {}", output.display());
-    }
+        format!("{report}\nencoding       {encoding} ({:.3} s to encode)\nwrote          {}", encode_secs, output.display())
+    };
+    super::report(&output, &text);
     Ok(())
 }
