@@ -349,16 +349,19 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	/** The depth pre-pass and the trace pass of hybrid's stencil path, sharing this material's uniforms. */
 	_hybridPasses() {
 
-		if ( this._passes && this._passes.version === this.version ) return this._passes;
-		this._passes?.depth.dispose();
-		this._passes?.trace.dispose();
-		const common = { glslVersion: GLSL3, vertexShader, side: DoubleSide, stencilWrite: true, stencilFuncMask: STENCIL_BIT };
-		const depth = new ShaderMaterial( { ...common, fragmentShader: depthFragmentShader, colorWrite: false, stencilRef: 0, stencilWriteMask: STENCIL_BIT, stencilFunc: AlwaysStencilFunc, stencilZPass: ReplaceStencilOp } );
+		// Cached by defines, not rebuilt on every mode change: the demo's split view switches
+		// modes twice a frame, and disposing a pass would release its compiled program
 		const defines = { ...this.defines, MB_TRACE_PASS: '' };
 		delete defines.MB_FLAG_PASS;
+		const key = JSON.stringify( defines );
+		this._passes ??= new Map();
+		if ( this._passes.has( key ) ) return this._passes.get( key );
+		const common = { glslVersion: GLSL3, vertexShader, side: DoubleSide, stencilWrite: true, stencilFuncMask: STENCIL_BIT };
+		const depth = new ShaderMaterial( { ...common, fragmentShader: depthFragmentShader, colorWrite: false, stencilRef: 0, stencilWriteMask: STENCIL_BIT, stencilFunc: AlwaysStencilFunc, stencilZPass: ReplaceStencilOp } );
 		const trace = new ShaderMaterial( { ...common, fragmentShader, uniforms: this.uniforms, defines, depthFunc: EqualDepth, depthWrite: false, stencilRef: STENCIL_BIT, stencilWriteMask: 0, stencilFunc: NotEqualStencilFunc, stencilFail: KeepStencilOp, stencilZFail: KeepStencilOp, stencilZPass: KeepStencilOp } );
-		this._passes = { depth, trace, version: this.version };
-		return this._passes;
+		const passes = { depth, trace };
+		this._passes.set( key, passes );
+		return passes;
 
 	}
 
@@ -433,8 +436,13 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
 		this._bvhTextures?.dispose();
 		this._vertexPass?.dispose();
-		this._passes?.depth.dispose();
-		this._passes?.trace.dispose();
+		for ( const { depth, trace } of this._passes?.values() ?? [] ) {
+
+			depth.dispose();
+			trace.dispose();
+
+		}
+
 		super.dispose();
 
 	}
