@@ -51,14 +51,13 @@ uniform float mbOffset;
 // Tracer::follow from a first reflection at p (geometric normal ng facing the camera): reflect
 // about the interpolated shading normal at every hit, offset each origin along ng toward the
 // side the ray leaves from; black when still on the object after K reflections
-vec3 mbTrace( vec3 p, vec3 ng, vec3 r, out int bounces ) {
+vec3 mbTrace( vec3 p, vec3 ng, vec3 r ) {
 	vec3 origin = p + ( dot( r, ng ) >= 0.0 ? mbOffset : - mbOffset ) * ng;
 	vec3 dir = r;
 	for ( int k = 1; k <= MB_MAX_BOUNCES; k ++ ) {
 		uvec4 faceIndices;
 		vec3 faceNormal, bary;
 		float side, dist;
-		bounces = k;
 		if ( ! _bvhIntersectFirstHit( mbBVHPosition, mbBVHIndex, mbBVHBounds, mbBVHContents, origin, dir, faceIndices, faceNormal, bary, side, dist ) ) return envObject( dir );
 		if ( k >= MB_MAX_BOUNCES ) return vec3( 0.0 );
 		// faceNormal already faces the ray; the shading normal turns with it (two-sided mirror)
@@ -218,7 +217,6 @@ void main() {
 #else
 	traced = true;
 #endif
-	int bounces = 1;
 #ifdef MB_FLAG_PASS
 	// Stencil path, first colour pass: flagged fragments are left to the trace pass, which the
 	// stencil lets reach only them (MirrorBakeMaterial's hybrid passes)
@@ -226,7 +224,7 @@ void main() {
 	radiance = envObject( r );
 #else
 	// An if, not ?: (whose two sides a compiler may both evaluate): untraced fragments must not pay for the trace
-	if ( traced ) radiance = mbTrace( position, ng, r, bounces );
+	if ( traced ) radiance = mbTrace( position, ng, r );
 	else radiance = envObject( r );
 #endif
 #endif
