@@ -12,7 +12,9 @@
 
 use crate::errors::value;
 use numpy::ndarray::{ArrayView, Dimension, IntoDimension};
-use numpy::{Element, PyArray, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{
+    Element, PyArray, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyAnyMethods;
@@ -20,7 +22,11 @@ use pyo3::types::PyAnyMethods;
 /// `obj` as an ndarray: itself, or `numpy.asarray(obj, dtype)` for list-likes (`dtype` None:
 /// numpy's choice, so that a list of floats given as indices stays float and is refused rather
 /// than truncated).
-fn as_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str, list_dtype: Option<&str>) -> PyResult<Bound<'py, PyUntypedArray>> {
+fn as_ndarray<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+    list_dtype: Option<&str>,
+) -> PyResult<Bound<'py, PyUntypedArray>> {
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
         return Ok(a.clone());
     }
@@ -29,36 +35,65 @@ fn as_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str, list_dtype: Option<&str>
     if let Some(d) = list_dtype {
         kwargs.set_item("dtype", d)?;
     }
-    let arr = np.call_method("asarray", (obj,), Some(&kwargs)).map_err(|e| {
-        let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_default();
-        if e.is_instance_of::<pyo3::exceptions::PyValueError>(obj.py()) || e.is_instance_of::<PyTypeError>(obj.py()) {
-            PyTypeError::new_err(format!("{what}: cannot convert a {ty} to a numpy array{}: {}", list_dtype.map(|d| format!(" of {d}")).unwrap_or_default(), e.value(obj.py())))
-        } else {
-            e
-        }
-    })?;
+    let arr = np
+        .call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| {
+            let ty = obj
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default();
+            if e.is_instance_of::<pyo3::exceptions::PyValueError>(obj.py())
+                || e.is_instance_of::<PyTypeError>(obj.py())
+            {
+                PyTypeError::new_err(format!(
+                    "{what}: cannot convert a {ty} to a numpy array{}: {}",
+                    list_dtype.map(|d| format!(" of {d}")).unwrap_or_default(),
+                    e.value(obj.py())
+                ))
+            } else {
+                e
+            }
+        })?;
     Ok(arr.cast_into::<PyUntypedArray>()?)
 }
 
 fn dtype_name(a: &Bound<'_, PyUntypedArray>) -> String {
-    a.dtype().str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into())
+    a.dtype()
+        .str()
+        .map(|s| s.to_string())
+        .unwrap_or_else(|_| "?".into())
 }
 
 /// Checks the shape: `(N, cols)` (or `(H, W, cols)` for `rank` 3; an empty array counts as
 /// `(0, cols)`), returning it.
-fn check_shape(a: &Bound<'_, PyUntypedArray>, what: &str, rank: usize, cols: usize, shape_text: &str) -> PyResult<Vec<usize>> {
+fn check_shape(
+    a: &Bound<'_, PyUntypedArray>,
+    what: &str,
+    rank: usize,
+    cols: usize,
+    shape_text: &str,
+) -> PyResult<Vec<usize>> {
     let shape = a.shape().to_vec();
     if a.len() == 0 && rank == 2 {
         return Ok(vec![0, cols]);
     }
     if shape.len() != rank || shape[rank - 1] != cols {
-        return Err(value(format!("{what} must have shape {shape_text}, got {shape:?}")));
+        return Err(value(format!(
+            "{what} must have shape {shape_text}, got {shape:?}"
+        )));
     }
     Ok(shape)
 }
 
 /// A float array of shape `shape_text` as f32, row-major.
-pub fn floats(obj: &Bound<'_, PyAny>, what: &str, rank: usize, cols: usize, shape_text: &str) -> PyResult<(Vec<usize>, Vec<f32>)> {
+pub fn floats(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    rank: usize,
+    cols: usize,
+    shape_text: &str,
+) -> PyResult<(Vec<usize>, Vec<f32>)> {
     let a = as_ndarray(obj, what, Some("float64"))?;
     if a.len() == 0 && rank == 2 {
         return Ok((check_shape(&a, what, rank, cols, shape_text)?, vec![]));
@@ -97,7 +132,12 @@ pub fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[u32; 3]>> {
     }
     match a.dtype().kind() {
         b'i' | b'u' => {}
-        _ => return Err(PyTypeError::new_err(format!("{what} must be an integer array (vertex indices), got {}", dtype_name(&a)))),
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{what} must be an integer array (vertex indices), got {}",
+                dtype_name(&a)
+            )))
+        }
     }
     check_shape(&a, what, 2, 3, "(M, 3)")?;
     if a.len() == 0 {
@@ -113,7 +153,9 @@ pub fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[u32; 3]>> {
         let mut v = [0u32; 3];
         for (c, &i) in tri.iter().enumerate() {
             if i < 0 || i > u32::MAX as i64 {
-                return Err(value(format!("{what}: triangle {t} refers to vertex {i}, which is not a vertex index")));
+                return Err(value(format!(
+                    "{what}: triangle {t} refers to vertex {i}, which is not a vertex index"
+                )));
             }
             v[c] = i as u32;
         }
@@ -127,8 +169,13 @@ pub fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[u32; 3]>> {
 /// # Safety
 /// `data` must live inside `owner` and never move or change while `owner` lives (a field of a
 /// frozen pyclass).
-pub unsafe fn view<'py, T: Element, D: Dimension>(data: &[T], shape: impl IntoDimension<Dim = D>, owner: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray<T, D>>> {
-    let v = ArrayView::from_shape(shape, data).map_err(|e| value(format!("internal: view shape: {e}")))?;
+pub unsafe fn view<'py, T: Element, D: Dimension>(
+    data: &[T],
+    shape: impl IntoDimension<Dim = D>,
+    owner: Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray<T, D>>> {
+    let v = ArrayView::from_shape(shape, data)
+        .map_err(|e| value(format!("internal: view shape: {e}")))?;
     let arr = unsafe { PyArray::borrow_from_array(&v, owner) };
     // Read-only: the data belongs to an immutable Rust object (setflags(write=False)).
     arr.call_method1("setflags", (false,))?;

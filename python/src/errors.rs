@@ -6,7 +6,10 @@ use mirrorbake_assets::AssetError;
 use mirrorbake_bake::{BakeError, MergeError};
 use mirrorbake_core::table::TableError as CoreTableError;
 use mirrorbake_render::RenderError;
-use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyNotADirectoryError, PyOSError, PyPermissionError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyNotADirectoryError, PyOSError,
+    PyPermissionError, PyRuntimeError, PyValueError,
+};
 use pyo3::PyErr;
 
 pyo3::create_exception!(

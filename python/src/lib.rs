@@ -26,7 +26,9 @@ mod _mirrorbake {
     #[pymodule_export]
     use crate::mesh::{load_mesh, PyMesh};
     #[pymodule_export]
-    use crate::render::{compare, load_env, read_image, render, write_image, PyCamera, PyEnvMap, PyScene};
+    use crate::render::{
+        compare, load_env, read_image, render, write_image, PyCamera, PyEnvMap, PyScene,
+    };
     #[pymodule_export]
     use crate::table::{_table_from_pickle, bake, PyTable};
 
@@ -35,10 +37,16 @@ mod _mirrorbake {
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         m.add("BUILTIN_MESHES", mirrorbake_assets::BUILTIN_MESHES.to_vec())?;
         m.add("BUILTIN_ENVS", mirrorbake_assets::BUILTIN_ENVS.to_vec())?;
-        m.add("MODES", mirrorbake_core::mode::Mode::ALL.map(|m| m.name()).to_vec())?;
+        m.add(
+            "MODES",
+            mirrorbake_core::mode::Mode::ALL.map(|m| m.name()).to_vec(),
+        )?;
         // The pickle helper is private: keep it out of `__all__` (and the stubs' public names).
         let all: Vec<String> = m.getattr("__all__")?.extract()?;
-        let public: Vec<String> = all.into_iter().filter(|n| !n.starts_with('_') || n.starts_with("__")).collect();
+        let public: Vec<String> = all
+            .into_iter()
+            .filter(|n| !n.starts_with('_') || n.starts_with("__"))
+            .collect();
         m.setattr("__all__", public)?;
         Ok(())
     }

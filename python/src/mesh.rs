@@ -27,14 +27,26 @@ pub struct PyMesh {
 }
 
 impl PyMesh {
-    pub fn build(name: &str, vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>, normals: Option<&Bound<'_, PyAny>>) -> PyResult<PyMesh> {
+    pub fn build(
+        name: &str,
+        vertices: &Bound<'_, PyAny>,
+        faces: &Bound<'_, PyAny>,
+        normals: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyMesh> {
         let (_, p) = floats(vertices, "vertices", 2, 3, "(N, 3)")?;
-        let positions: Vec<Vec3> = p.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+        let positions: Vec<Vec3> = p
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect();
         let triangles = indices(faces, "faces")?;
         let normals = match normals {
             Some(n) if !n.is_none() => {
                 let (_, n) = floats(n, "normals", 2, 3, "(N, 3)")?;
-                Some(n.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
+                Some(
+                    n.chunks_exact(3)
+                        .map(|c| Vec3::new(c[0], c[1], c[2]))
+                        .collect(),
+                )
             }
             _ => None,
         };
@@ -47,7 +59,12 @@ impl PyMesh {
 impl PyMesh {
     #[new]
     #[pyo3(signature = (vertices, faces, normals = None, name = "array"))]
-    fn new(vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>, normals: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<PyMesh> {
+    fn new(
+        vertices: &Bound<'_, PyAny>,
+        faces: &Bound<'_, PyAny>,
+        normals: Option<&Bound<'_, PyAny>>,
+        name: &str,
+    ) -> PyResult<PyMesh> {
         PyMesh::build(name, vertices, faces, normals)
     }
 
@@ -56,15 +73,37 @@ impl PyMesh {
     /// (trimesh would compute its own, angle-weighted).
     #[classmethod]
     #[pyo3(signature = (mesh, name = None))]
-    fn from_trimesh(_cls: &Bound<'_, PyType>, mesh: &Bound<'_, PyAny>, name: Option<&str>) -> PyResult<PyMesh> {
+    fn from_trimesh(
+        _cls: &Bound<'_, PyType>,
+        mesh: &Bound<'_, PyAny>,
+        name: Option<&str>,
+    ) -> PyResult<PyMesh> {
         let vertices = mesh.getattr("vertices")?;
         let faces = mesh.getattr("faces")?;
         // trimesh keeps given or loaded normals in its cache; reading `vertex_normals` would
         // compute (and cache) its own.
-        let cached = mesh.getattr("_cache").and_then(|c| c.call_method1("__contains__", ("vertex_normals",))).and_then(|b| b.extract::<bool>()).unwrap_or(false);
-        let normals = if cached { Some(mesh.getattr("vertex_normals")?) } else { None };
-        let default_name = mesh.getattr("metadata").ok().and_then(|m| m.get_item("file_name").ok()).and_then(|n| n.extract::<String>().ok()).unwrap_or_else(|| "trimesh".to_string());
-        PyMesh::build(name.unwrap_or(&default_name), &vertices, &faces, normals.as_ref())
+        let cached = mesh
+            .getattr("_cache")
+            .and_then(|c| c.call_method1("__contains__", ("vertex_normals",)))
+            .and_then(|b| b.extract::<bool>())
+            .unwrap_or(false);
+        let normals = if cached {
+            Some(mesh.getattr("vertex_normals")?)
+        } else {
+            None
+        };
+        let default_name = mesh
+            .getattr("metadata")
+            .ok()
+            .and_then(|m| m.get_item("file_name").ok())
+            .and_then(|n| n.extract::<String>().ok())
+            .unwrap_or_else(|| "trimesh".to_string());
+        PyMesh::build(
+            name.unwrap_or(&default_name),
+            &vertices,
+            &faces,
+            normals.as_ref(),
+        )
     }
 
     /// Positions, (N, 3) float32, read-only.
@@ -129,18 +168,33 @@ impl PyMesh {
     }
 
     fn __repr__(&self) -> String {
-        format!("Mesh({:?}: {} vertices, {} triangles)", self.mesh.source(), self.mesh.vertex_count(), self.mesh.triangle_count())
+        format!(
+            "Mesh({:?}: {} vertices, {} triangles)",
+            self.mesh.source(),
+            self.mesh.vertex_count(),
+            self.mesh.triangle_count()
+        )
     }
 
     /// Pickles as its arrays (float32 and normals unit already: rebuilt bit for bit, same
     /// fingerprint), so meshes travel to Dask or multiprocessing workers.
-    fn __reduce__<'py>(slf: Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let cls = py.get_type::<PyMesh>().into_any();
         let v = Self::vertices(slf.clone())?.call_method0("copy")?;
         let f = Self::faces(slf.clone())?.call_method0("copy")?;
         let n = Self::normals(slf.clone())?.call_method0("copy")?;
-        let args = PyTuple::new(py, [v, f, n, slf.get().mesh.source().into_pyobject(py)?.into_any()])?;
+        let args = PyTuple::new(
+            py,
+            [
+                v,
+                f,
+                n,
+                slf.get().mesh.source().into_pyobject(py)?.into_any(),
+            ],
+        )?;
         Ok((cls, args))
     }
 }
@@ -150,7 +204,9 @@ impl PyMesh {
 /// FileNotFoundError for a missing file, ValueError for a malformed one.
 #[pyfunction]
 pub fn load_mesh(path: PathBuf) -> PyResult<PyMesh> {
-    let spec = path.to_str().ok_or_else(|| errors::value(format!("{}: the path is not UTF-8", path.display())))?;
+    let spec = path
+        .to_str()
+        .ok_or_else(|| errors::value(format!("{}: the path is not UTF-8", path.display())))?;
     let mesh = mirrorbake_assets::load_mesh(spec).map_err(errors::asset)?;
     Ok(PyMesh { mesh })
 }

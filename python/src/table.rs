@@ -35,7 +35,11 @@ pub struct PyTable {
 
 impl PyTable {
     fn to_shard(&self) -> Option<Shard> {
-        self.shard.map(|(first_vertex, mesh_vertex_count)| Shard { table: self.table.clone(), first_vertex, mesh_vertex_count })
+        self.shard.map(|(first_vertex, mesh_vertex_count)| Shard {
+            table: self.table.clone(),
+            first_vertex,
+            mesh_vertex_count,
+        })
     }
 
     fn encode(&self) -> Vec<u8> {
@@ -48,10 +52,20 @@ impl PyTable {
     fn decode(source: &str, bytes: &[u8]) -> PyResult<PyTable> {
         if is_shard_file(bytes) {
             let s = Shard::from_bytes(source, bytes).map_err(errors::table)?;
-            Ok(PyTable { shard: Some((s.first_vertex, s.mesh_vertex_count)), table: s.table, report: None, source: source.to_string() })
+            Ok(PyTable {
+                shard: Some((s.first_vertex, s.mesh_vertex_count)),
+                table: s.table,
+                report: None,
+                source: source.to_string(),
+            })
         } else {
             let table = Table::from_bytes(source, bytes).map_err(errors::table)?;
-            Ok(PyTable { table, shard: None, report: None, source: source.to_string() })
+            Ok(PyTable {
+                table,
+                shard: None,
+                report: None,
+                source: source.to_string(),
+            })
         }
     }
 
@@ -59,12 +73,14 @@ impl PyTable {
     pub fn whole(&self) -> PyResult<&Table> {
         match self.shard {
             None => Ok(&self.table),
-            Some((first, mesh_vertices)) => Err(errors::table(mirrorbake_core::table::TableError::Shard {
-                path: self.source.clone(),
-                first,
-                end: first + self.table.header.vertex_count,
-                mesh_vertices,
-            })),
+            Some((first, mesh_vertices)) => {
+                Err(errors::table(mirrorbake_core::table::TableError::Shard {
+                    path: self.source.clone(),
+                    first,
+                    end: first + self.table.header.vertex_count,
+                    mesh_vertices,
+                }))
+            }
         }
     }
 
@@ -80,7 +96,9 @@ impl PyTable {
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyTable> {
         let name = path.display().to_string();
-        let bytes = py.detach(|| std::fs::read(&path)).map_err(|e| errors::io_error(&e, format!("{name}: cannot read: {e}")))?;
+        let bytes = py
+            .detach(|| std::fs::read(&path))
+            .map_err(|e| errors::io_error(&e, format!("{name}: cannot read: {e}")))?;
         py.detach(|| PyTable::decode(&name, &bytes))
     }
 
@@ -95,7 +113,8 @@ impl PyTable {
     /// ``mirrorbake bake`` writes for the same mesh and options.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let bytes = py.detach(|| self.encode());
-        mirrorbake_core::table::format::write_atomic(&path, &bytes).map_err(|e| errors::io_error(&e, format!("{}: cannot write: {e}", path.display())))
+        mirrorbake_core::table::format::write_atomic(&path, &bytes)
+            .map_err(|e| errors::io_error(&e, format!("{}: cannot write: {e}", path.display())))
     }
 
     /// The table file's bytes.
@@ -112,7 +131,15 @@ impl PyTable {
         let mut held: Vec<Bound<'_, PyTable>> = vec![];
         for item in shards.try_iter()? {
             let item = item?;
-            let t = item.cast::<PyTable>().map_err(|_| pyo3::exceptions::PyTypeError::new_err(format!("Table.merge takes Tables (shards), got a {}", item.get_type().name().map(|n| n.to_string()).unwrap_or_default())))?;
+            let t = item.cast::<PyTable>().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "Table.merge takes Tables (shards), got a {}",
+                    item.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
+            })?;
             held.push(t.clone());
         }
         let mut parts: Vec<(String, Shard)> = vec![];
@@ -120,7 +147,12 @@ impl PyTable {
             let t = t.get();
             match t.to_shard() {
                 Some(s) => parts.push((format!("shard {i} ({})", t.source), s)),
-                None => return Err(errors::value(format!("shard {i} ({}) is a whole table, not a shard", t.source))),
+                None => {
+                    return Err(errors::value(format!(
+                        "shard {i} ({}) is a whole table, not a shard",
+                        t.source
+                    )))
+                }
             }
         }
         let table = py.detach(|| {
@@ -128,7 +160,12 @@ impl PyTable {
             merge(&named)
         });
         let table = table.map_err(errors::merge)?;
-        Ok(PyTable { table, shard: None, report: None, source: format!("merge of {} shards", parts.len()) })
+        Ok(PyTable {
+            table,
+            shard: None,
+            report: None,
+            source: format!("merge of {} shards", parts.len()),
+        })
     }
 
     /// Reflection counts, (V, S) uint8 per vertex and sample, read-only: 1..K, or 0 where
@@ -138,7 +175,13 @@ impl PyTable {
     fn k<'py>(slf: Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<u8>>> {
         let t = &slf.get().table;
         // SAFETY: the table lives in this frozen object and never changes.
-        unsafe { view(&t.k, (t.vertex_count(), t.sample_count()), slf.clone().into_any()) }
+        unsafe {
+            view(
+                &t.k,
+                (t.vertex_count(), t.sample_count()),
+                slf.clone().into_any(),
+            )
+        }
     }
 
     /// Exit directions, (V, S) uint16, read-only: for k ≥ 2 the index of the exit direction
@@ -147,14 +190,22 @@ impl PyTable {
     fn exit<'py>(slf: Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<u16>>> {
         let t = &slf.get().table;
         // SAFETY: as `k`.
-        unsafe { view(&t.exit, (t.vertex_count(), t.sample_count()), slf.clone().into_any()) }
+        unsafe {
+            view(
+                &t.exit,
+                (t.vertex_count(), t.sample_count()),
+                slf.clone().into_any(),
+            )
+        }
     }
 
     /// The world-space unit direction of every exit index, (D, 3) float32 (D = 32,514 for
     /// the paper's grid): ``exit_directions()[table.exit]`` gives each sample's direction.
     fn exit_directions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let q = self.table.header.params.quantizer;
-        let dirs: Vec<f32> = (0..q.count()).flat_map(|i| q.decode(i).to_array()).collect();
+        let dirs: Vec<f32> = (0..q.count())
+            .flat_map(|i| q.decode(i).to_array())
+            .collect();
         let n = dirs.len() / 3;
         let arr = numpy::PyArray1::from_vec(py, dirs);
         arr.reshape([n, 3]).expect("3 floats per direction")
@@ -173,8 +224,12 @@ impl PyTable {
     /// ``mirrorbake bake --json``), or None for a table loaded or merged.
     #[getter]
     fn report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        let Some(r) = &self.report else { return Ok(None) };
-        Ok(Some(py.import("json")?.call_method1("loads", (r.to_string(),))?))
+        let Some(r) = &self.report else {
+            return Ok(None);
+        };
+        Ok(Some(
+            py.import("json")?.call_method1("loads", (r.to_string(),))?,
+        ))
     }
 
     /// k histogram over all samples: entry 0 trapped, entry k the samples with k reflections.
@@ -195,7 +250,8 @@ impl PyTable {
     /// Vertices of the mesh it was baked from (for a shard, the whole mesh's).
     #[getter]
     fn mesh_vertex_count(&self) -> usize {
-        self.shard.map_or(self.table.vertex_count(), |s| s.1 as usize)
+        self.shard
+            .map_or(self.table.vertex_count(), |s| s.1 as usize)
     }
     #[getter]
     fn mesh_fingerprint(&self) -> u64 {
@@ -249,18 +305,30 @@ impl PyTable {
 
     fn __repr__(&self) -> String {
         let what = match self.shard {
-            Some((first, n)) => format!("shard of vertices {first}..{} of {n}", first as usize + self.table.vertex_count()),
+            Some((first, n)) => format!(
+                "shard of vertices {first}..{} of {n}",
+                first as usize + self.table.vertex_count()
+            ),
             None => format!("{} vertices", self.table.vertex_count()),
         };
-        format!("Table({what} × {} samples, K = {}, {})", self.table.sample_count(), self.table.header.params.max_bounces, self.table.header.encoding())
+        format!(
+            "Table({what} × {} samples, K = {}, {})",
+            self.table.sample_count(),
+            self.table.header.params.max_bounces,
+            self.table.header.encoding()
+        )
     }
 
     /// Pickles as its file bytes (and the report), so shards come back from Dask workers.
-    fn __reduce__<'py>(slf: Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let t = slf.get();
         let report = t.report.as_ref().map(|r| r.to_string());
-        let f = py.import("mirrorbake._mirrorbake")?.getattr("_table_from_pickle")?;
+        let f = py
+            .import("mirrorbake._mirrorbake")?
+            .getattr("_table_from_pickle")?;
         let args = (PyBytes::new(py, &t.encode()), t.source.clone(), report).into_pyobject(py)?;
         Ok((f, args))
     }
@@ -330,7 +398,12 @@ pub fn bake(
         let mut reported = u64::MAX;
         loop {
             // The worker drops `tx` when it ends (or panics): the channel disconnects.
-            let finished = py.detach(|| matches!(rx.lock().map(|r| r.recv_timeout(Duration::from_millis(50))), Ok(Err(mpsc::RecvTimeoutError::Disconnected)) | Err(_)));
+            let finished = py.detach(|| {
+                matches!(
+                    rx.lock().map(|r| r.recv_timeout(Duration::from_millis(50))),
+                    Ok(Err(mpsc::RecvTimeoutError::Disconnected)) | Err(_)
+                )
+            });
             let mut watch = || -> PyResult<()> {
                 py.check_signals()?;
                 let d = done.load(Ordering::Relaxed).min(total);
@@ -351,7 +424,9 @@ pub fn bake(
                 break;
             }
         }
-        let out = py.detach(|| worker.join()).map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("the bake thread panicked"))?;
+        let out = py
+            .detach(|| worker.join())
+            .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("the bake thread panicked"))?;
         out.map_err(errors::bake)
     })?;
 
@@ -364,11 +439,24 @@ pub fn bake(
     let table = py.detach(|| shard.table.with_encoding(enc));
     let source = format!("bake of {}", mesh.source());
     let out = if whole {
-        PyTable { table, shard: None, report: None, source }
+        PyTable {
+            table,
+            shard: None,
+            report: None,
+            source,
+        }
     } else {
-        PyTable { table, shard: Some((shard.first_vertex, shard.mesh_vertex_count)), report: None, source: format!("{source} vertices {}..{}", range.start, range.end) }
+        PyTable {
+            table,
+            shard: Some((shard.first_vertex, shard.mesh_vertex_count)),
+            report: None,
+            source: format!("{source} vertices {}..{}", range.start, range.end),
+        }
     };
     report.table_bytes = py.detach(|| out.encode().len()) as u64;
     let report = serde_json::to_value(&report).map_err(errors::value)?;
-    Ok(PyTable { report: Some(report), ..out })
+    Ok(PyTable {
+        report: Some(report),
+        ..out
+    })
 }

@@ -58,7 +58,8 @@ impl TextureLayout {
         for v in 0..v_count {
             let (k, exit) = (table.k_of(v), table.exit_of(v));
             for word in 0..w {
-                word_offsets[v * w + word] = u32::try_from(flagged).expect("flagged samples fit in u32");
+                word_offsets[v * w + word] =
+                    u32::try_from(flagged).expect("flagged samples fit in u32");
                 for bit in 0..WORD_BITS.min(s - word * WORD_BITS) {
                     let i = word * WORD_BITS + bit;
                     if k[i] != 1 {
@@ -72,7 +73,12 @@ impl TextureLayout {
                 }
             }
         }
-        TextureLayout { words_per_vertex: w, mask, word_offsets, entries }
+        TextureLayout {
+            words_per_vertex: w,
+            mask,
+            word_offsets,
+            entries,
+        }
     }
 }
 
@@ -93,11 +99,15 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
         ));
     }
     let layout = TextureLayout::of(table);
-    let tangents: Vec<[f32; 4]> = mesh.normals().iter().map(|&n| {
-        // The lookup's frame (t, b, n) with t × b = n: glTF's bitangent cross(n, t) · w is b for w = +1
-        let t = Frame::from_normal(n).t;
-        [t.x, t.y, t.z, 1.0]
-    }).collect();
+    let tangents: Vec<[f32; 4]> = mesh
+        .normals()
+        .iter()
+        .map(|&n| {
+            // The lookup's frame (t, b, n) with t × b = n: glTF's bitangent cross(n, t) · w is b for w = +1
+            let t = Frame::from_normal(n).t;
+            [t.x, t.y, t.z, 1.0]
+        })
+        .collect();
 
     // Binary chunk: each view starts on a 4-byte boundary (all our data is 4-byte words)
     let mut bin = BinaryChunk::default();
@@ -114,14 +124,21 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
     let v_mask = bin.push(&le_u32(&layout.mask));
     let full = !table.is_flag_only();
     let v_offsets = full.then(|| bin.push(&le_u32(&layout.word_offsets)));
-    let v_entries = (full && !layout.entries.is_empty()).then(|| bin.push(&le_u32(&layout.entries)));
+    let v_entries =
+        (full && !layout.entries.is_empty()).then(|| bin.push(&le_u32(&layout.entries)));
     let data_crc = crc32_of(&bin.bytes[data_start..]);
     let BinaryChunk { bytes: bin, views } = bin;
     let bin_len = bin.len();
 
     let mut root = json::Root::default();
     root.asset.generator = Some(format!("mirrorbake {}", env!("CARGO_PKG_VERSION")));
-    let buffer = root.push(json::Buffer { byte_length: USize64::from(bin_len), extensions: None, extras: Default::default(), name: None, uri: None });
+    let buffer = root.push(json::Buffer {
+        byte_length: USize64::from(bin_len),
+        extensions: None,
+        extras: Default::default(),
+        name: None,
+        uri: None,
+    });
     let mut view_ids = Vec::new();
     for (i, &(offset, len)) in views.iter().enumerate() {
         let target = match i as u32 {
@@ -141,7 +158,12 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
         }));
     }
     let (lo, hi) = mesh.bounds();
-    let accessor = |root: &mut json::Root, view: u32, count: usize, ty: json::accessor::Type, ct: json::accessor::ComponentType, min_max: Option<(Vec3, Vec3)>| {
+    let accessor = |root: &mut json::Root,
+                    view: u32,
+                    count: usize,
+                    ty: json::accessor::Type,
+                    ct: json::accessor::ComponentType,
+                    min_max: Option<(Vec3, Vec3)>| {
         root.push(json::Accessor {
             buffer_view: Some(view_ids[view as usize]),
             byte_offset: None,
@@ -196,33 +218,73 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
         ]
         .into_iter()
         .collect(),
-        extensions: Some(json::extensions::mesh::Primitive { others, ..Default::default() }),
+        extensions: Some(json::extensions::mesh::Primitive {
+            others,
+            ..Default::default()
+        }),
         extras: Default::default(),
         indices: Some(a_index),
         material: Some(material),
         mode: Valid(json::mesh::Mode::Triangles),
         targets: None,
     };
-    let gl_mesh = root.push(json::Mesh { extensions: None, extras: Default::default(), name: Some(name.to_string()), primitives: vec![primitive], weights: None });
-    let node = root.push(json::Node { mesh: Some(gl_mesh), name: Some(name.to_string()), ..Default::default() });
-    let scene = root.push(json::Scene { extensions: None, extras: Default::default(), name: None, nodes: vec![node] });
+    let gl_mesh = root.push(json::Mesh {
+        extensions: None,
+        extras: Default::default(),
+        name: Some(name.to_string()),
+        primitives: vec![primitive],
+        weights: None,
+    });
+    let node = root.push(json::Node {
+        mesh: Some(gl_mesh),
+        name: Some(name.to_string()),
+        ..Default::default()
+    });
+    let scene = root.push(json::Scene {
+        extensions: None,
+        extras: Default::default(),
+        name: None,
+        nodes: vec![node],
+    });
     root.scene = Some(scene);
     root.extensions_used.push(EXTENSION.to_string());
 
-    let mut json_bytes = json::serialize::to_vec(&root).map_err(|e| format!("cannot serialise the glTF JSON: {e}"))?;
+    let mut json_bytes = json::serialize::to_vec(&root)
+        .map_err(|e| format!("cannot serialise the glTF JSON: {e}"))?;
     while json_bytes.len() % 4 != 0 {
         json_bytes.push(b' '); // the JSON chunk is padded with spaces (glTF 2.0, "GLB File Format")
     }
     let length = 12 + 8 + json_bytes.len() + 8 + bin_len;
-    let length = u32::try_from(length).map_err(|_| format!("the GLB would be {length} bytes; glTF's binary container holds at most 4 GiB"))?;
-    let glb = gltf::binary::Glb { header: gltf::binary::Header { magic: *b"glTF", version: 2, length }, json: Cow::Owned(json_bytes), bin: Some(Cow::Owned(bin)) };
-    glb.to_vec().map_err(|e| format!("cannot assemble the GLB: {e}"))
+    let length = u32::try_from(length).map_err(|_| {
+        format!("the GLB would be {length} bytes; glTF's binary container holds at most 4 GiB")
+    })?;
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header {
+            magic: *b"glTF",
+            version: 2,
+            length,
+        },
+        json: Cow::Owned(json_bytes),
+        bin: Some(Cow::Owned(bin)),
+    };
+    glb.to_vec()
+        .map_err(|e| format!("cannot assemble the GLB: {e}"))
 }
 
 /// The extension's JSON object without its buffer-view indices.
-fn extension_json(h: &TableHeader, table: &Table, layout: &TextureLayout, mesh_crc: u32, data_crc: u32) -> Value {
+fn extension_json(
+    h: &TableHeader,
+    table: &Table,
+    layout: &TextureLayout,
+    mesh_crc: u32,
+    data_crc: u32,
+) -> Value {
     let SampleLayout::LatLong { azimuths, rings } = h.params.layout;
-    let flagged = layout.mask.iter().map(|w| w.count_ones() as u64).sum::<u64>();
+    let flagged = layout
+        .mask
+        .iter()
+        .map(|w| w.count_ones() as u64)
+        .sum::<u64>();
     let exit_samples = table.k.iter().filter(|&&k| k >= 2).count() as u64;
     j!({
         "version": EXTENSION_VERSION,
@@ -254,84 +316,168 @@ fn extension_json(h: &TableHeader, table: &Table, layout: &TextureLayout, mesh_c
 pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetError> {
     let bad = |reason: String| AssetError::parse(file, reason);
     let gltf = crate::mesh::parse_gltf(bytes).map_err(bad)?;
-    let blob = gltf.blob.as_deref().ok_or_else(|| bad("has no binary chunk".into()))?;
+    let blob = gltf
+        .blob
+        .as_deref()
+        .ok_or_else(|| bad("has no binary chunk".into()))?;
     let (primitive, ext) = gltf
         .document
         .meshes()
         .flat_map(|m| m.primitives())
         .find_map(|p| p.extension_value(EXTENSION).cloned().map(|e| (p, e)))
-        .ok_or_else(|| bad(format!("no mesh primitive carries the {EXTENSION} extension")))?;
-    let field = |name: &str| -> Result<u64, AssetError> { ext.get(name).and_then(Value::as_u64).ok_or_else(|| bad(format!("{EXTENSION}.{name} is missing or not a whole number"))) };
+        .ok_or_else(|| {
+            bad(format!(
+                "no mesh primitive carries the {EXTENSION} extension"
+            ))
+        })?;
+    let field = |name: &str| -> Result<u64, AssetError> {
+        ext.get(name).and_then(Value::as_u64).ok_or_else(|| {
+            bad(format!(
+                "{EXTENSION}.{name} is missing or not a whole number"
+            ))
+        })
+    };
     let version = field("version")?;
     if version != EXTENSION_VERSION {
         return Err(bad(format!("{EXTENSION} version {version} is not supported (this build reads version {EXTENSION_VERSION})")));
     }
     let view_bytes = |index: u64| -> Result<&[u8], AssetError> {
-        let view = gltf.document.views().nth(index as usize).ok_or_else(|| bad(format!("buffer view {index} does not exist")))?;
+        let view = gltf
+            .document
+            .views()
+            .nth(index as usize)
+            .ok_or_else(|| bad(format!("buffer view {index} does not exist")))?;
         if view.buffer().index() != 0 {
-            return Err(bad(format!("buffer view {index} is not in the binary chunk")));
+            return Err(bad(format!(
+                "buffer view {index} is not in the binary chunk"
+            )));
         }
-        blob.get(view.offset()..view.offset() + view.length()).ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
+        blob.get(view.offset()..view.offset() + view.length())
+            .ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
     };
     let words = |name: &str, expected: usize| -> Result<Vec<u32>, AssetError> {
         let b = view_bytes(field(name)?)?;
         if b.len() != 4 * expected {
-            return Err(bad(format!("{EXTENSION}.{name}: {} bytes, but the counts need {}", b.len(), 4 * expected)));
+            return Err(bad(format!(
+                "{EXTENSION}.{name}: {} bytes, but the counts need {}",
+                b.len(),
+                4 * expected
+            )));
         }
-        Ok(b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+        Ok(b.chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
     };
 
     // The mesh, as any reader sees it
     crate::mesh::check_primitive(&primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
     let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
-    let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
-    let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();
-    let indices: Vec<u32> = reader.read_indices().ok_or_else(|| bad("the primitive has no indices".into()))?.into_u32().collect();
-    let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or_else(|| bad("the primitive has no POSITION".into()))?
+        .map(Vec3::from_array)
+        .collect();
+    let normals: Vec<Vec3> = reader
+        .read_normals()
+        .ok_or_else(|| bad("the primitive has no NORMAL".into()))?
+        .map(Vec3::from_array)
+        .collect();
+    let indices: Vec<u32> = reader
+        .read_indices()
+        .ok_or_else(|| bad("the primitive has no indices".into()))?
+        .into_u32()
+        .collect();
+    let triangles = indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
     let mesh = Mesh::new(file, positions, Some(normals), triangles)?;
 
     let params = BakeParams {
-        layout: SampleLayout::LatLong { azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?, rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)? },
-        quantizer: ExitQuantizer { azimuths: sub_field(&ext, "exitDirections", "azimuths").map_err(bad)?, rings: sub_field(&ext, "exitDirections", "rings").map_err(bad)? },
-        max_bounces: u8::try_from(field("maxBounces")?).map_err(|_| bad(format!("{EXTENSION}.maxBounces must be at most 255")))?,
-        offset_scale: ext.get("offsetScale").and_then(Value::as_f64).ok_or_else(|| bad(format!("{EXTENSION}.offsetScale is missing")))? as f32,
+        layout: SampleLayout::LatLong {
+            azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?,
+            rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)?,
+        },
+        quantizer: ExitQuantizer {
+            azimuths: sub_field(&ext, "exitDirections", "azimuths").map_err(bad)?,
+            rings: sub_field(&ext, "exitDirections", "rings").map_err(bad)?,
+        },
+        max_bounces: u8::try_from(field("maxBounces")?)
+            .map_err(|_| bad(format!("{EXTENSION}.maxBounces must be at most 255")))?,
+        offset_scale: ext
+            .get("offsetScale")
+            .and_then(Value::as_f64)
+            .ok_or_else(|| bad(format!("{EXTENSION}.offsetScale is missing")))?
+            as f32,
     };
-    params.layout.validate().map_err(|e| bad(format!("{EXTENSION}.sampleLayout: {e}")))?;
+    params
+        .layout
+        .validate()
+        .map_err(|e| bad(format!("{EXTENSION}.sampleLayout: {e}")))?;
     let v_count = field("vertexCount")? as usize;
     if v_count != mesh.vertex_count() {
-        return Err(bad(format!("{EXTENSION}.vertexCount is {v_count}, but the mesh has {} vertices", mesh.vertex_count())));
+        return Err(bad(format!(
+            "{EXTENSION}.vertexCount is {v_count}, but the mesh has {} vertices",
+            mesh.vertex_count()
+        )));
     }
-    let fingerprint = ext.get("meshFingerprint").and_then(Value::as_str).and_then(|s| u64::from_str_radix(s, 16).ok()).ok_or_else(|| bad(format!("{EXTENSION}.meshFingerprint is missing or not hexadecimal")))?;
+    let fingerprint = ext
+        .get("meshFingerprint")
+        .and_then(Value::as_str)
+        .and_then(|s| u64::from_str_radix(s, 16).ok())
+        .ok_or_else(|| {
+            bad(format!(
+                "{EXTENSION}.meshFingerprint is missing or not hexadecimal"
+            ))
+        })?;
     if fingerprint != mesh.fingerprint() {
         return Err(bad(format!("the table was baked from another mesh (fingerprint {fingerprint:016x}) than this file's ({:016x})", mesh.fingerprint())));
     }
     let flag_only = match ext.get("contents").and_then(Value::as_str) {
         Some("full") => false,
         Some("flagOnly") => true,
-        other => return Err(bad(format!("{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""))),
+        other => {
+            return Err(bad(format!(
+                "{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""
+            )))
+        }
     };
     let s = params.layout.count();
-    mirrorbake_core::limits::check_table(v_count as u64 * s as u64).map_err(|r| bad(format!("{EXTENSION}: {v_count} vertices × {s} samples: {r}")))?;
+    mirrorbake_core::limits::check_table(v_count as u64 * s as u64).map_err(|r| {
+        bad(format!(
+            "{EXTENSION}: {v_count} vertices × {s} samples: {r}"
+        ))
+    })?;
     let w = s.div_ceil(WORD_BITS);
     if field("wordsPerVertex")? as usize != w {
-        return Err(bad(format!("{EXTENSION}.wordsPerVertex must be {w} for {s} samples")));
+        return Err(bad(format!(
+            "{EXTENSION}.wordsPerVertex must be {w} for {s} samples"
+        )));
     }
     let mask = words("mask", v_count * w)?;
     let flagged = field("flaggedSamples")? as usize;
     if mask.iter().map(|m| m.count_ones() as usize).sum::<usize>() != flagged {
-        return Err(bad(format!("{EXTENSION}.mask has another number of set bits than flaggedSamples ({flagged})")));
+        return Err(bad(format!(
+            "{EXTENSION}.mask has another number of set bits than flaggedSamples ({flagged})"
+        )));
     }
     let (word_offsets, entries) = if flag_only {
         (Vec::new(), Vec::new())
     } else {
-        let entries = if flagged == 0 { Vec::new() } else { words("entries", flagged)? };
+        let entries = if flagged == 0 {
+            Vec::new()
+        } else {
+            words("entries", flagged)?
+        };
         (words("wordOffsets", v_count * w)?, entries)
     };
     let mut data = le_u32(&mask);
     data.extend(le_u32(&word_offsets));
     data.extend(le_u32(&entries));
     if crc32_of(&data) as u64 != field("dataCrc32")? {
-        return Err(bad(format!("{EXTENSION}: the table buffers fail their checksum (dataCrc32): the file is corrupt")));
+        return Err(bad(format!(
+            "{EXTENSION}: the table buffers fail their checksum (dataCrc32): the file is corrupt"
+        )));
     }
 
     // Back to the dense in-memory table
@@ -345,7 +491,11 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
                 continue;
             }
             if !flag_only && word_offsets[v * w + word] as usize != next {
-                return Err(bad(format!("{EXTENSION}.wordOffsets[{}] is {}, expected {next}", v * w + word, word_offsets[v * w + word])));
+                return Err(bad(format!(
+                    "{EXTENSION}.wordOffsets[{}] is {}, expected {next}",
+                    v * w + word,
+                    word_offsets[v * w + word]
+                )));
             }
             for bit in 0..WORD_BITS {
                 if m >> bit & 1 == 0 {
@@ -353,7 +503,9 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
                 }
                 let i = word * WORD_BITS + bit;
                 if i >= s {
-                    return Err(bad(format!("{EXTENSION}.mask: vertex {v} sets bit {i}, past its {s} samples")));
+                    return Err(bad(format!(
+                        "{EXTENSION}.mask: vertex {v} sets bit {i}, past its {s} samples"
+                    )));
                 }
                 if flag_only {
                     k[v * s + i] = mirrorbake_core::table::FLAGGED;
@@ -362,15 +514,27 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
                 let e = entries[next];
                 next += 1;
                 let (ks, ex) = ((e >> 16) as u8, e & 0xffff);
-                if e >> 16 > params.max_bounces as u32 || ks == 1 || (ks >= 2 && ex >= params.quantizer.count()) || (ks == 0 && ex != 0) {
-                    return Err(bad(format!("{EXTENSION}.entries[{}] = {e:#x} is not a valid (k, exit) for K = {}", next - 1, params.max_bounces)));
+                if e >> 16 > params.max_bounces as u32
+                    || ks == 1
+                    || (ks >= 2 && ex >= params.quantizer.count())
+                    || (ks == 0 && ex != 0)
+                {
+                    return Err(bad(format!(
+                        "{EXTENSION}.entries[{}] = {e:#x} is not a valid (k, exit) for K = {}",
+                        next - 1,
+                        params.max_bounces
+                    )));
                 }
                 k[v * s + i] = ks;
                 exit[v * s + i] = ex as u16;
             }
         }
     }
-    let encoding = if flag_only { Encoding::FLAGS } else { Encoding::COMPACT };
+    let encoding = if flag_only {
+        Encoding::FLAGS
+    } else {
+        Encoding::COMPACT
+    };
     let header = TableHeader {
         version: FORMAT_VERSION,
         encoding: encoding.to_bits(),

@@ -29,14 +29,26 @@ pub fn load_env(spec: &str) -> Result<EnvMap, AssetError> {
     let path = Path::new(spec);
     let ext = extension(path);
     if ext.is_empty() && !path.exists() {
-        return Err(AssetError::NotFound { name: spec.to_string(), known: BUILTIN_ENVS.join(", ") });
+        return Err(AssetError::NotFound {
+            name: spec.to_string(),
+            known: BUILTIN_ENVS.join(", "),
+        });
     }
     let file = path.display().to_string();
     if !matches!(ext.as_str(), "exr" | "hdr" | "png" | "jpg" | "jpeg") {
-        return Err(AssetError::UnknownFormat { file, extension: ext, expected: ".exr, .hdr, .png, .jpg" });
+        return Err(AssetError::UnknownFormat {
+            file,
+            extension: ext,
+            expected: ".exr, .hdr, .png, .jpg",
+        });
     }
     let img = decode_by_extension(&file, &ext, &read_bytes(path)?)?;
-    Ok(EnvMap::new(&file, img.width as usize, img.height as usize, img.pixels)?)
+    Ok(EnvMap::new(
+        &file,
+        img.width as usize,
+        img.height as usize,
+        img.pixels,
+    )?)
 }
 
 /// Decodes the built-in map `name`, or `None` if there is none of that name.
@@ -46,5 +58,12 @@ pub fn builtin_env(name: &str) -> Option<Result<EnvMap, AssetError>> {
         "studio" => STUDIO_EXR,
         _ => return None,
     };
-    Some(decode_exr_rgb(name, bytes).and_then(|img| Ok(EnvMap::new(name, img.width as usize, img.height as usize, img.pixels)?)))
+    Some(decode_exr_rgb(name, bytes).and_then(|img| {
+        Ok(EnvMap::new(
+            name,
+            img.width as usize,
+            img.height as usize,
+            img.pixels,
+        )?)
+    }))
 }

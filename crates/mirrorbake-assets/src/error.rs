@@ -11,13 +11,23 @@ use thiserror::Error;
 pub enum AssetError {
     /// The file could not be opened or read.
     #[error("{file}: cannot read: {source}")]
-    Read { file: String, source: std::io::Error },
+    Read {
+        file: String,
+        source: std::io::Error,
+    },
     /// The file (or its temporary sibling) could not be written.
     #[error("{file}: cannot write: {source}")]
-    Write { file: String, source: std::io::Error },
+    Write {
+        file: String,
+        source: std::io::Error,
+    },
     /// The extension names no format this crate reads or writes.
     #[error("{file}: unknown file type {extension:?}; expected one of {expected}")]
-    UnknownFormat { file: String, extension: String, expected: &'static str },
+    UnknownFormat {
+        file: String,
+        extension: String,
+        expected: &'static str,
+    },
     /// Not a file path and not a built-in name.
     #[error("{name}: no such file and no built-in of that name (built-ins: {known})")]
     NotFound { name: String, known: String },
@@ -37,10 +47,16 @@ pub enum AssetError {
 
 impl AssetError {
     pub(crate) fn parse(file: &str, reason: impl std::fmt::Display) -> AssetError {
-        AssetError::Parse { file: file.to_string(), reason: reason.to_string() }
+        AssetError::Parse {
+            file: file.to_string(),
+            reason: reason.to_string(),
+        }
     }
     pub(crate) fn read(file: &str, source: std::io::Error) -> AssetError {
-        AssetError::Read { file: file.to_string(), source }
+        AssetError::Read {
+            file: file.to_string(),
+            source,
+        }
     }
 }
 
@@ -51,5 +67,7 @@ pub(crate) fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>, AssetError> 
 
 /// The lower-cased extension of `path` ("" if none).
 pub(crate) fn extension(path: &std::path::Path) -> String {
-    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
 }

@@ -25,7 +25,11 @@ pub fn read_image(path: &Path) -> Result<RgbImage, AssetError> {
         "exr" => decode_exr_rgb(&file, &read_bytes(path)?),
         "hdr" => decode_hdr(&file, &read_bytes(path)?),
         "png" | "jpg" | "jpeg" => decode_srgb(&file, &read_bytes(path)?),
-        ext => Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".exr, .hdr, .png, .jpg" }),
+        ext => Err(AssetError::UnknownFormat {
+            file,
+            extension: ext.to_string(),
+            expected: ".exr, .hdr, .png, .jpg",
+        }),
     }
 }
 
@@ -51,27 +55,55 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
                 .map_err(|e| AssetError::parse(&file, format!("not a valid EXR file: {e}")))?;
             let layer = image.layer_data;
             let size = layer.size;
-            let channel = layer.channel_data.list.first().ok_or_else(|| AssetError::parse(&file, "EXR has no channels"))?;
+            let channel = layer
+                .channel_data
+                .list
+                .first()
+                .ok_or_else(|| AssetError::parse(&file, "EXR has no channels"))?;
             let values = channel.sample_data.values_as_f32().collect::<Vec<f32>>();
             (size.0 as u32, size.1 as u32, values)
         }
         "png" => {
-            let img = limited_decode(&file, &read_bytes(path)?, Some(image::ImageFormat::Png), "PNG file")?;
+            let img = limited_decode(
+                &file,
+                &read_bytes(path)?,
+                Some(image::ImageFormat::Png),
+                "PNG file",
+            )?;
             let (w, h) = (img.width(), img.height());
             let values = match img {
                 image::DynamicImage::ImageLuma16(_)
                 | image::DynamicImage::ImageLumaA16(_)
                 | image::DynamicImage::ImageRgb16(_)
-                | image::DynamicImage::ImageRgba16(_) => {
-                    img.to_rgb16().pixels().map(|p| p.0[0] as f32 / 65535.0).collect()
-                }
-                _ => img.to_rgb8().pixels().map(|p| p.0[0] as f32 / 255.0).collect(),
+                | image::DynamicImage::ImageRgba16(_) => img
+                    .to_rgb16()
+                    .pixels()
+                    .map(|p| p.0[0] as f32 / 65535.0)
+                    .collect(),
+                _ => img
+                    .to_rgb8()
+                    .pixels()
+                    .map(|p| p.0[0] as f32 / 255.0)
+                    .collect(),
             };
             (w, h, values)
         }
-        ext => return Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".exr, .png" }),
+        ext => {
+            return Err(AssetError::UnknownFormat {
+                file,
+                extension: ext.to_string(),
+                expected: ".exr, .png",
+            })
+        }
     };
-    Ok((w, h, values.into_iter().map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) }).collect()))
+    Ok((
+        w,
+        h,
+        values
+            .into_iter()
+            .map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })
+            .collect(),
+    ))
 }
 
 /// Writes `img` by extension: `.png` → 8-bit sRGB after `× 2^exposure_stops` and clamping
@@ -83,7 +115,9 @@ pub fn read_mask(path: &Path) -> Result<(u32, u32, Vec<f32>), AssetError> {
 pub fn write_image(path: &Path, img: &RgbImage, exposure_stops: f32) -> Result<(), AssetError> {
     let file = path.display().to_string();
     let bytes = match output_image_format(path)? {
-        ImageFormat::Png => encode_png_rgb8(&file, img.width, img.height, &img.to_srgb8(exposure_stops))?,
+        ImageFormat::Png => {
+            encode_png_rgb8(&file, img.width, img.height, &img.to_srgb8(exposure_stops))?
+        }
         ImageFormat::Exr => encode_exr_rgb(&file, img)?,
     };
     write_file(path, &bytes)
@@ -107,11 +141,20 @@ pub fn output_image_format(path: &Path) -> Result<ImageFormat, AssetError> {
         "png" => Ok(ImageFormat::Png),
         "exr" => Ok(ImageFormat::Exr),
         ext => {
-            let target = mirrorbake_core::output::classify(path).map_err(|source| AssetError::Write { file: file.clone(), source })?;
+            let target =
+                mirrorbake_core::output::classify(path).map_err(|source| AssetError::Write {
+                    file: file.clone(),
+                    source,
+                })?;
             if ext.is_empty() && target.is_stream() {
                 Ok(ImageFormat::Png)
             } else {
-                Err(AssetError::UnknownFormat { file, extension: ext.to_string(), expected: ".png, .exr (or no extension for a stream such as - or /dev/stdout: PNG)" })
+                Err(AssetError::UnknownFormat {
+                    file,
+                    extension: ext.to_string(),
+                    expected:
+                        ".png, .exr (or no extension for a stream such as - or /dev/stdout: PNG)",
+                })
             }
         }
     }
@@ -131,12 +174,23 @@ pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Resul
 ///
 /// # Errors
 /// If `values.len() != width × height` or the file cannot be written.
-pub fn write_mask_png(path: &Path, width: u32, height: u32, values: &[f32]) -> Result<(), AssetError> {
+pub fn write_mask_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    values: &[f32],
+) -> Result<(), AssetError> {
     let file = path.display().to_string();
     if values.len() != width as usize * height as usize {
-        return Err(AssetError::Encode { file, reason: format!("{} values for a {width}×{height} mask", values.len()) });
+        return Err(AssetError::Encode {
+            file,
+            reason: format!("{} values for a {width}×{height} mask", values.len()),
+        });
     }
-    let grey: Vec<u8> = values.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8).collect();
+    let grey: Vec<u8> = values
+        .iter()
+        .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
+        .collect();
     let mut bytes = Vec::new();
     image::ImageEncoder::write_image(
         image::codecs::png::PngEncoder::new(&mut bytes),
@@ -145,12 +199,18 @@ pub fn write_mask_png(path: &Path, width: u32, height: u32, values: &[f32]) -> R
         height,
         image::ExtendedColorType::L8,
     )
-    .map_err(|e| AssetError::Encode { file, reason: e.to_string() })?;
+    .map_err(|e| AssetError::Encode {
+        file,
+        reason: e.to_string(),
+    })?;
     write_file(path, &bytes)
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), AssetError> {
-    write_atomic(path, bytes).map_err(|source| AssetError::Write { file: path.display().to_string(), source })
+    write_atomic(path, bytes).map_err(|source| AssetError::Write {
+        file: path.display().to_string(),
+        source,
+    })
 }
 
 fn encode_png_rgb8(file: &str, width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, AssetError> {
@@ -168,7 +228,10 @@ fn encode_png_rgb8(file: &str, width: u32, height: u32, rgb: &[u8]) -> Result<Ve
         height,
         image::ExtendedColorType::Rgb8,
     )
-    .map_err(|e| AssetError::Encode { file: file.to_string(), reason: e.to_string() })?;
+    .map_err(|e| AssetError::Encode {
+        file: file.to_string(),
+        reason: e.to_string(),
+    })?;
     Ok(bytes)
 }
 
@@ -188,7 +251,10 @@ fn encode_exr_rgb(file: &str, img: &RgbImage) -> Result<Vec<u8>, AssetError> {
     exrp::Image::from_layer(layer)
         .write()
         .to_buffered(&mut bytes)
-        .map_err(|e| AssetError::Encode { file: file.to_string(), reason: e.to_string() })?;
+        .map_err(|e| AssetError::Encode {
+            file: file.to_string(),
+            reason: e.to_string(),
+        })?;
     Ok(bytes.into_inner())
 }
 
@@ -220,24 +286,40 @@ fn check_exr_header(file: &str, bytes: &[u8]) -> Result<(), AssetError> {
     let mut chunks = 0u64;
     for header in meta.headers.iter() {
         let size = header.layer_size;
-        mirrorbake_core::limits::check_image(size.0 as u64, size.1 as u64).map_err(|r| AssetError::parse(file, format!("EXR layer of {r}")))?;
+        mirrorbake_core::limits::check_image(size.0 as u64, size.1 as u64)
+            .map_err(|r| AssetError::parse(file, format!("EXR layer of {r}")))?;
         chunks += header.chunk_count as u64;
     }
     if chunks.saturating_mul(8) > bytes.len() as u64 {
-        return Err(AssetError::parse(file, format!("truncated EXR: its headers promise {chunks} chunks, but the file has {} bytes", bytes.len())));
+        return Err(AssetError::parse(
+            file,
+            format!(
+                "truncated EXR: its headers promise {chunks} chunks, but the file has {} bytes",
+                bytes.len()
+            ),
+        ));
     }
     Ok(())
 }
 
 /// An `image` decoder for `bytes` in `format` (`None`: guessed), refusing images past the
 /// pixel limit before it allocates them.
-fn limited_decode(file: &str, bytes: &[u8], format: Option<image::ImageFormat>, what: &str) -> Result<image::DynamicImage, AssetError> {
+fn limited_decode(
+    file: &str,
+    bytes: &[u8],
+    format: Option<image::ImageFormat>,
+    what: &str,
+) -> Result<image::DynamicImage, AssetError> {
     let bad = |e: image::ImageError| AssetError::parse(file, format!("not a valid {what}: {e}"));
     let reader = || -> Result<image::ImageReader<Cursor<&[u8]>>, AssetError> {
         let mut r = image::ImageReader::new(Cursor::new(bytes));
         match format {
             Some(f) => r.set_format(f),
-            None => r = r.with_guessed_format().map_err(|e| AssetError::parse(file, format!("not a valid {what}: {e}")))?,
+            None => {
+                r = r
+                    .with_guessed_format()
+                    .map_err(|e| AssetError::parse(file, format!("not a valid {what}: {e}")))?
+            }
         }
         let max = mirrorbake_core::limits::get().max_image_pixels;
         let mut limits = image::Limits::default();
@@ -249,14 +331,25 @@ fn limited_decode(file: &str, bytes: &[u8], format: Option<image::ImageFormat>, 
         Ok(r)
     };
     let (w, h) = reader()?.into_dimensions().map_err(bad)?;
-    mirrorbake_core::limits::check_image(w as u64, h as u64).map_err(|r| AssetError::parse(file, format!("{what} of {r}")))?;
+    mirrorbake_core::limits::check_image(w as u64, h as u64)
+        .map_err(|r| AssetError::parse(file, format!("{what} of {r}")))?;
     reader()?.decode().map_err(bad)
 }
 
 fn decode_hdr(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
-    let img = limited_decode(file, bytes, Some(image::ImageFormat::Hdr), "Radiance HDR file")?.to_rgb32f();
+    let img = limited_decode(
+        file,
+        bytes,
+        Some(image::ImageFormat::Hdr),
+        "Radiance HDR file",
+    )?
+    .to_rgb32f();
     let pixels = img.pixels().map(|p| Vec3::from_array(p.0)).collect();
-    Ok(RgbImage { width: img.width(), height: img.height(), pixels })
+    Ok(RgbImage {
+        width: img.width(),
+        height: img.height(),
+        pixels,
+    })
 }
 
 fn decode_srgb(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
@@ -272,18 +365,42 @@ fn decode_srgb(file: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
     let pixels = if sixteen_bit {
         let decode = |v: u16| {
             let s = v as f32 / 65535.0;
-            if s <= 0.040_45 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
+            if s <= 0.040_45 {
+                s / 12.92
+            } else {
+                ((s + 0.055) / 1.055).powf(2.4)
+            }
         };
-        img.to_rgb16().pixels().map(|p| Vec3::new(decode(p.0[0]), decode(p.0[1]), decode(p.0[2]))).collect()
+        img.to_rgb16()
+            .pixels()
+            .map(|p| Vec3::new(decode(p.0[0]), decode(p.0[1]), decode(p.0[2])))
+            .collect()
     } else {
         let lut: Vec<f32> = (0..=255u8).map(decode_srgb8).collect();
-        img.to_rgb8().pixels().map(|p| Vec3::new(lut[p.0[0] as usize], lut[p.0[1] as usize], lut[p.0[2] as usize])).collect()
+        img.to_rgb8()
+            .pixels()
+            .map(|p| {
+                Vec3::new(
+                    lut[p.0[0] as usize],
+                    lut[p.0[1] as usize],
+                    lut[p.0[2] as usize],
+                )
+            })
+            .collect()
     };
-    Ok(RgbImage { width, height, pixels })
+    Ok(RgbImage {
+        width,
+        height,
+        pixels,
+    })
 }
 
 /// Decodes any image [`read_image`] reads, from memory, choosing by `extension` (lower case).
-pub(crate) fn decode_by_extension(file: &str, extension: &str, bytes: &[u8]) -> Result<RgbImage, AssetError> {
+pub(crate) fn decode_by_extension(
+    file: &str,
+    extension: &str,
+    bytes: &[u8],
+) -> Result<RgbImage, AssetError> {
     match extension {
         "exr" => decode_exr_rgb(file, bytes),
         "hdr" => decode_hdr(file, bytes),

@@ -53,13 +53,31 @@ fn sphere() -> Mesh {
 #[test]
 fn table_round_trips_byte_for_byte() {
     let mesh = sphere();
-    for params in [BakeParams::paper(), BakeParams { layout: SampleLayout::LatLong { azimuths: 8, rings: 8 }, max_bounces: 3, quantizer: ExitQuantizer { azimuths: 64, rings: 31 }, offset_scale: 2.5e-4 }] {
+    for params in [
+        BakeParams::paper(),
+        BakeParams {
+            layout: SampleLayout::LatLong {
+                azimuths: 8,
+                rings: 8,
+            },
+            max_bounces: 3,
+            quantizer: ExitQuantizer {
+                azimuths: 64,
+                rings: 31,
+            },
+            offset_scale: 2.5e-4,
+        },
+    ] {
         let table = synthetic_table(&mesh, params);
         let glb = write_baked_glb(&mesh, &table, "sphere").unwrap();
         let (mesh_back, table_back) = read_baked_glb("sphere.glb", &glb).unwrap();
         assert_eq!(mesh_back.fingerprint(), mesh.fingerprint());
         assert_eq!(table_back, table);
-        assert_eq!(table_back.to_bytes(), table.to_bytes(), "the compact file of the table read back differs");
+        assert_eq!(
+            table_back.to_bytes(),
+            table.to_bytes(),
+            "the compact file of the table read back differs"
+        );
         // Deterministic output: the same table gives the same bytes
         assert_eq!(write_baked_glb(&mesh, &table, "sphere").unwrap(), glb);
     }
@@ -83,7 +101,11 @@ fn the_mesh_reads_back_through_the_gltf_loader() {
     let path = dir.path().join("sphere.glb");
     std::fs::write(&path, write_baked_glb(&mesh, &table, "sphere").unwrap()).unwrap();
     let loaded = mirrorbake_assets::load_mesh(path.to_str().unwrap()).unwrap();
-    assert_eq!(loaded.fingerprint(), mesh.fingerprint(), "a table exported with the mesh must still match the mesh read from the GLB");
+    assert_eq!(
+        loaded.fingerprint(),
+        mesh.fingerprint(),
+        "a table exported with the mesh must still match the mesh read from the GLB"
+    );
 }
 
 #[test]
@@ -103,10 +125,18 @@ fn texture_layout_ranks_address_every_flagged_sample() {
             assert_eq!(m >> bit & 1 == 1, k != 1);
             if k != 1 {
                 // The shader's rank: the word's offset + the set bits below this one
-                let rank = layout.word_offsets[v * w + word] + (m & ((1u32 << bit) - 1)).count_ones();
+                let rank =
+                    layout.word_offsets[v * w + word] + (m & ((1u32 << bit) - 1)).count_ones();
                 let e = layout.entries[rank as usize];
                 assert_eq!((e >> 16) as u8, k);
-                assert_eq!(e & 0xffff, if k >= 2 { table.exit_of(v)[si] as u32 } else { 0 });
+                assert_eq!(
+                    e & 0xffff,
+                    if k >= 2 {
+                        table.exit_of(v)[si] as u32
+                    } else {
+                        0
+                    }
+                );
                 seen += 1;
             }
         }
@@ -143,7 +173,10 @@ fn damaged_or_mismatched_files_are_refused_by_name() {
     let json = json_chunk(&glb);
     let expect_err = |bytes: &[u8], needle: &str| {
         let e = read_baked_glb("bad.glb", bytes).unwrap_err().to_string();
-        assert!(e.starts_with("bad.glb") && e.contains(needle), "expected '{needle}' in: {e}");
+        assert!(
+            e.starts_with("bad.glb") && e.contains(needle),
+            "expected '{needle}' in: {e}"
+        );
     };
     // Truncated anywhere
     expect_err(&glb[..glb.len() / 2], "not a valid glTF");
@@ -154,13 +187,24 @@ fn damaged_or_mismatched_files_are_refused_by_name() {
     flipped[n - 5] ^= 0x40;
     expect_err(&flipped, "checksum");
     // Another version
-    expect_err(&with_json(&glb, &json.replace("\"version\":1", "\"version\":2")), "version 2 is not supported");
+    expect_err(
+        &with_json(&glb, &json.replace("\"version\":1", "\"version\":2")),
+        "version 2 is not supported",
+    );
     // A vertex count that is not the mesh's
     let v = format!("\"vertexCount\":{}", mesh.vertex_count());
-    expect_err(&with_json(&glb, &json.replace(&v, "\"vertexCount\":7")), "vertexCount");
+    expect_err(
+        &with_json(&glb, &json.replace(&v, "\"vertexCount\":7")),
+        "vertexCount",
+    );
     // No extension at all: a plain glTF
-    expect_err(&with_json(&glb, &json.replace(EXTENSION, "OTHER_extension")), "no mesh primitive carries");
+    expect_err(
+        &with_json(&glb, &json.replace(EXTENSION, "OTHER_extension")),
+        "no mesh primitive carries",
+    );
     // Exporting a table with another mesh
     let other = mirrorbake_assets::load_mesh("corner").unwrap();
-    assert!(write_baked_glb(&other, &table, "x").unwrap_err().contains("another mesh"));
+    assert!(write_baked_glb(&other, &table, "x")
+        .unwrap_err()
+        .contains("another mesh"));
 }

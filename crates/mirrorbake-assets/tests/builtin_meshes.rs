@@ -16,7 +16,9 @@ fn teapot() -> Mesh {
 }
 
 fn bounds(p: &[Vec3]) -> (Vec3, Vec3) {
-    p.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), v| (lo.min(*v), hi.max(*v)))
+    p.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    })
 }
 
 /// Undirected edges used by exactly one triangle.
@@ -72,7 +74,11 @@ fn teapot_has_the_papers_vertex_count() {
     // 12,801 unique positions (the paper) + the handle/body contact vertex split in two
     assert_eq!(mesh.vertex_count(), 12_802);
     assert_eq!(mesh.triangle_count(), 25_440);
-    let mut unique: Vec<[u32; 3]> = mesh.positions().iter().map(|p| p.to_array().map(f32::to_bits)).collect();
+    let mut unique: Vec<[u32; 3]> = mesh
+        .positions()
+        .iter()
+        .map(|p| p.to_array().map(f32::to_bits))
+        .collect();
     unique.sort_unstable();
     unique.dedup();
     assert_eq!(unique.len(), 12_801);
@@ -87,17 +93,33 @@ fn teapot_is_centred_with_extent_two() {
     let extent = hi - lo;
     assert!((extent.max_element() - 2.0).abs() < 1e-5, "extent {extent}");
     // The largest extent is along X (spout tip to handle), Y is up
-    assert!((extent.x - 2.0).abs() < 1e-5 && extent.y < extent.x && extent.z < extent.x, "extent {extent}");
+    assert!(
+        (extent.x - 2.0).abs() < 1e-5 && extent.y < extent.x && extent.z < extent.x,
+        "extent {extent}"
+    );
 }
 
 #[test]
 fn teapot_spout_points_toward_plus_x() {
     let mesh = teapot();
-    let tip = mesh.positions().iter().copied().max_by(|a, b| a.x.total_cmp(&b.x)).unwrap();
+    let tip = mesh
+        .positions()
+        .iter()
+        .copied()
+        .max_by(|a, b| a.x.total_cmp(&b.x))
+        .unwrap();
     // The spout's tip is the rightmost point, above the middle; the handle is on the −X side
     assert!(tip.y > 0.0 && tip.x > 0.99, "tip {tip}");
-    let left = mesh.positions().iter().copied().min_by(|a, b| a.x.total_cmp(&b.x)).unwrap();
-    assert!(left.x < -0.99 && left.z.abs() < 0.2, "handle extreme {left}");
+    let left = mesh
+        .positions()
+        .iter()
+        .copied()
+        .min_by(|a, b| a.x.total_cmp(&b.x))
+        .unwrap();
+    assert!(
+        left.x < -0.99 && left.z.abs() < 0.2,
+        "handle extreme {left}"
+    );
 }
 
 #[test]
@@ -119,12 +141,24 @@ fn teapot_normals_point_outward() {
         .count();
     // except the 80 rim triangles along the lid-to-rim seam: the surface folds back 180° there
     // (lid going down, rim going up), so the welded seam normals are an average of opposites
-    assert!(agree + 80 >= mesh.triangle_count(), "{agree} of {} triangles agree", mesh.triangle_count());
+    assert!(
+        agree + 80 >= mesh.triangle_count(),
+        "{agree} of {} triangles agree",
+        mesh.triangle_count()
+    );
     // The pole vertices (lid knob top, bottom centre) get sane vertical normals
-    let top = (0..p.len()).max_by(|&a, &b| p[a].y.total_cmp(&p[b].y)).unwrap();
-    let bottom = (0..p.len()).min_by(|&a, &b| p[a].y.total_cmp(&p[b].y)).unwrap();
+    let top = (0..p.len())
+        .max_by(|&a, &b| p[a].y.total_cmp(&p[b].y))
+        .unwrap();
+    let bottom = (0..p.len())
+        .min_by(|&a, &b| p[a].y.total_cmp(&p[b].y))
+        .unwrap();
     assert!(n[top].dot(Vec3::Y) > 0.999, "top pole normal {}", n[top]);
-    assert!(n[bottom].dot(Vec3::NEG_Y) > 0.99, "bottom pole normal {}", n[bottom]);
+    assert!(
+        n[bottom].dot(Vec3::NEG_Y) > 0.99,
+        "bottom pole normal {}",
+        n[bottom]
+    );
 }
 
 #[test]
@@ -158,21 +192,40 @@ fn teapot_matches_shared_obj() {
     let mesh = teapot();
     let (lo_a, hi_a) = bounds(mesh.positions());
     let (lo_b, hi_b) = bounds(shared.positions());
-    assert!((lo_a - lo_b).abs().max_element() < 1e-3 && (hi_a - hi_b).abs().max_element() < 1e-3, "bounds {lo_a} {hi_a} vs {lo_b} {hi_b}");
+    assert!(
+        (lo_a - lo_b).abs().max_element() < 1e-3 && (hi_a - hi_b).abs().max_element() < 1e-3,
+        "bounds {lo_a} {hi_a} vs {lo_b} {hi_b}"
+    );
     let count_ratio = mesh.vertex_count() as f32 / shared.vertex_count() as f32;
-    assert!((count_ratio - 1.0).abs() < 0.01, "{} vs {} vertices", mesh.vertex_count(), shared.vertex_count());
+    assert!(
+        (count_ratio - 1.0).abs() < 0.01,
+        "{} vs {} vertices",
+        mesh.vertex_count(),
+        shared.vertex_count()
+    );
     // Every built-in vertex lies on the shared surface (at one of its vertices)
     let grid = PointGrid::new(shared.positions(), 0.02);
-    let worst = mesh.positions().iter().map(|p| grid.nearest(*p)).fold(0.0f32, f32::max);
+    let worst = mesh
+        .positions()
+        .iter()
+        .map(|p| grid.nearest(*p))
+        .fold(0.0f32, f32::max);
     eprintln!("teapot: max distance to the shared teapot.obj vertices = {worst:e}");
     assert!(worst < 1e-3, "max distance {worst}");
     // ... and the other way round, with matching normals
     let grid = PointGrid::new(mesh.positions(), 0.02);
-    let worst_back = shared.positions().iter().map(|p| grid.nearest(*p)).fold(0.0f32, f32::max);
+    let worst_back = shared
+        .positions()
+        .iter()
+        .map(|p| grid.nearest(*p))
+        .fold(0.0f32, f32::max);
     assert!(worst_back < 1e-3, "max distance back {worst_back}");
     let mut by_pos: HashMap<[u32; 3], Vec<Vec3>> = HashMap::new();
     for (p, n) in shared.positions().iter().zip(shared.normals()) {
-        by_pos.entry(p.to_array().map(|c| (c * 1e4).round() as i32 as u32)).or_default().push(*n);
+        by_pos
+            .entry(p.to_array().map(|c| (c * 1e4).round() as i32 as u32))
+            .or_default()
+            .push(*n);
     }
     let mut worst_normal: f32 = 1.0;
     for (p, n) in mesh.positions().iter().zip(mesh.normals()) {
@@ -187,7 +240,11 @@ fn teapot_matches_shared_obj() {
 #[test]
 fn sphere_normals_are_radial() {
     let mesh = builtin_mesh("sphere").unwrap();
-    assert!((2_000..=5_000).contains(&mesh.vertex_count()), "{} vertices", mesh.vertex_count());
+    assert!(
+        (2_000..=5_000).contains(&mesh.vertex_count()),
+        "{} vertices",
+        mesh.vertex_count()
+    );
     for (p, n) in mesh.positions().iter().zip(mesh.normals()) {
         assert!((p.length() - 1.0).abs() < 1e-6, "radius {}", p.length());
         assert!((*n - p.normalize()).length() < 1e-6);
@@ -214,10 +271,16 @@ fn mirrors_are_two_facing_squares() {
         }
     }
     let (lo, hi) = bounds(p);
-    assert_eq!((lo, hi), (Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 1.0, 5.0)));
+    assert_eq!(
+        (lo, hi),
+        (Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 1.0, 5.0))
+    );
     for t in mesh.triangles() {
         let [a, b, c] = t.map(|i| p[i as usize]);
-        assert!((b - a).cross(c - a).normalize().dot(n[t[0] as usize]) > 0.999, "winding");
+        assert!(
+            (b - a).cross(c - a).normalize().dot(n[t[0] as usize]) > 0.999,
+            "winding"
+        );
     }
 }
 
@@ -231,13 +294,21 @@ fn corner_is_three_perpendicular_squares() {
         let [a, b, c] = t.map(|i| p[i as usize]);
         let ng = (b - a).cross(c - a);
         let normal = n[t[0] as usize];
-        let axis = normal.to_array().iter().position(|&c| c == 1.0).expect("normal is an axis");
-        assert!(t.iter().all(|&i| p[i as usize][axis] == 0.0 && n[i as usize] == normal));
+        let axis = normal
+            .to_array()
+            .iter()
+            .position(|&c| c == 1.0)
+            .expect("normal is an axis");
+        assert!(t
+            .iter()
+            .all(|&i| p[i as usize][axis] == 0.0 && n[i as usize] == normal));
         assert!(ng.normalize().dot(normal) > 0.999, "winding");
         area[axis] += ng.length() / 2.0;
     }
     assert_eq!(area, [16.0; 3]);
-    assert!(p.iter().all(|p| p.min_element() >= 0.0 && p.max_element() <= 4.0));
+    assert!(p
+        .iter()
+        .all(|p| p.min_element() >= 0.0 && p.max_element() <= 4.0));
 }
 
 #[test]

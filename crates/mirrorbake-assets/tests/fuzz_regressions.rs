@@ -10,12 +10,23 @@ use std::path::{Path, PathBuf};
 
 /// The limits every fuzz target runs under.
 fn fuzz_limits() {
-    limits::set(Limits { max_image_pixels: 1 << 20, max_mesh_vertices: 1 << 20, max_mesh_triangles: 1 << 20, max_table_samples: 1 << 22 });
+    limits::set(Limits {
+        max_image_pixels: 1 << 20,
+        max_mesh_vertices: 1 << 20,
+        max_mesh_triangles: 1 << 20,
+        max_table_samples: 1 << 22,
+    });
 }
 
 fn files(target: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions").join(target);
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())).flatten().map(|e| e.path()).collect();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions")
+        .join(target);
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .flatten()
+        .map(|e| e.path())
+        .collect();
     v.sort();
     assert!(!v.is_empty(), "{}: no regression files", dir.display());
     v
@@ -36,7 +47,13 @@ fn mesh_target(target: &str, ext_of: impl Fn(&[u8]) -> &'static str) {
         let path = as_file(dir.path(), &data, ext_of(&data));
         // Ok or a clear error; reaching the next line means no panic
         let r = mirrorbake_assets::load_mesh(&path);
-        eprintln!("{}: {}", f.display(), r.as_ref().map(|m| format!("{} vertices", m.vertex_count())).unwrap_or_else(|e| e.to_string()));
+        eprintln!(
+            "{}: {}",
+            f.display(),
+            r.as_ref()
+                .map(|m| format!("{} vertices", m.vertex_count()))
+                .unwrap_or_else(|e| e.to_string())
+        );
     }
 }
 
@@ -57,7 +74,13 @@ fn mesh_stl() {
 
 #[test]
 fn mesh_gltf() {
-    mesh_target("mesh_gltf", |d| if d.starts_with(b"glTF") { "glb" } else { "gltf" });
+    mesh_target("mesh_gltf", |d| {
+        if d.starts_with(b"glTF") {
+            "glb"
+        } else {
+            "gltf"
+        }
+    });
 }
 
 #[test]
@@ -76,7 +99,13 @@ fn env_image() {
             "hdr"
         };
         let r = mirrorbake_assets::load_env(&as_file(dir.path(), &data, ext));
-        eprintln!("{}: {}", f.display(), r.as_ref().map(|_| "ok".to_string()).unwrap_or_else(|e| e.to_string()));
+        eprintln!(
+            "{}: {}",
+            f.display(),
+            r.as_ref()
+                .map(|_| "ok".to_string())
+                .unwrap_or_else(|e| e.to_string())
+        );
     }
 }
 
@@ -87,8 +116,20 @@ fn baked_glb() {
         let data = std::fs::read(&f).unwrap();
         if let Ok((mesh, table)) = mirrorbake_assets::baked_glb::read_baked_glb("fuzz.glb", &data) {
             let k_max = table.header.params.max_bounces;
-            assert!(table.k.iter().all(|&k| k == TRAPPED || k == FLAGGED || k <= k_max), "{}", f.display());
-            assert_eq!(table.k.len(), mesh.vertex_count() * table.sample_count(), "{}", f.display());
+            assert!(
+                table
+                    .k
+                    .iter()
+                    .all(|&k| k == TRAPPED || k == FLAGGED || k <= k_max),
+                "{}",
+                f.display()
+            );
+            assert_eq!(
+                table.k.len(),
+                mesh.vertex_count() * table.sample_count(),
+                "{}",
+                f.display()
+            );
         }
     }
 }
@@ -99,7 +140,8 @@ fn table() {
     for f in files("table") {
         let data = std::fs::read(&f).unwrap();
         if let Ok(table) = Table::from_bytes("fuzz.mbt", &data) {
-            let again = Table::from_bytes("re-encoded", &table.to_bytes()).unwrap_or_else(|e| panic!("{}: does not re-encode: {e}", f.display()));
+            let again = Table::from_bytes("re-encoded", &table.to_bytes())
+                .unwrap_or_else(|e| panic!("{}: does not re-encode: {e}", f.display()));
             assert_eq!(again.k, table.k, "{}", f.display());
             if !table.is_flag_only() && table.header.encoding().exits == ExitEncoding::LatLong16 {
                 assert_eq!(again.exit, table.exit, "{}", f.display());

@@ -2,7 +2,8 @@
 //! 2:1 rule, masks, and atomic writes.
 
 use mirrorbake_assets::{
-    load_env, read_image, read_mask, write_image, write_mask_png, write_png_rgb8, BUILTIN_ENVS, DEFAULT_ENV,
+    load_env, read_image, read_mask, write_image, write_mask_png, write_png_rgb8, BUILTIN_ENVS,
+    DEFAULT_ENV,
 };
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::image::{encode_srgb8, RgbImage};
@@ -18,15 +19,21 @@ fn test_image(width: u32, height: u32, max: f32) -> RgbImage {
     for y in 0..height {
         for x in 0..width {
             let t = (y * width + x) as f32 / (width * height - 1) as f32;
-            img.set(x, y, Vec3::new(t * max, (1.0 - t) * max, (t * 7.3).fract() * max));
+            img.set(
+                x,
+                y,
+                Vec3::new(t * max, (1.0 - t) * max, (t * 7.3).fract() * max),
+            );
         }
     }
     img
 }
 
 fn names_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     names
 }
@@ -37,7 +44,12 @@ fn builtin_envs_are_512_by_256_finite_and_non_negative() {
     for name in BUILTIN_ENVS {
         let env = load_env(name).unwrap();
         assert_eq!((env.width(), env.height()), (512, 256), "{name}");
-        assert!(env.texels().iter().all(|t| t.is_finite() && t.min_element() >= 0.0), "{name}");
+        assert!(
+            env.texels()
+                .iter()
+                .all(|t| t.is_finite() && t.min_element() >= 0.0),
+            "{name}"
+        );
         let mean = env.texels().iter().copied().sum::<Vec3>() / env.texels().len() as f32;
         assert!(mean.max_element() > 0.01, "{name} is black: {mean}");
         assert!(env.radiance(Vec3::Y).is_finite());
@@ -60,7 +72,10 @@ fn builtin_envs_equal_the_shared_files() {
 #[test]
 fn unknown_env_name_lists_the_builtins() {
     let e = load_env("sunset").unwrap_err().to_string();
-    assert!(e.contains("sunset") && e.contains("city") && e.contains("studio"), "{e}");
+    assert!(
+        e.contains("sunset") && e.contains("city") && e.contains("studio"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -110,7 +125,11 @@ fn png_rgb8_is_written_as_given() {
     let rgb: Vec<u8> = (0..4 * 2 * 3).map(|i| (i * 10) as u8).collect();
     write_png_rgb8(&path, 4, 2, &rgb).unwrap();
     let back = read_image(&path).unwrap();
-    let codes: Vec<u8> = back.pixels.iter().flat_map(|p| p.to_array().map(encode_srgb8)).collect();
+    let codes: Vec<u8> = back
+        .pixels
+        .iter()
+        .flat_map(|p| p.to_array().map(encode_srgb8))
+        .collect();
     assert_eq!(codes, rgb);
     let e = write_png_rgb8(&path, 5, 2, &rgb).unwrap_err().to_string();
     assert!(e.contains("rgb8.png") && e.contains("24 bytes"), "{e}");
@@ -122,17 +141,29 @@ fn env_maps_load_from_exr_hdr_and_png() {
     let img = test_image(8, 4, 5.0);
     let exr = dir.path().join("env.exr");
     write_image(&exr, &img, 0.0).unwrap();
-    assert_eq!(load_env(exr.to_str().unwrap()).unwrap().texels(), img.pixels.as_slice());
+    assert_eq!(
+        load_env(exr.to_str().unwrap()).unwrap().texels(),
+        img.pixels.as_slice()
+    );
 
     // Radiance HDR: RGBE keeps about 1 % relative precision
     let hdr = dir.path().join("env.hdr");
     let mut bytes = Vec::new();
-    let rgb: Vec<image::Rgb<f32>> = img.pixels.iter().map(|p| image::Rgb(p.to_array())).collect();
-    image::codecs::hdr::HdrEncoder::new(&mut bytes).encode(&rgb, 8, 4).unwrap();
+    let rgb: Vec<image::Rgb<f32>> = img
+        .pixels
+        .iter()
+        .map(|p| image::Rgb(p.to_array()))
+        .collect();
+    image::codecs::hdr::HdrEncoder::new(&mut bytes)
+        .encode(&rgb, 8, 4)
+        .unwrap();
     std::fs::write(&hdr, bytes).unwrap();
     let env = load_env(hdr.to_str().unwrap()).unwrap();
     for (a, b) in img.pixels.iter().zip(env.texels()) {
-        assert!((*a - *b).abs().max_element() <= 0.01 * a.max_element() + 1e-3, "{a} vs {b}");
+        assert!(
+            (*a - *b).abs().max_element() <= 0.01 * a.max_element() + 1e-3,
+            "{a} vs {b}"
+        );
     }
 
     // 8-bit PNG: decoded from sRGB
@@ -141,7 +172,11 @@ fn env_maps_load_from_exr_hdr_and_png() {
     let env = load_env(png.to_str().unwrap()).unwrap();
     let expected = mirrorbake_core::image::decode_srgb8(188);
     assert!((expected - 0.5).abs() < 0.005);
-    assert!(env.texels().iter().all(|t| *t == Vec3::splat(expected)), "{}", env.texels()[0]);
+    assert!(
+        env.texels().iter().all(|t| *t == Vec3::splat(expected)),
+        "{}",
+        env.texels()[0]
+    );
 }
 
 #[test]
@@ -150,7 +185,10 @@ fn env_that_is_not_two_to_one_is_refused() {
     let path = dir.path().join("square.exr");
     write_image(&path, &test_image(10, 10, 1.0), 0.0).unwrap();
     let e = load_env(path.to_str().unwrap()).unwrap_err().to_string();
-    assert!(e.contains("square.exr") && e.contains("10×10") && e.contains("2 × height"), "{e}");
+    assert!(
+        e.contains("square.exr") && e.contains("10×10") && e.contains("2 × height"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -171,8 +209,13 @@ fn bad_image_files_are_named() {
     }
     let e = read_mask(&garbage).unwrap_err().to_string();
     assert!(e.contains("junk.exr"), "{e}");
-    let e = write_image(&dir.path().join("out.tiff"), &RgbImage::new(1, 1), 0.0).unwrap_err().to_string();
-    assert!(e.contains("out.tiff") && e.contains("unknown file type"), "{e}");
+    let e = write_image(&dir.path().join("out.tiff"), &RgbImage::new(1, 1), 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("out.tiff") && e.contains("unknown file type"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -198,7 +241,10 @@ fn masks_round_trip_through_png_and_exr() {
 #[test]
 fn reference_masks_and_images_load() {
     let dir = shared_dir().join("reference");
-    let (mask, image) = (dir.join("teapot_studio_k1_mask.exr"), dir.join("teapot_studio_k1.exr"));
+    let (mask, image) = (
+        dir.join("teapot_studio_k1_mask.exr"),
+        dir.join("teapot_studio_k1.exr"),
+    );
     if !mask.exists() || !image.exists() {
         eprintln!("skipped: {} is absent", dir.display());
         return;
@@ -207,7 +253,10 @@ fn reference_masks_and_images_load() {
     let img = read_image(&image).unwrap();
     assert_eq!((w, h), (img.width, img.height));
     assert!(values.iter().all(|v| (0.0..=1.0).contains(v)));
-    assert!(values.contains(&0.0) && values.contains(&1.0), "a mask covers part of the image");
+    assert!(
+        values.contains(&0.0) && values.contains(&1.0),
+        "a mask covers part of the image"
+    );
     assert!(img.pixels.iter().all(|p| p.is_finite()));
 }
 
@@ -233,8 +282,14 @@ fn writes_are_atomic() {
     std::fs::create_dir(&blocker).unwrap();
     std::fs::write(blocker.join("keep"), b"x").unwrap();
     let e = write_image(&blocker, &img, 0.0).unwrap_err().to_string();
-    assert!(e.contains("blocker.png") && e.contains("cannot write"), "{e}");
-    assert_eq!(names_in(dir.path()), ["blocker.png", "frame.exr", "frame.png", "mask.png"]);
+    assert!(
+        e.contains("blocker.png") && e.contains("cannot write"),
+        "{e}"
+    );
+    assert_eq!(
+        names_in(dir.path()),
+        ["blocker.png", "frame.exr", "frame.png", "mask.png"]
+    );
     assert_eq!(names_in(&blocker), ["keep"]);
 
     // A missing directory is an error naming the file, and creates nothing

@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 /// The unit cube [0, 1]³: 8 corners (corner i = (i & 1, i >> 1 & 1, i >> 2 & 1)) and 6 quads,
 /// each counter-clockwise seen from outside, with its outward normal.
 fn cube() -> (Vec<Vec3>, Vec<([u32; 4], Vec3)>) {
-    let corners: Vec<Vec3> = (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32)).collect();
+    let corners: Vec<Vec3> = (0..8)
+        .map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32))
+        .collect();
     let mut quads = Vec::new();
     for axis in 0..3 {
         for side in 0..2u32 {
@@ -31,7 +33,11 @@ fn cube() -> (Vec<Vec3>, Vec<([u32; 4], Vec3)>) {
 }
 
 fn cube_triangles() -> Vec<([u32; 3], Vec3)> {
-    cube().1.into_iter().flat_map(|(q, n)| [([q[0], q[1], q[2]], n), ([q[0], q[2], q[3]], n)]).collect()
+    cube()
+        .1
+        .into_iter()
+        .flat_map(|(q, n)| [([q[0], q[1], q[2]], n), ([q[0], q[2], q[3]], n)])
+        .collect()
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
@@ -45,7 +51,9 @@ fn load(path: &Path) -> Mesh {
 }
 
 fn load_err(path: &Path) -> String {
-    let e = load_mesh(path.to_str().unwrap()).expect_err("must fail").to_string();
+    let e = load_mesh(path.to_str().unwrap())
+        .expect_err("must fail")
+        .to_string();
     eprintln!("{e}");
     let name = path.file_name().unwrap().to_str().unwrap();
     assert!(e.contains(name), "error does not name {name}: {e}");
@@ -60,7 +68,10 @@ fn assert_outward(mesh: &Mesh) {
     }
     for t in mesh.triangles() {
         let [a, b, c] = t.map(|i| mesh.positions()[i as usize]);
-        assert!((b - a).cross(c - a).dot((a + b + c) / 3.0 - centre) > 0.0, "winding of {t:?}");
+        assert!(
+            (b - a).cross(c - a).dot((a + b + c) / 3.0 - centre) > 0.0,
+            "winding of {t:?}"
+        );
     }
 }
 
@@ -68,7 +79,10 @@ fn assert_outward(mesh: &Mesh) {
 fn assert_smooth_corner_normals(mesh: &Mesh) {
     for (p, n) in mesh.positions().iter().zip(mesh.normals()) {
         let expected = (*p - Vec3::splat(0.5)).normalize();
-        assert!((*n - expected).length() < 1e-5, "normal {n} at {p}, expected {expected}");
+        assert!(
+            (*n - expected).length() < 1e-5,
+            "normal {n} at {p}, expected {expected}"
+        );
     }
 }
 
@@ -86,9 +100,25 @@ fn obj_text(with_normals: bool) -> String {
             s.push_str("o second\n");
         }
         if with_normals {
-            writeln!(s, "f {}", q.iter().map(|i| format!("{}//{}", i + 1, f + 1)).collect::<Vec<_>>().join(" ")).unwrap();
+            writeln!(
+                s,
+                "f {}",
+                q.iter()
+                    .map(|i| format!("{}//{}", i + 1, f + 1))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )
+            .unwrap();
         } else {
-            writeln!(s, "f {}", q.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(" ")).unwrap();
+            writeln!(
+                s,
+                "f {}",
+                q.iter()
+                    .map(|i| (i + 1).to_string())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )
+            .unwrap();
         }
     }
     s
@@ -118,7 +148,11 @@ fn obj_without_normals_gets_smooth_ones() {
     // Upper-case extension is accepted too
     let mesh = load(&write(dir.path(), "CUBE.OBJ", obj_text(false).as_bytes()));
     assert_eq!(mesh.triangle_count(), 12);
-    assert!(mesh.vertex_count() <= 16, "{} vertices", mesh.vertex_count());
+    assert!(
+        mesh.vertex_count() <= 16,
+        "{} vertices",
+        mesh.vertex_count()
+    );
     assert_outward(&mesh);
 }
 
@@ -127,7 +161,11 @@ fn ply_header(format: &str, vertices: usize, faces: usize, normals: bool) -> Str
     if normals {
         s.push_str("property float nx\nproperty float ny\nproperty float nz\n");
     }
-    write!(s, "element face {faces}\nproperty list uchar int vertex_indices\nend_header\n").unwrap();
+    write!(
+        s,
+        "element face {faces}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    .unwrap();
     s
 }
 
@@ -153,7 +191,11 @@ fn ply_ascii(quads_as_polygons: bool) -> String {
 fn ply_ascii_round_trip_fan_triangulates_polygons() {
     let dir = tempfile::tempdir().unwrap();
     for polygons in [true, false] {
-        let mesh = load(&write(dir.path(), "cube.ply", ply_ascii(polygons).as_bytes()));
+        let mesh = load(&write(
+            dir.path(),
+            "cube.ply",
+            ply_ascii(polygons).as_bytes(),
+        ));
         assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (8, 12));
         assert_eq!(mesh.positions(), cube().0.as_slice());
         assert_outward(&mesh);
@@ -168,7 +210,9 @@ fn ply_binary_round_trip_keeps_file_normals() {
     let tris = cube_triangles();
     for (format, le) in [("binary_little_endian", true), ("binary_big_endian", false)] {
         let mut bytes = ply_header(format, 8, tris.len(), true).into_bytes();
-        let f = |bytes: &mut Vec<u8>, v: f32| bytes.extend(if le { v.to_le_bytes() } else { v.to_be_bytes() });
+        let f = |bytes: &mut Vec<u8>, v: f32| {
+            bytes.extend(if le { v.to_le_bytes() } else { v.to_be_bytes() })
+        };
         for p in &corners {
             for c in [p.x, p.y, p.z, 0.0, 1.0, 0.0] {
                 f(&mut bytes, c);
@@ -177,14 +221,21 @@ fn ply_binary_round_trip_keeps_file_normals() {
         for (t, _) in &tris {
             bytes.push(3);
             for &i in t {
-                bytes.extend(if le { (i as i32).to_le_bytes() } else { (i as i32).to_be_bytes() });
+                bytes.extend(if le {
+                    (i as i32).to_le_bytes()
+                } else {
+                    (i as i32).to_be_bytes()
+                });
             }
         }
         let dir = tempfile::tempdir().unwrap();
         let mesh = load(&write(dir.path(), "cube_bin.ply", &bytes));
         assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (8, 12));
         assert_eq!(mesh.positions(), corners.as_slice());
-        assert!(mesh.normals().iter().all(|n| *n == Vec3::Y), "{format}: file normals not kept");
+        assert!(
+            mesh.normals().iter().all(|n| *n == Vec3::Y),
+            "{format}: file normals not kept"
+        );
     }
 }
 
@@ -219,14 +270,21 @@ fn stl_binary(triangles: &[([Vec3; 3], Vec3)]) -> Vec<u8> {
 
 fn cube_stl_triangles() -> Vec<([Vec3; 3], Vec3)> {
     let (corners, _) = cube();
-    cube_triangles().into_iter().map(|(t, n)| (t.map(|i| corners[i as usize]), n)).collect()
+    cube_triangles()
+        .into_iter()
+        .map(|(t, n)| (t.map(|i| corners[i as usize]), n))
+        .collect()
 }
 
 #[test]
 fn stl_ascii_and_binary_are_welded_with_smooth_normals() {
     let dir = tempfile::tempdir().unwrap();
     let ascii = load(&write(dir.path(), "cube_ascii.stl", stl_ascii().as_bytes()));
-    let binary = load(&write(dir.path(), "cube_binary.Stl", &stl_binary(&cube_stl_triangles())));
+    let binary = load(&write(
+        dir.path(),
+        "cube_binary.Stl",
+        &stl_binary(&cube_stl_triangles()),
+    ));
     for mesh in [ascii, binary] {
         // 36 corners welded to the cube's 8
         assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (8, 12));
@@ -298,12 +356,19 @@ fn gltf_applies_node_transforms_and_inverse_transpose_normals() {
     );
     let mesh = load(&write_gltf(dir.path(), "scene.gltf", &nodes, 2));
     assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (6, 2));
-    let root = Mat4::from_scale_rotation_translation(Vec3::new(2.0, 1.0, 1.0), rotation, Vec3::new(1.0, 2.0, 3.0));
+    let root = Mat4::from_scale_rotation_translation(
+        Vec3::new(2.0, 1.0, 1.0),
+        rotation,
+        Vec3::new(1.0, 2.0, 3.0),
+    );
     let child = root * Mat4::from_translation(Vec3::new(0.0, 0.0, 5.0));
     for (k, world) in [root, child].iter().enumerate() {
         for (i, p) in [Vec3::X, Vec3::Y, Vec3::Z].iter().enumerate() {
             let got = mesh.positions()[k * 3 + i];
-            assert!((got - world.transform_point3(*p)).length() < 1e-5, "node {k} vertex {i}: {got}");
+            assert!(
+                (got - world.transform_point3(*p)).length() < 1e-5,
+                "node {k} vertex {i}: {got}"
+            );
         }
         // The normal stays perpendicular to the transformed triangle (inverse transpose)
         let expected = (Mat3::from_mat4(*world).inverse().transpose() * Vec3::ONE).normalize();
@@ -311,8 +376,14 @@ fn gltf_applies_node_transforms_and_inverse_transpose_normals() {
         let ng = (b - a).cross(c - a).normalize();
         for i in 0..3 {
             let n = mesh.normals()[k * 3 + i];
-            assert!((n - expected).length() < 1e-5, "node {k} normal {n}, expected {expected}");
-            assert!((n - ng).length() < 1e-5, "node {k} normal {n} vs geometric {ng}");
+            assert!(
+                (n - expected).length() < 1e-5,
+                "node {k} normal {n}, expected {expected}"
+            );
+            assert!(
+                (n - ng).length() < 1e-5,
+                "node {k} normal {n} vs geometric {ng}"
+            );
         }
     }
 }
@@ -322,7 +393,9 @@ fn glb_binary_container_loads() {
     // Wrap the same document in a GLB with an embedded BIN chunk
     let dir = tempfile::tempdir().unwrap();
     let gltf = write_gltf(dir.path(), "plain.gltf", r#"[{"mesh": 0}]"#, 2);
-    let json = std::fs::read_to_string(&gltf).unwrap().replace(r#""uri": "plain.bin", "#, "");
+    let json = std::fs::read_to_string(&gltf)
+        .unwrap()
+        .replace(r#""uri": "plain.bin", "#, "");
     let bin = std::fs::read(dir.path().join("plain.bin")).unwrap();
     let mut json = json.into_bytes();
     json.resize(json.len().next_multiple_of(4), b' ');
@@ -344,7 +417,13 @@ fn glb_binary_container_loads() {
 #[test]
 fn missing_files_are_named() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["absent.obj", "absent.ply", "absent.stl", "absent.gltf", "absent.glb"] {
+    for name in [
+        "absent.obj",
+        "absent.ply",
+        "absent.stl",
+        "absent.gltf",
+        "absent.glb",
+    ] {
         let e = load_err(&dir.path().join(name));
         assert!(e.contains("cannot read"), "{e}");
     }
@@ -360,7 +439,9 @@ fn unknown_extension_is_refused() {
 #[test]
 fn garbage_bytes_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let garbage: Vec<u8> = (0..997u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    let garbage: Vec<u8> = (0..997u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
     for name in ["junk.obj", "junk.ply", "junk.stl", "junk.gltf", "junk.glb"] {
         load_err(&write(dir.path(), name, &garbage));
     }
@@ -369,20 +450,39 @@ fn garbage_bytes_are_refused() {
 #[test]
 fn index_out_of_range_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let e = load_err(&write(dir.path(), "bad_index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"));
-    assert!(e.contains("line 4") && e.contains("vertex 9") && e.contains("only 3"), "{e}");
+    let e = load_err(&write(
+        dir.path(),
+        "bad_index.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+    ));
+    assert!(
+        e.contains("line 4") && e.contains("vertex 9") && e.contains("only 3"),
+        "{e}"
+    );
     let mut ply = ply_header("ascii", 3, 1, false);
     ply.push_str("0 0 0\n1 0 0\n0 1 0\n3 0 1 900\n");
     let e = load_err(&write(dir.path(), "bad_index.ply", ply.as_bytes()));
-    assert!(e.contains("face 0 refers to vertex 900") && e.contains("only 3"), "{e}");
-    let e = load_err(&write_gltf(dir.path(), "bad_index.gltf", r#"[{"mesh": 0}]"#, 7));
+    assert!(
+        e.contains("face 0 refers to vertex 900") && e.contains("only 3"),
+        "{e}"
+    );
+    let e = load_err(&write_gltf(
+        dir.path(),
+        "bad_index.gltf",
+        r#"[{"mesh": 0}]"#,
+        7,
+    ));
     assert!(e.contains("vertex 7"), "{e}");
 }
 
 #[test]
 fn nan_coordinates_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let e = load_err(&write(dir.path(), "nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n"));
+    let e = load_err(&write(
+        dir.path(),
+        "nan.obj",
+        b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n",
+    ));
     assert!(e.contains("non-finite") || e.contains("parse"), "{e}");
     let mut ply = ply_header("binary_little_endian", 3, 1, false).into_bytes();
     for c in [0.0, 0.0, 0.0, 1.0, f32::NAN, 0.0, 0.0, 1.0, 0.0f32] {
@@ -394,7 +494,10 @@ fn nan_coordinates_are_refused() {
     }
     let e = load_err(&write(dir.path(), "nan.ply", &ply));
     assert!(e.contains("vertex 1 has a non-finite coordinate"), "{e}");
-    let tri = [([Vec3::ZERO, Vec3::new(1.0, f32::NAN, 0.0), Vec3::Y], Vec3::Z)];
+    let tri = [(
+        [Vec3::ZERO, Vec3::new(1.0, f32::NAN, 0.0), Vec3::Y],
+        Vec3::Z,
+    )];
     let e = load_err(&write(dir.path(), "nan.stl", &stl_binary(&tri)));
     assert!(e.contains("non-finite"), "{e}");
 }
@@ -402,7 +505,11 @@ fn nan_coordinates_are_refused() {
 #[test]
 fn files_without_triangles_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let e = load_err(&write(dir.path(), "points.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
+    let e = load_err(&write(
+        dir.path(),
+        "points.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+    ));
     assert!(e.contains("no triangles"), "{e}");
     let mut ply = ply_header("ascii", 3, 0, false);
     ply.push_str("0 0 0\n1 0 0\n0 1 0\n");
@@ -410,8 +517,19 @@ fn files_without_triangles_are_refused() {
     assert!(e.contains("no triangles"), "{e}");
     let e = load_err(&write(dir.path(), "empty.stl", &stl_binary(&[])));
     assert!(e.contains("no triangles"), "{e}");
-    let e = load_err(&write(dir.path(), "flat.stl", &stl_binary(&[([Vec3::ZERO, Vec3::X, Vec3::X * 2.0], Vec3::Z)])));
-    assert!(e.contains("no triangles") && e.contains("degenerate"), "{e}");
-    let e = load_err(&write(dir.path(), "empty.gltf", br#"{"asset": {"version": "2.0"}}"#));
+    let e = load_err(&write(
+        dir.path(),
+        "flat.stl",
+        &stl_binary(&[([Vec3::ZERO, Vec3::X, Vec3::X * 2.0], Vec3::Z)]),
+    ));
+    assert!(
+        e.contains("no triangles") && e.contains("degenerate"),
+        "{e}"
+    );
+    let e = load_err(&write(
+        dir.path(),
+        "empty.gltf",
+        br#"{"asset": {"version": "2.0"}}"#,
+    ));
     assert!(e.contains("no triangles"), "{e}");
 }

@@ -29,7 +29,11 @@ pub enum BakeError {
     #[error("could not start {threads} bake threads: {reason}")]
     Threads { threads: usize, reason: String },
     #[error("vertices {start}..{end}: {reason}")]
-    Range { start: usize, end: usize, reason: String },
+    Range {
+        start: usize,
+        end: usize,
+        reason: String,
+    },
     #[error("the bake was cancelled")]
     Cancelled,
 }
@@ -66,7 +70,11 @@ pub struct ShardOutput {
 /// # Errors
 /// [`BakeError`] for K = 0, an invalid sample layout, a table larger than the machine's memory,
 /// a thread pool that cannot start, or a cancelled bake.
-pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<BakeOutput, BakeError> {
+pub fn bake(
+    mesh: &Mesh,
+    params: &BakeParams,
+    options: &BakeOptions,
+) -> Result<BakeOutput, BakeError> {
     let (table, report) = bake_range(mesh, params, 0..mesh.vertex_count(), options)?;
     Ok(BakeOutput { table, report })
 }
@@ -76,44 +84,81 @@ pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<B
 ///
 /// # Errors
 /// As [`bake`], and [`BakeError::Range`] for an empty range or one past the mesh's vertices.
-pub fn bake_shard(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions) -> Result<ShardOutput, BakeError> {
+pub fn bake_shard(
+    mesh: &Mesh,
+    params: &BakeParams,
+    vertices: Range<usize>,
+    options: &BakeOptions,
+) -> Result<ShardOutput, BakeError> {
     let n = mesh.vertex_count();
-    let range_err = |reason: String| BakeError::Range { start: vertices.start, end: vertices.end, reason };
+    let range_err = |reason: String| BakeError::Range {
+        start: vertices.start,
+        end: vertices.end,
+        reason,
+    };
     if vertices.start >= vertices.end {
         return Err(range_err("the range is empty".into()));
     }
     if vertices.end > n {
-        return Err(range_err(format!("the mesh has only {n} vertices (0..{n})")));
+        return Err(range_err(format!(
+            "the mesh has only {n} vertices (0..{n})"
+        )));
     }
     let first_vertex = vertices.start as u32;
     let (table, mut report) = bake_range(mesh, params, vertices.clone(), options)?;
     report.shard = Some([vertices.start, vertices.end]);
-    Ok(ShardOutput { shard: Shard { table, first_vertex, mesh_vertex_count: n as u32 }, report })
+    Ok(ShardOutput {
+        shard: Shard {
+            table,
+            first_vertex,
+            mesh_vertex_count: n as u32,
+        },
+        report,
+    })
 }
 
 /// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's).
-fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions) -> Result<(Table, BakeReport), BakeError> {
+fn bake_range(
+    mesh: &Mesh,
+    params: &BakeParams,
+    vertices: Range<usize>,
+    options: &BakeOptions,
+) -> Result<(Table, BakeReport), BakeError> {
     let start = Instant::now();
     // Check parameters and the memory the table needs
     params.layout.validate().map_err(BakeError::Params)?;
     if params.max_bounces == 0 {
-        return Err(BakeError::Params("--max-bounces must be at least 1 (K counts reflections on the object)".into()));
+        return Err(BakeError::Params(
+            "--max-bounces must be at least 1 (K counts reflections on the object)".into(),
+        ));
     }
-    if !(params.offset_scale.is_finite() && params.offset_scale > 0.0 && params.offset_scale < 0.1) {
-        return Err(BakeError::Params(format!("offset scale {} must lie in (0, 0.1)", params.offset_scale)));
+    if !(params.offset_scale.is_finite() && params.offset_scale > 0.0 && params.offset_scale < 0.1)
+    {
+        return Err(BakeError::Params(format!(
+            "offset scale {} must lie in (0, 0.1)",
+            params.offset_scale
+        )));
     }
     if params.quantizer.count() > u16::MAX as u32 + 1 {
-        return Err(BakeError::Params(format!("{} exit directions do not fit 16 bits", params.quantizer.count())));
+        return Err(BakeError::Params(format!(
+            "{} exit directions do not fit 16 bits",
+            params.quantizer.count()
+        )));
     }
     if options.threads == Some(0) {
         return Err(BakeError::Params("--threads must be at least 1".into()));
     }
     let s = params.layout.count();
     let v_count = vertices.len();
-    let needed = (v_count as u64).saturating_mul(s as u64).saturating_mul(3 + 3);
+    let needed = (v_count as u64)
+        .saturating_mul(s as u64)
+        .saturating_mul(3 + 3);
     let available = total_memory_bytes();
     if needed > available / 2 {
-        return Err(BakeError::TooLarge { needed_mib: needed >> 20, available_mib: available >> 20 });
+        return Err(BakeError::TooLarge {
+            needed_mib: needed >> 20,
+            available_mib: available >> 20,
+        });
     }
 
     // Build the BVH
@@ -124,7 +169,10 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads.unwrap_or(0))
         .build()
-        .map_err(|e| BakeError::Threads { threads: options.threads.unwrap_or(0), reason: e.to_string() })?;
+        .map_err(|e| BakeError::Threads {
+            threads: options.threads.unwrap_or(0),
+            reason: e.to_string(),
+        })?;
     let threads = pool.current_num_threads();
 
     // Trace every vertex's samples
@@ -136,28 +184,50 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let done = AtomicU64::new(0);
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
-    let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let cancelled = || {
+        options
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::Relaxed))
+    };
     pool.install(|| {
-        k.par_chunks_mut(s * CHUNK).zip(exit.par_chunks_mut(s * CHUNK)).enumerate().for_each(|(chunk, (k_chunk, exit_chunk))| {
-            if cancelled() {
-                return;
-            }
-            let mut chunk_rays = 0u64;
-            let mut skip = LeafSkip::default();
-            for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
-                // Checked before every vertex, so a Ctrl-C stops the bake within one vertex's work
+        k.par_chunks_mut(s * CHUNK)
+            .zip(exit.par_chunks_mut(s * CHUNK))
+            .enumerate()
+            .for_each(|(chunk, (k_chunk, exit_chunk))| {
                 if cancelled() {
                     return;
                 }
-                let v = vertices.start + chunk * CHUNK + i;
-                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut skip);
-            }
-            rays.fetch_add(chunk_rays, Ordering::Relaxed);
-            let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed) + k_chunk.len() as u64 / s as u64;
-            if let Some(p) = &options.progress {
-                p(now, v_count as u64);
-            }
-        });
+                let mut chunk_rays = 0u64;
+                let mut skip = LeafSkip::default();
+                for (i, (kv, ev)) in k_chunk
+                    .chunks_mut(s)
+                    .zip(exit_chunk.chunks_mut(s))
+                    .enumerate()
+                {
+                    // Checked before every vertex, so a Ctrl-C stops the bake within one vertex's work
+                    if cancelled() {
+                        return;
+                    }
+                    let v = vertices.start + chunk * CHUNK + i;
+                    bake_vertex(
+                        &tracer,
+                        params,
+                        &sample_dirs,
+                        v,
+                        kv,
+                        ev,
+                        &mut chunk_rays,
+                        &mut skip,
+                    );
+                }
+                rays.fetch_add(chunk_rays, Ordering::Relaxed);
+                let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed)
+                    + k_chunk.len() as u64 / s as u64;
+                if let Some(p) = &options.progress {
+                    p(now, v_count as u64);
+                }
+            });
     });
     if cancelled() {
         return Err(BakeError::Cancelled);
@@ -175,13 +245,29 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
         rays_traced,
     };
     let table = Table { header, k, exit };
-    let report = BakeReport::new(mesh, &table, threads, bvh_secs, trace_secs, start.elapsed().as_secs_f64());
+    let report = BakeReport::new(
+        mesh,
+        &table,
+        threads,
+        bvh_secs,
+        trace_secs,
+        start.elapsed().as_secs_f64(),
+    );
     Ok((table, report))
 }
 
 /// One vertex: S sample rays, each reflected at the vertex and followed on the object.
 #[allow(clippy::too_many_arguments)]
-fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_core::glam::Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64, skip: &mut LeafSkip) {
+fn bake_vertex(
+    tracer: &Tracer,
+    params: &BakeParams,
+    sample_dirs: &[mirrorbake_core::glam::Vec3],
+    v: usize,
+    k: &mut [u8],
+    exit: &mut [u16],
+    rays: &mut u64,
+    skip: &mut LeafSkip,
+) {
     let p = tracer.mesh.positions()[v];
     let n = tracer.mesh.normals()[v];
     let frame = Frame::from_normal(n);
@@ -190,14 +276,20 @@ fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_c
     let origin = p + tracer.offset * n;
     // Every first ray r has r · n ≥ 0 (up to round-off on the horizon ring) and starts
     // `offset` above the tangent plane: leaves wholly below the plane halfway up can be skipped.
-    tracer.bvh.leaves_below(origin, n, p.dot(n) + 0.5 * tracer.offset, skip);
+    tracer
+        .bvh
+        .leaves_below(origin, n, p.dot(n) + 0.5 * tracer.offset, skip);
     for (s, wo_local) in sample_dirs.iter().enumerate() {
         let wo = frame.to_world(*wo_local);
         let r = reflect(-wo, n);
         match tracer.follow_skipping(origin, r, params.max_bounces, rays, skip) {
             PathEnd::Exit { k: ks, dir } => {
                 k[s] = ks;
-                exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
+                exit[s] = if ks >= 2 {
+                    params.quantizer.encode(dir) as u16
+                } else {
+                    0
+                };
             }
             PathEnd::Trapped => {
                 k[s] = TRAPPED;
@@ -211,7 +303,11 @@ fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_c
 fn total_memory_bytes() -> u64 {
     std::fs::read_to_string("/proc/meminfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("MemTotal:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemTotal:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
         .map(|kib| kib * 1024)
         .unwrap_or(16 << 30)
 }

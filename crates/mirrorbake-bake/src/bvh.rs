@@ -13,7 +13,6 @@
 
 use mirrorbake_core::glam::{Vec3, Vec3A};
 use mirrorbake_core::mesh::Mesh;
-use std::mem::MaybeUninit;
 use obvhs::{
     bvh2::{reinsertion::ReinsertionOptimizer, Bvh2},
     ploc::PlocBuilder,
@@ -22,6 +21,7 @@ use obvhs::{
     triangle::Triangle,
     BvhBuildParams,
 };
+use std::mem::MaybeUninit;
 
 /// A closest hit: triangle index (into `Mesh::triangles`), distance and barycentrics (b1, b2) of
 /// the triangle's second and third corners.
@@ -80,6 +80,15 @@ struct Tri4 {
     id: [u32; W],
 }
 
+/// What [`Bvh::walk`] calls: a box test that carries a state down the tree, and a triangle test.
+pub trait BoxVisitor {
+    type State;
+    /// A child box (min, max corners): its state, or `None` to prune it.
+    fn enter(&mut self, lo: Vec3, hi: Vec3, parent: &Self::State) -> Option<Self::State>;
+    /// A triangle (index into `Mesh::triangles`) in an entered leaf, with the leaf's state.
+    fn triangle(&mut self, triangle: u32, state: &Self::State);
+}
+
 /// Leaves a traversal does not test: see [`Bvh::leaves_below`].
 #[derive(Clone, Debug, Default)]
 pub struct LeafSkip {
@@ -112,12 +121,26 @@ impl Bvh {
         let triangles: Vec<Triangle> = mesh
             .triangles()
             .iter()
-            .map(|t| Triangle { v0: p[t[0] as usize].into(), v1: p[t[1] as usize].into(), v2: p[t[2] as usize].into() })
+            .map(|t| Triangle {
+                v0: p[t[0] as usize].into(),
+                v1: p[t[1] as usize].into(),
+                v2: p[t[2] as usize].into(),
+            })
             .collect();
         let tris: Vec<RtTriangle> = triangles.iter().map(RtTriangle::from).collect();
-        let mut b = Builder { nodes: vec![], leaves: vec![], tris: &tris, max_depth: 0, pad: pad_of(mesh) };
+        let mut b = Builder {
+            nodes: vec![],
+            leaves: vec![],
+            tris: &tris,
+            max_depth: 0,
+            pad: pad_of(mesh),
+        };
         let root = if triangles.is_empty() {
-            b.nodes.push(Node { b: [[0.0; W]; 6], child: [0; W], valid: 0 });
+            b.nodes.push(Node {
+                b: [[0.0; W]; 6],
+                child: [0; W],
+                valid: 0,
+            });
             0
         } else {
             // One triangle per leaf: the collapse below makes the leaves
@@ -126,7 +149,13 @@ impl Bvh {
             b.collapse(&bvh2, &counts, 0, 1)
         };
         let stack_need = (W - 1) * b.max_depth + 2;
-        Bvh { nodes: b.nodes, leaves: b.leaves, root, stack_need, tris }
+        Bvh {
+            nodes: b.nodes,
+            leaves: b.leaves,
+            root,
+            stack_need,
+            tris,
+        }
     }
 
     /// Closest hit along `origin + t·dir`, t in (0, t_max).
@@ -137,11 +166,29 @@ impl Bvh {
 
     /// As [`Bvh::intersect`], not testing the leaves in `skip` (see [`Bvh::leaves_below`]).
     #[inline]
-    pub fn intersect_skipping(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &LeafSkip) -> Option<Hit> {
+    pub fn intersect_skipping(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f32,
+        skip: &LeafSkip,
+    ) -> Option<Hit> {
         let (slot, t) = if self.stack_need <= STACK {
-            self.closest(origin, dir, t_max, &skip.leaves, &mut [const { MaybeUninit::uninit() }; STACK])
+            self.closest(
+                origin,
+                dir,
+                t_max,
+                &skip.leaves,
+                &mut [const { MaybeUninit::uninit() }; STACK],
+            )
         } else {
-            self.closest(origin, dir, t_max, &skip.leaves, &mut vec![MaybeUninit::uninit(); self.stack_need])
+            self.closest(
+                origin,
+                dir,
+                t_max,
+                &skip.leaves,
+                &mut vec![MaybeUninit::uninit(); self.stack_need],
+            )
         };
         if slot == u32::MAX {
             return None;
@@ -149,7 +196,12 @@ impl Bvh {
         // RtTriangle stores e1 = v0 − v1 and e2 = v2 − v0; solve for the barycentrics of v1, v2.
         let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, t_max);
         let bary = self.tris[slot as usize].compute_barycentric(&ray);
-        Some(Hit { triangle: slot, t, b1: bary.x, b2: bary.y })
+        Some(Hit {
+            triangle: slot,
+            t,
+            b1: bary.x,
+            b2: bary.y,
+        })
     }
 
     /// The leaves that no ray from `origin` with `dir · n ≥ 0` can hit, among those whose box
@@ -166,7 +218,9 @@ impl Bvh {
                 let node = &self.nodes[cur as usize];
                 for slot in 0..W {
                     let inside = node.valid & (1 << slot) != 0
-                        && (0..3).all(|a| node.b[2 * a][slot] <= origin[a] && origin[a] <= node.b[2 * a + 1][slot]);
+                        && (0..3).all(|a| {
+                            node.b[2 * a][slot] <= origin[a] && origin[a] <= node.b[2 * a + 1][slot]
+                        });
                     if inside {
                         stack.push(node.child[slot]);
                     }
@@ -186,13 +240,54 @@ impl Bvh {
         }
     }
 
+    /// Depth-first walk for region queries (the direction masks of `visibility.rs`): each
+    /// child box is offered to `visitor.enter` with its parent's state, which returns the child's
+    /// state or `None` to skip it; every triangle of an entered leaf goes to `visitor.triangle`
+    /// once. Boxes are the traversal's, padded as for rays, so whatever a ray can hit lies in them.
+    pub fn walk<V: BoxVisitor>(&self, visitor: &mut V, root: V::State) {
+        let mut stack = vec![(self.root, root)];
+        while let Some((cur, state)) = stack.pop() {
+            if cur & LEAF == 0 {
+                let node = &self.nodes[cur as usize];
+                for slot in 0..W {
+                    if node.valid & (1 << slot) == 0 {
+                        continue;
+                    }
+                    let lo = Vec3::new(node.b[0][slot], node.b[2][slot], node.b[4][slot]);
+                    let hi = Vec3::new(node.b[1][slot], node.b[3][slot], node.b[5][slot]);
+                    if let Some(s) = visitor.enter(lo, hi, &state) {
+                        stack.push((node.child[slot], s));
+                    }
+                }
+            } else {
+                let leaf = &self.leaves[(cur & !LEAF) as usize];
+                for lane in 0..W {
+                    // Short leaves repeat their first triangle in the spare lanes
+                    if lane == 0 || leaf.id[lane] != leaf.id[0] {
+                        visitor.triangle(leaf.id[lane], &state);
+                    }
+                }
+            }
+        }
+    }
+
     /// Whether anything is hit along `origin + t·dir`, t in (0, t_max).
     #[inline]
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
         if self.stack_need <= STACK {
-            self.any(origin, dir, t_max, &mut [const { MaybeUninit::uninit() }; STACK])
+            self.any(
+                origin,
+                dir,
+                t_max,
+                &mut [const { MaybeUninit::uninit() }; STACK],
+            )
         } else {
-            self.any(origin, dir, t_max, &mut vec![MaybeUninit::uninit(); self.stack_need])
+            self.any(
+                origin,
+                dir,
+                t_max,
+                &mut vec![MaybeUninit::uninit(); self.stack_need],
+            )
         }
     }
 
@@ -200,7 +295,14 @@ impl Bvh {
     #[inline(always)]
     /// `stack` needs `stack_need` entries; it is not initialised (it is large: zeroing it would
     /// cost more than a short ray's traversal), only entries below the stack pointer are read.
-    fn closest(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
+    fn closest(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f32,
+        skip: &[u32],
+        stack: &mut [MaybeUninit<(u32, f32)>],
+    ) -> (u32, f32) {
         let r = RayData::new(origin, dir);
         let mut best_t = t_max;
         let mut best = u32::MAX;
@@ -311,7 +413,10 @@ impl Bvh {
                     stack[sp].write(node.child[i]);
                     sp += 1;
                 }
-            } else if r.triangles(&self.leaves[(cur & !LEAF) as usize], t_max).is_some() {
+            } else if r
+                .triangles(&self.leaves[(cur & !LEAF) as usize], t_max)
+                .is_some()
+            {
                 return true;
             }
         }
@@ -324,7 +429,11 @@ impl Bvh {
 /// box (an axis-aligned triangle) is never culled by the boxes.
 fn pad_of(mesh: &Mesh) -> f32 {
     let (lo, hi) = mesh.bounds();
-    let scale = lo.abs().max(hi.abs()).max_element().max((hi - lo).max_element());
+    let scale = lo
+        .abs()
+        .max(hi.abs())
+        .max_element()
+        .max((hi - lo).max_element());
     scale * 4e-6 + f32::MIN_POSITIVE
 }
 
@@ -336,7 +445,8 @@ fn subtree_counts(bvh2: &Bvh2) -> Vec<u32> {
         let c = if n.prim_count > 0 {
             n.prim_count
         } else {
-            walk(bvh2, n.first_index as usize, counts) + walk(bvh2, n.first_index as usize + 1, counts)
+            walk(bvh2, n.first_index as usize, counts)
+                + walk(bvh2, n.first_index as usize + 1, counts)
         };
         counts[i] = c;
         c
@@ -369,7 +479,12 @@ impl Builder<'_> {
                 .iter()
                 .enumerate()
                 .filter(|(_, &k)| counts[k] as usize > W && bvh2.nodes[k].prim_count == 0)
-                .max_by(|a, b| bvh2.nodes[*a.1].aabb.half_area().total_cmp(&bvh2.nodes[*b.1].aabb.half_area()))
+                .max_by(|a, b| {
+                    bvh2.nodes[*a.1]
+                        .aabb
+                        .half_area()
+                        .total_cmp(&bvh2.nodes[*b.1].aabb.half_area())
+                })
                 .map(|(j, _)| j);
             let Some(j) = open else { break };
             let k = kids.swap_remove(j);
@@ -379,7 +494,11 @@ impl Builder<'_> {
         }
         let index = self.nodes.len();
         // Unused slots keep zero boxes: `valid` masks them out
-        self.nodes.push(Node { b: [[0.0; W]; 6], child: [0; W], valid: 0 });
+        self.nodes.push(Node {
+            b: [[0.0; W]; 6],
+            child: [0; W],
+            valid: 0,
+        });
         let mut node = self.nodes[index];
         for (slot, &k) in kids.iter().enumerate() {
             let aabb = bvh2.nodes[k].aabb;
@@ -411,7 +530,13 @@ impl Builder<'_> {
         }
         gather(bvh2, i, &mut ids);
         debug_assert!(!ids.is_empty() && ids.len() <= W);
-        let mut p = Tri4 { v0: [[0.0; W]; 3], e1: [[0.0; W]; 3], e2: [[0.0; W]; 3], ng: [[0.0; W]; 3], id: [0; W] };
+        let mut p = Tri4 {
+            v0: [[0.0; W]; 3],
+            e1: [[0.0; W]; 3],
+            e2: [[0.0; W]; 3],
+            ng: [[0.0; W]; 3],
+            id: [0; W],
+        };
         for lane in 0..W {
             let id = ids[lane.min(ids.len() - 1)];
             let t = &self.tris[id as usize];
@@ -442,13 +567,27 @@ impl RayData {
     fn new(origin: Vec3, dir: Vec3) -> RayData {
         // A zero component gets a huge, finite reciprocal of the right sign: (b − o) · inv then
         // never makes NaN, and the box test stays exact for every other axis.
-        let inv = |d: f32| 1.0 / if d.abs() < 1e-30 { 1e-30f32.copysign(d) } else { d };
+        let inv = |d: f32| {
+            1.0 / if d.abs() < 1e-30 {
+                1e-30f32.copysign(d)
+            } else {
+                d
+            }
+        };
         let i = [inv(dir.x), inv(dir.y), inv(dir.z)];
         RayData {
-            o: [F4::splat(origin.x), F4::splat(origin.y), F4::splat(origin.z)],
+            o: [
+                F4::splat(origin.x),
+                F4::splat(origin.y),
+                F4::splat(origin.z),
+            ],
             d: [F4::splat(dir.x), F4::splat(dir.y), F4::splat(dir.z)],
             inv: [F4::splat(i[0]), F4::splat(i[1]), F4::splat(i[2])],
-            near: [usize::from(i[0] < 0.0), usize::from(i[1] < 0.0), usize::from(i[2] < 0.0)],
+            near: [
+                usize::from(i[0] < 0.0),
+                usize::from(i[1] < 0.0),
+                usize::from(i[2] < 0.0),
+            ],
         }
     }
 
@@ -460,7 +599,12 @@ impl RayData {
         let mut tf = F4::splat(t_max);
         for a in 0..3 {
             // SAFETY: near[a] is 0 or 1, so both indices are below 6
-            let (n, f) = unsafe { (node.b.get_unchecked(2 * a + self.near[a]), node.b.get_unchecked(2 * a + 1 - self.near[a])) };
+            let (n, f) = unsafe {
+                (
+                    node.b.get_unchecked(2 * a + self.near[a]),
+                    node.b.get_unchecked(2 * a + 1 - self.near[a]),
+                )
+            };
             let (n, f) = (F4::load(n), F4::load(f));
             tn = tn.max((n - self.o[a]) * self.inv[a]);
             tf = tf.min((f - self.o[a]) * self.inv[a]);
@@ -481,7 +625,11 @@ impl RayData {
         let [dx, dy, dz] = self.d;
         let c = [v0[0] - self.o[0], v0[1] - self.o[1], v0[2] - self.o[2]];
         // r = d × c, component by component as glam computes it
-        let r = [dy * c[2] - dz * c[1], dz * c[0] - dx * c[2], dx * c[1] - dy * c[0]];
+        let r = [
+            dy * c[2] - dz * c[1],
+            dz * c[0] - dx * c[2],
+            dx * c[1] - dy * c[0],
+        ];
         let dot = |a: &[F4; 3], b: &[F4; 3]| (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2];
         let det = dot(&ng, &self.d);
         let inv_det = F4::splat(1.0) / det;
@@ -490,7 +638,8 @@ impl RayData {
         let w = (F4::splat(1.0) - u) - v;
         let t = dot(&ng, &c) * inv_det;
         let tol = F4::splat(BARY_TOLERANCE);
-        let ok = det.ne(F4::splat(0.0))
+        let ok = det
+            .ne(F4::splat(0.0))
             .and(u.ge(tol))
             .and(v.ge(tol))
             .and(w.ge(tol))
@@ -667,11 +816,20 @@ mod simd {
     impl M4 {
         #[inline(always)]
         pub fn and(self, o: M4) -> M4 {
-            M4([self.0[0] & o.0[0], self.0[1] & o.0[1], self.0[2] & o.0[2], self.0[3] & o.0[3]])
+            M4([
+                self.0[0] & o.0[0],
+                self.0[1] & o.0[1],
+                self.0[2] & o.0[2],
+                self.0[3] & o.0[3],
+            ])
         }
         #[inline(always)]
         pub fn mask(self) -> u32 {
-            self.0.iter().enumerate().map(|(i, &b)| (b as u32) << i).sum()
+            self.0
+                .iter()
+                .enumerate()
+                .map(|(i, &b)| (b as u32) << i)
+                .sum()
         }
     }
 
@@ -725,17 +883,25 @@ mod tests {
     fn closest_hit_and_barycentrics() {
         let mesh = two_triangles();
         let bvh = Bvh::build(&mesh);
-        let hit = bvh.intersect(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, f32::INFINITY).unwrap();
+        let hit = bvh
+            .intersect(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, f32::INFINITY)
+            .unwrap();
         assert_eq!(hit.triangle, 0);
         assert!((hit.t - 5.0).abs() < 1e-5);
         // Reconstruct the hit point from the barycentrics.
         let [a, b, c] = mesh.triangles()[0].map(|i| mesh.positions()[i as usize]);
         let p = a * (1.0 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
         assert!((p - Vec3::new(0.0, 0.0, 0.0)).length() < 1e-5, "{p}");
-        let hit = bvh.intersect(Vec3::new(0.0, 0.0, -1.0), Vec3::NEG_Z, f32::INFINITY).unwrap();
+        let hit = bvh
+            .intersect(Vec3::new(0.0, 0.0, -1.0), Vec3::NEG_Z, f32::INFINITY)
+            .unwrap();
         assert_eq!(hit.triangle, 1);
-        assert!(bvh.intersect(Vec3::new(0.0, 0.0, 5.0), Vec3::Z, f32::INFINITY).is_none());
-        assert!(bvh.intersect(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, 4.0).is_none());
+        assert!(bvh
+            .intersect(Vec3::new(0.0, 0.0, 5.0), Vec3::Z, f32::INFINITY)
+            .is_none());
+        assert!(bvh
+            .intersect(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, 4.0)
+            .is_none());
         assert!(bvh.occluded(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, 6.0));
     }
 
@@ -760,9 +926,16 @@ mod tests {
         for j in 1..8 {
             for i in 1..8 {
                 let target = Vec3::new(i as f32 * 0.5 - 2.0, 0.0, j as f32 * 0.5 - 2.0);
-                for origin in [Vec3::new(0.3, 2.0, -0.7), Vec3::new(-1.0, 1.0, 1.0), target + Vec3::Y] {
+                for origin in [
+                    Vec3::new(0.3, 2.0, -0.7),
+                    Vec3::new(-1.0, 1.0, 1.0),
+                    target + Vec3::Y,
+                ] {
                     let dir = (target - origin).normalize();
-                    assert!(bvh.intersect(origin, dir, f32::INFINITY).is_some(), "ray to {target} from {origin} missed");
+                    assert!(
+                        bvh.intersect(origin, dir, f32::INFINITY).is_some(),
+                        "ray to {target} from {origin} missed"
+                    );
                 }
             }
         }

@@ -18,9 +18,10 @@ pub mod bvh;
 pub mod first_hit;
 pub mod report;
 pub mod trace;
+pub mod visibility;
 
 pub use bake::{bake, bake_shard, BakeError, BakeOptions, BakeOutput, ProgressFn, ShardOutput};
-pub use mirrorbake_core::table::{merge, MergeError, Shard};
 pub use bvh::{Bvh, Hit};
+pub use mirrorbake_core::table::{merge, MergeError, Shard};
 pub use report::BakeReport;
 pub use trace::{PathEnd, SurfacePoint, Tracer};

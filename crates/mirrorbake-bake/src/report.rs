@@ -30,7 +30,14 @@ pub struct BakeReport {
 }
 
 impl BakeReport {
-    pub fn new(mesh: &Mesh, table: &Table, threads: usize, bvh_secs: f64, trace_secs: f64, bake_secs: f64) -> BakeReport {
+    pub fn new(
+        mesh: &Mesh,
+        table: &Table,
+        threads: usize,
+        bvh_secs: f64,
+        trace_secs: f64,
+        bake_secs: f64,
+    ) -> BakeReport {
         let samples = table.k.len() as u64;
         BakeReport {
             mesh: mesh.source().to_string(),
@@ -59,15 +66,38 @@ impl fmt::Display for BakeReport {
             Some([first, end]) => writeln!(f, "mesh           {} (shard: vertices {first}..{end}, {} triangles, {} degenerate dropped)", self.mesh, self.triangles, self.degenerate_dropped)?,
             None => writeln!(f, "mesh           {} ({} vertices, {} triangles, {} degenerate dropped)", self.mesh, self.vertices, self.triangles, self.degenerate_dropped)?,
         }
-        writeln!(f, "samples        {} per vertex, {} in all", self.samples_per_vertex, self.samples)?;
-        writeln!(f, "rays traced    {} ({:.2} M rays/s on {} threads)", self.rays_traced, self.rays_per_sec / 1e6, self.threads)?;
-        writeln!(f, "time           {:.3} s (BVH {:.3} s, trace {:.3} s)", self.bake_secs, self.bvh_secs, self.trace_secs)?;
-        writeln!(f, "table          {} bytes ({:.2} MB)", self.table_bytes, self.table_bytes as f64 / 1e6)?;
+        writeln!(
+            f,
+            "samples        {} per vertex, {} in all",
+            self.samples_per_vertex, self.samples
+        )?;
+        writeln!(
+            f,
+            "rays traced    {} ({:.2} M rays/s on {} threads)",
+            self.rays_traced,
+            self.rays_per_sec / 1e6,
+            self.threads
+        )?;
+        writeln!(
+            f,
+            "time           {:.3} s (BVH {:.3} s, trace {:.3} s)",
+            self.bake_secs, self.bvh_secs, self.trace_secs
+        )?;
+        writeln!(
+            f,
+            "table          {} bytes ({:.2} MB)",
+            self.table_bytes,
+            self.table_bytes as f64 / 1e6
+        )?;
         write!(f, "k histogram   ")?;
         for (k, &count) in self.k_histogram.iter().enumerate().skip(1) {
             write!(f, " k={k}: {count}")?;
         }
         writeln!(f, " trapped: {}", self.k_histogram[0])?;
-        write!(f, "self-reflecting samples (k ≥ 2 or trapped): {:.2} %", 100.0 * self.self_reflecting_share)
+        write!(
+            f,
+            "self-reflecting samples (k ≥ 2 or trapped): {:.2} %",
+            100.0 * self.self_reflecting_share
+        )
     }
 }

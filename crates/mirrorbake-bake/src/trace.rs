@@ -41,7 +41,11 @@ impl<'a> Tracer<'a> {
     }
 
     pub fn with_offset_scale(mesh: &'a Mesh, bvh: &'a Bvh, offset_scale: f32) -> Tracer<'a> {
-        Tracer { mesh, bvh, offset: offset_scale * mesh.extent() }
+        Tracer {
+            mesh,
+            bvh,
+            offset: offset_scale * mesh.extent(),
+        }
     }
 
     /// Closest hit of the ray, resolved into a surface point whose normals face `-dir`.
@@ -52,12 +56,21 @@ impl<'a> Tracer<'a> {
 
     /// As [`Tracer::hit_point`], not testing the leaves in `skip`.
     #[inline]
-    pub fn hit_point_skipping(&self, origin: Vec3, dir: Vec3, skip: &LeafSkip) -> Option<SurfacePoint> {
-        let hit = self.bvh.intersect_skipping(origin, dir, f32::INFINITY, skip)?;
+    pub fn hit_point_skipping(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        skip: &LeafSkip,
+    ) -> Option<SurfacePoint> {
+        let hit = self
+            .bvh
+            .intersect_skipping(origin, dir, f32::INFINITY, skip)?;
         let t = hit.triangle as usize;
         let [i0, i1, i2] = self.mesh.triangles()[t];
         let pos = self.mesh.positions();
-        let p = pos[i0 as usize] * (1.0 - hit.b1 - hit.b2) + pos[i1 as usize] * hit.b1 + pos[i2 as usize] * hit.b2;
+        let p = pos[i0 as usize] * (1.0 - hit.b1 - hit.b2)
+            + pos[i1 as usize] * hit.b1
+            + pos[i2 as usize] * hit.b2;
         let mut ng = self.mesh.face_normal(t);
         let mut n = self.mesh.shading_normal(t, hit.b1, hit.b2);
         // Two-sided: the side the ray arrives from is the front.
@@ -83,7 +96,14 @@ impl<'a> Tracer<'a> {
 
     /// As [`Tracer::follow`], the first ray not testing the leaves in `first_skip` (which it
     /// cannot hit: see [`Bvh::leaves_below`]); the later rays test everything.
-    pub fn follow_skipping(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip) -> PathEnd {
+    pub fn follow_skipping(
+        &self,
+        mut origin: Vec3,
+        mut dir: Vec3,
+        max_bounces: u8,
+        rays: &mut u64,
+        first_skip: &LeafSkip,
+    ) -> PathEnd {
         let mut k = 1u8;
         let none = LeafSkip::default();
         let mut skip = first_skip;

@@ -15,7 +15,17 @@ fn sphere() -> Mesh {
 }
 
 /// A square grid in a plane: `corner + i·step·u + j·step·v` for i, j in 0..=cells, normal `n`.
-fn grid(p: &mut Vec<Vec3>, n: &mut Vec<Vec3>, t: &mut Vec<[u32; 3]>, corner: Vec3, u: Vec3, v: Vec3, normal: Vec3, cells: u32, step: f32) {
+fn grid(
+    p: &mut Vec<Vec3>,
+    n: &mut Vec<Vec3>,
+    t: &mut Vec<[u32; 3]>,
+    corner: Vec3,
+    u: Vec3,
+    v: Vec3,
+    normal: Vec3,
+    cells: u32,
+    step: f32,
+) {
     let base = p.len() as u32;
     for j in 0..=cells {
         for i in 0..=cells {
@@ -42,8 +52,28 @@ fn grid(p: &mut Vec<Vec3>, n: &mut Vec<Vec3>, t: &mut Vec<[u32; 3]>, corner: Vec
 /// Two facing mirrors: y = 0 facing +Y and y = 1 facing −Y, both [−5, 5]² in x, z.
 fn parallel_mirrors() -> Mesh {
     let (mut p, mut n, mut t) = (vec![], vec![], vec![]);
-    grid(&mut p, &mut n, &mut t, Vec3::new(-5.0, 0.0, -5.0), Vec3::X, Vec3::Z, Vec3::Y, 20, 0.5);
-    grid(&mut p, &mut n, &mut t, Vec3::new(-5.0, 1.0, -5.0), Vec3::X, Vec3::Z, Vec3::NEG_Y, 20, 0.5);
+    grid(
+        &mut p,
+        &mut n,
+        &mut t,
+        Vec3::new(-5.0, 0.0, -5.0),
+        Vec3::X,
+        Vec3::Z,
+        Vec3::Y,
+        20,
+        0.5,
+    );
+    grid(
+        &mut p,
+        &mut n,
+        &mut t,
+        Vec3::new(-5.0, 1.0, -5.0),
+        Vec3::X,
+        Vec3::Z,
+        Vec3::NEG_Y,
+        20,
+        0.5,
+    );
     Mesh::new("mirrors", p, Some(n), t).unwrap()
 }
 
@@ -51,32 +81,75 @@ fn parallel_mirrors() -> Mesh {
 /// the positive octant.
 fn corner() -> Mesh {
     let (mut p, mut n, mut t) = (vec![], vec![], vec![]);
-    grid(&mut p, &mut n, &mut t, Vec3::ZERO, Vec3::X, Vec3::Z, Vec3::Y, 8, 0.5);
-    grid(&mut p, &mut n, &mut t, Vec3::ZERO, Vec3::Y, Vec3::Z, Vec3::X, 8, 0.5);
-    grid(&mut p, &mut n, &mut t, Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, 8, 0.5);
+    grid(
+        &mut p,
+        &mut n,
+        &mut t,
+        Vec3::ZERO,
+        Vec3::X,
+        Vec3::Z,
+        Vec3::Y,
+        8,
+        0.5,
+    );
+    grid(
+        &mut p,
+        &mut n,
+        &mut t,
+        Vec3::ZERO,
+        Vec3::Y,
+        Vec3::Z,
+        Vec3::X,
+        8,
+        0.5,
+    );
+    grid(
+        &mut p,
+        &mut n,
+        &mut t,
+        Vec3::ZERO,
+        Vec3::X,
+        Vec3::Y,
+        Vec3::Z,
+        8,
+        0.5,
+    );
     Mesh::new("corner", p, Some(n), t).unwrap()
 }
 
 fn vertex_at(mesh: &Mesh, p: Vec3, n: Vec3) -> usize {
-    (0..mesh.vertex_count()).find(|&i| (mesh.positions()[i] - p).length() < 1e-5 && mesh.normals()[i].dot(n) > 0.99).unwrap()
+    (0..mesh.vertex_count())
+        .find(|&i| (mesh.positions()[i] - p).length() < 1e-5 && mesh.normals()[i].dot(n) > 0.99)
+        .unwrap()
 }
 
 fn angle_deg(a: Vec3, b: Vec3) -> f32 {
-    a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+    a.normalize()
+        .dot(b.normalize())
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 #[test]
 fn sphere_never_self_reflects() {
     let mesh = sphere();
     let out = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap();
-    assert!(out.table.k.iter().all(|&k| k == 1), "histogram {:?}", out.table.k_histogram());
+    assert!(
+        out.table.k.iter().all(|&k| k == 1),
+        "histogram {:?}",
+        out.table.k_histogram()
+    );
     assert_eq!(out.table.header.rays_traced, out.table.k.len() as u64);
 }
 
 #[test]
 fn parallel_mirrors_bounce_count_and_exit_follow_from_unfolding() {
     let mesh = parallel_mirrors();
-    let params = BakeParams { max_bounces: 6, ..BakeParams::paper() };
+    let params = BakeParams {
+        max_bounces: 6,
+        ..BakeParams::paper()
+    };
     let table = bake(&mesh, &params, &BakeOptions::default()).unwrap().table;
     let v = vertex_at(&mesh, Vec3::ZERO, Vec3::Y);
     let frame = Frame::from_normal(Vec3::Y);
@@ -118,12 +191,22 @@ fn parallel_mirrors_bounce_count_and_exit_follow_from_unfolding() {
         if k >= 2 {
             multi += 1;
             // An odd count leaves upward along r; an even count leaves downward, mirrored in y.
-            let expected = if k % 2 == 1 { r } else { Vec3::new(r.x, -r.y, r.z) };
+            let expected = if k % 2 == 1 {
+                r
+            } else {
+                Vec3::new(r.x, -r.y, r.z)
+            };
             let got = params.quantizer.decode(table.exit[v * s_count + s] as u32);
-            assert!(angle_deg(got, expected) < 1.1, "sample {s}: exit {got} vs {expected}");
+            assert!(
+                angle_deg(got, expected) < 1.1,
+                "sample {s}: exit {got} vs {expected}"
+            );
         }
     }
-    assert!(checked > 200 && multi > 50, "checked {checked}, multi {multi}");
+    assert!(
+        checked > 200 && multi > 50,
+        "checked {checked}, multi {multi}"
+    );
 }
 
 #[test]
@@ -150,9 +233,16 @@ fn corner_reflector_retroreflects() {
             let t = along / -d_along;
             let (y, o) = (r.y * t, (other + d_other * t).abs());
             let margin = (4.0 - y).min(4.0 - o);
-            if margin.abs() < 0.05 { None } else { Some(margin > 0.0) }
+            if margin.abs() < 0.05 {
+                None
+            } else {
+                Some(margin > 0.0)
+            }
         };
-        let (Some(hx), Some(hz)) = (crosses(origin.x, origin.z, r.x, r.z), crosses(origin.z, origin.x, r.z, r.x)) else {
+        let (Some(hx), Some(hz)) = (
+            crosses(origin.x, origin.z, r.x, r.z),
+            crosses(origin.z, origin.x, r.z, r.x),
+        ) else {
             continue;
         };
         // A path through the edge where the two walls meet is ambiguous: skip it.
@@ -163,9 +253,16 @@ fn corner_reflector_retroreflects() {
         let k = table.k[v * s_count + s];
         assert_eq!(k, expected_k, "sample {s}, r = {r}");
         if k >= 2 {
-            let expected = Vec3::new(if hx { -r.x } else { r.x }, r.y, if hz { -r.z } else { r.z });
+            let expected = Vec3::new(
+                if hx { -r.x } else { r.x },
+                r.y,
+                if hz { -r.z } else { r.z },
+            );
             let got = params.quantizer.decode(table.exit[v * s_count + s] as u32);
-            assert!(angle_deg(got, expected) < 1.1, "sample {s}: {got} vs {expected}");
+            assert!(
+                angle_deg(got, expected) < 1.1,
+                "sample {s}: {got} vs {expected}"
+            );
         }
         if k == 3 {
             // Both walls and the floor: the ray goes back where it came from.
@@ -180,7 +277,10 @@ fn corner_reflector_retroreflects() {
 #[test]
 fn bounce_limit_traps_paths() {
     let mesh = parallel_mirrors();
-    let params = BakeParams { max_bounces: 1, ..BakeParams::paper() };
+    let params = BakeParams {
+        max_bounces: 1,
+        ..BakeParams::paper()
+    };
     let table = bake(&mesh, &params, &BakeOptions::default()).unwrap().table;
     // With K = 1 every sample that would hit the other mirror is trapped: no k ≥ 2 at all.
     assert!(table.k.iter().all(|&k| k == 1 || k == TRAPPED));
@@ -191,34 +291,98 @@ fn bounce_limit_traps_paths() {
 fn bake_is_identical_at_any_thread_count() {
     let mesh = corner();
     let params = BakeParams::paper();
-    let one = bake(&mesh, &params, &BakeOptions { threads: Some(1), ..Default::default() }).unwrap().table.to_bytes();
-    let two = bake(&mesh, &params, &BakeOptions { threads: Some(2), ..Default::default() }).unwrap().table.to_bytes();
-    let three = bake(&mesh, &params, &BakeOptions { threads: Some(3), ..Default::default() }).unwrap().table.to_bytes();
+    let one = bake(
+        &mesh,
+        &params,
+        &BakeOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .table
+    .to_bytes();
+    let two = bake(
+        &mesh,
+        &params,
+        &BakeOptions {
+            threads: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .table
+    .to_bytes();
+    let three = bake(
+        &mesh,
+        &params,
+        &BakeOptions {
+            threads: Some(3),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .table
+    .to_bytes();
     assert!(one == two && two == three);
 }
 
 #[test]
 fn absurd_parameters_are_refused() {
     let mesh = corner();
-    let zero_k = BakeParams { max_bounces: 0, ..BakeParams::paper() };
-    assert!(bake(&mesh, &zero_k, &BakeOptions::default()).unwrap_err().to_string().contains("max-bounces"));
-    let huge = BakeParams { layout: SampleLayout::LatLong { azimuths: 4096, rings: 4096 }, ..BakeParams::paper() };
-    assert!(bake(&mesh, &huge, &BakeOptions::default()).unwrap_err().to_string().contains("memory"));
-    let zero = BakeParams { layout: SampleLayout::LatLong { azimuths: 0, rings: 4 }, ..BakeParams::paper() };
+    let zero_k = BakeParams {
+        max_bounces: 0,
+        ..BakeParams::paper()
+    };
+    assert!(bake(&mesh, &zero_k, &BakeOptions::default())
+        .unwrap_err()
+        .to_string()
+        .contains("max-bounces"));
+    let huge = BakeParams {
+        layout: SampleLayout::LatLong {
+            azimuths: 4096,
+            rings: 4096,
+        },
+        ..BakeParams::paper()
+    };
+    assert!(bake(&mesh, &huge, &BakeOptions::default())
+        .unwrap_err()
+        .to_string()
+        .contains("memory"));
+    let zero = BakeParams {
+        layout: SampleLayout::LatLong {
+            azimuths: 0,
+            rings: 4,
+        },
+        ..BakeParams::paper()
+    };
     assert!(bake(&mesh, &zero, &BakeOptions::default()).is_err());
-    assert!(bake(&mesh, &BakeParams::paper(), &BakeOptions { threads: Some(0), ..Default::default() }).is_err());
+    assert!(bake(
+        &mesh,
+        &BakeParams::paper(),
+        &BakeOptions {
+            threads: Some(0),
+            ..Default::default()
+        }
+    )
+    .is_err());
 }
 
 #[test]
 fn table_round_trips_through_a_file() {
     let mesh = corner();
-    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap().table;
+    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())
+        .unwrap()
+        .table;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("corner.mbt");
     table.write(&path).unwrap();
     let back = Table::read(&path).unwrap();
     assert_eq!(back, table);
-    assert_eq!(std::fs::metadata(&path).unwrap().len() as usize, table.encoded_len());
+    assert_eq!(
+        std::fs::metadata(&path).unwrap().len() as usize,
+        table.encoded_len()
+    );
     // No temporary file is left beside it.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
@@ -226,12 +390,20 @@ fn table_round_trips_through_a_file() {
 #[test]
 fn corrupt_tables_are_refused_with_the_reason() {
     let mesh = corner();
-    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap().table;
+    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())
+        .unwrap()
+        .table;
     let bytes = table.to_bytes();
     // Truncated anywhere
     for cut in [0, 5, 50, 96, bytes.len() / 2, bytes.len() - 1] {
         let err = Table::from_bytes("t.mbt", &bytes[..cut]).unwrap_err();
-        assert!(matches!(err, TableError::Truncated { .. } | TableError::BadMagic { .. }), "cut {cut}: {err}");
+        assert!(
+            matches!(
+                err,
+                TableError::Truncated { .. } | TableError::BadMagic { .. }
+            ),
+            "cut {cut}: {err}"
+        );
         assert!(err.to_string().contains("t.mbt"));
     }
     // One flipped byte anywhere: magic, version, header fields, payload, checksum
@@ -243,13 +415,19 @@ fn corrupt_tables_are_refused_with_the_reason() {
     }
     let mut bad = bytes.clone();
     bad[bytes.len() / 2] ^= 1;
-    assert!(matches!(Table::from_bytes("t.mbt", &bad), Err(TableError::Checksum { .. })));
+    assert!(matches!(
+        Table::from_bytes("t.mbt", &bad),
+        Err(TableError::Checksum { .. })
+    ));
 }
 
 #[test]
 fn table_refuses_another_mesh() {
-    let table = bake(&corner(), &BakeParams::paper(), &BakeOptions::default()).unwrap().table;
-    let err = mirrorbake_core::table::BakedMesh::new(parallel_mirrors(), table, "corner.mbt").unwrap_err();
+    let table = bake(&corner(), &BakeParams::paper(), &BakeOptions::default())
+        .unwrap()
+        .table;
+    let err = mirrorbake_core::table::BakedMesh::new(parallel_mirrors(), table, "corner.mbt")
+        .unwrap_err();
     assert!(matches!(err, TableError::MeshMismatch { .. }));
     assert!(err.to_string().contains("corner.mbt") && err.to_string().contains("mirrors"));
 }

@@ -10,7 +10,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 fn threads(n: usize) -> BakeOptions {
-    BakeOptions { threads: Some(n), ..Default::default() }
+    BakeOptions {
+        threads: Some(n),
+        ..Default::default()
+    }
 }
 
 /// The built-in teapot with the coarse layout (65 samples): 12,802 vertices, self-reflection at
@@ -27,7 +30,13 @@ fn teapot() -> &'static (Mesh, BakeParams, Table) {
 
 /// Bakes `ranges` as shards (each written and read back as a file), merges them in the order
 /// given, and returns the merged table.
-fn bake_and_merge(mesh: &Mesh, params: &BakeParams, ranges: &[std::ops::Range<usize>], options: &BakeOptions, enc: Encoding) -> Table {
+fn bake_and_merge(
+    mesh: &Mesh,
+    params: &BakeParams,
+    ranges: &[std::ops::Range<usize>],
+    options: &BakeOptions,
+    enc: Encoding,
+) -> Table {
     let dir = tempfile::tempdir().unwrap();
     let mut shards = vec![];
     for (i, r) in ranges.iter().enumerate() {
@@ -50,7 +59,10 @@ fn bake_and_merge(mesh: &Mesh, params: &BakeParams, ranges: &[std::ops::Range<us
 fn merged_shards_are_the_whole_bake_byte_for_byte() {
     let (mesh, params, whole) = teapot();
     let n = mesh.vertex_count();
-    assert!(whole.k.iter().any(|&k| k >= 2) && whole.k.contains(&0), "the teapot must have self-reflecting and trapped samples");
+    assert!(
+        whole.k.iter().any(|&k| k >= 2) && whole.k.contains(&0),
+        "the teapot must have self-reflecting and trapped samples"
+    );
     // Splits: halves; a single vertex at each end and an uneven middle; boundaries off the
     // bake's 64-vertex chunks, given out of order; each at its own thread count.
     let splits: [(Vec<std::ops::Range<usize>>, usize); 3] = [
@@ -62,7 +74,11 @@ fn merged_shards_are_the_whole_bake_byte_for_byte() {
         for enc in [Encoding::COMPACT, Encoding::DENSE, Encoding::FLAGS] {
             let merged = bake_and_merge(mesh, params, ranges, &threads(*t), enc);
             let expected = whole.clone().with_encoding(enc).to_bytes();
-            assert_eq!(merged.to_bytes(), expected, "split {ranges:?} at {t} threads, {enc}: merged bytes differ from the whole bake");
+            assert_eq!(
+                merged.to_bytes(),
+                expected,
+                "split {ranges:?} at {t} threads, {enc}: merged bytes differ from the whole bake"
+            );
             assert_eq!(merged, Table::from_bytes("merged", &expected).unwrap());
         }
     }
@@ -72,7 +88,10 @@ fn merged_shards_are_the_whole_bake_byte_for_byte() {
 fn one_shard_per_vertex_merges_too() {
     let mesh = mirrorbake_assets::load_mesh("corner").unwrap();
     let params = BakeParams::paper();
-    let whole = bake(&mesh, &params, &threads(2)).unwrap().table.with_encoding(Encoding::COMPACT);
+    let whole = bake(&mesh, &params, &threads(2))
+        .unwrap()
+        .table
+        .with_encoding(Encoding::COMPACT);
     let ranges: Vec<_> = (0..mesh.vertex_count()).rev().map(|v| v..v + 1).collect();
     let merged = bake_and_merge(&mesh, &params, &ranges, &threads(1), Encoding::COMPACT);
     assert_eq!(merged.to_bytes(), whole.to_bytes());
@@ -89,10 +108,23 @@ fn halves(enc: Encoding) -> (tempfile::TempDir, Vec<(String, Shard)>) {
         table.header.vertex_count = end - first;
         table.k = whole.k[first as usize * s..end as usize * s].to_vec();
         table.exit = whole.exit[first as usize * s..end as usize * s].to_vec();
-        Shard { table: table.with_encoding(enc), first_vertex: first, mesh_vertex_count: n }
+        Shard {
+            table: table.with_encoding(enc),
+            first_vertex: first,
+            mesh_vertex_count: n,
+        }
     };
     let _ = params;
-    let shards = vec![(dir.path().join("a.mbt").display().to_string(), shard(0, 6000)), (dir.path().join("b.mbt").display().to_string(), shard(6000, n))];
+    let shards = vec![
+        (
+            dir.path().join("a.mbt").display().to_string(),
+            shard(0, 6000),
+        ),
+        (
+            dir.path().join("b.mbt").display().to_string(),
+            shard(6000, n),
+        ),
+    ];
     (dir, shards)
 }
 
@@ -109,10 +141,16 @@ fn bad_sets_of_shards_are_refused_naming_the_files() {
 
     // A missing shard: the end, then the start
     let e = merge(&named(&good[..1])).unwrap_err();
-    assert!(matches!(e, MergeError::Missing { ref missing, .. } if *missing == (6000..n)), "{e}");
+    assert!(
+        matches!(e, MergeError::Missing { ref missing, .. } if *missing == (6000..n)),
+        "{e}"
+    );
     assert!(e.to_string().contains(&format!("6000..{n}")), "{e}");
     let e = merge(&named(&good[1..])).unwrap_err();
-    assert!(matches!(e, MergeError::Missing { ref missing, .. } if *missing == (0..6000)), "{e}");
+    assert!(
+        matches!(e, MergeError::Missing { ref missing, .. } if *missing == (0..6000)),
+        "{e}"
+    );
 
     // A gap in the middle
     let mut gap = good.clone();
@@ -120,37 +158,65 @@ fn bad_sets_of_shards_are_refused_naming_the_files() {
     gap[1].1 = shrink(&gap[1].1, 6000, 7000);
     gap[2].1 = shrink(&gap[2].1, 7100, n);
     let e = merge(&named(&gap)).unwrap_err();
-    assert!(matches!(e, MergeError::Missing { ref missing, .. } if *missing == (7000..7100)), "{e}");
+    assert!(
+        matches!(e, MergeError::Missing { ref missing, .. } if *missing == (7000..7100)),
+        "{e}"
+    );
 
     // Overlap: the same shard twice, and two that share vertices
     let mut twice = good.clone();
     twice.push((format!("{}-copy", good[1].0), good[1].1.clone()));
     let e = merge(&named(&twice)).unwrap_err();
     assert!(matches!(e, MergeError::Overlap { .. }), "{e}");
-    assert!(e.to_string().contains("b.mbt") && e.to_string().contains("overlap"), "{e}");
+    assert!(
+        e.to_string().contains("b.mbt") && e.to_string().contains("overlap"),
+        "{e}"
+    );
     let mut overlap = good.clone();
-    overlap[1].1 = Shard { table: widen(&good, 5990), first_vertex: 5990, mesh_vertex_count: n };
+    overlap[1].1 = Shard {
+        table: widen(&good, 5990),
+        first_vertex: 5990,
+        mesh_vertex_count: n,
+    };
     let e = merge(&named(&overlap)).unwrap_err();
-    assert!(matches!(e, MergeError::Overlap { ref ra, ref rb, .. } if *ra == (0..6000) && *rb == (5990..n)), "{e}");
+    assert!(
+        matches!(e, MergeError::Overlap { ref ra, ref rb, .. } if *ra == (0..6000) && *rb == (5990..n)),
+        "{e}"
+    );
 
     // Another mesh: the corner's shard
     let corner = mirrorbake_assets::load_mesh("corner").unwrap();
-    let other = bake_shard(&corner, &teapot().1, 0..10, &BakeOptions::default()).unwrap().shard;
+    let other = bake_shard(&corner, &teapot().1, 0..10, &BakeOptions::default())
+        .unwrap()
+        .shard;
     let mut foreign = good.clone();
     foreign.push(("corner.mbt".into(), other));
     let e = merge(&named(&foreign)).unwrap_err();
     assert!(matches!(e, MergeError::MeshMismatch { .. }), "{e}");
-    assert!(e.to_string().contains("a.mbt") && e.to_string().contains("corner.mbt") && e.to_string().contains("different meshes"), "{e}");
+    assert!(
+        e.to_string().contains("a.mbt")
+            && e.to_string().contains("corner.mbt")
+            && e.to_string().contains("different meshes"),
+        "{e}"
+    );
 
     // Another K, another encoding
     let mut other_k = good.clone();
     other_k[1].1.table.header.params.max_bounces = 4;
     let e = merge(&named(&other_k)).unwrap_err();
-    assert!(e.to_string().contains("K 8 against 4") && e.to_string().contains("b.mbt"), "{e}");
+    assert!(
+        e.to_string().contains("K 8 against 4") && e.to_string().contains("b.mbt"),
+        "{e}"
+    );
     let mut other_enc = good.clone();
     other_enc[1].1.table.header.encoding = Encoding::DENSE.to_bits();
     let e = merge(&named(&other_enc)).unwrap_err();
-    assert!(e.to_string().contains("encoding") && e.to_string().contains("sparse+latlong16+zstd+full against dense"), "{e}");
+    assert!(
+        e.to_string().contains("encoding")
+            && e.to_string()
+                .contains("sparse+latlong16+zstd+full against dense"),
+        "{e}"
+    );
 }
 
 /// `shard` cut down to vertices first..end (which it must hold).
@@ -162,7 +228,11 @@ fn shrink(shard: &Shard, first: u32, end: u32) -> Shard {
     table.header.vertex_count = end - first;
     table.k = shard.table.k[at * s..(at + len) * s].to_vec();
     table.exit = shard.table.exit[at * s..(at + len) * s].to_vec();
-    Shard { table, first_vertex: first, mesh_vertex_count: shard.mesh_vertex_count }
+    Shard {
+        table,
+        first_vertex: first,
+        mesh_vertex_count: shard.mesh_vertex_count,
+    }
 }
 
 /// The second half's table, grown to start at `first` (from the whole bake).
@@ -183,14 +253,32 @@ fn whole_table_readers_refuse_a_shard_and_say_to_merge() {
     let path = dir.path().join("a.mbt");
     shards[0].1.write(&path).unwrap();
     let e = Table::read(&path).unwrap_err();
-    assert!(matches!(e, TableError::Shard { first: 0, end: 6000, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            TableError::Shard {
+                first: 0,
+                end: 6000,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let msg = e.to_string();
-    assert!(msg.contains("a.mbt") && msg.contains("vertices 0..6000 of 12802") && msg.contains("mirrorbake merge"), "{msg}");
+    assert!(
+        msg.contains("a.mbt")
+            && msg.contains("vertices 0..6000 of 12802")
+            && msg.contains("mirrorbake merge"),
+        "{msg}"
+    );
     // And the other way round: a whole table is not a shard
     let whole = dir.path().join("whole.mbt");
     teapot().2.write(&whole).unwrap();
     let e = Shard::read(&whole).unwrap_err();
-    assert!(matches!(e, TableError::NotShard { .. }) && e.to_string().contains("whole.mbt"), "{e}");
+    assert!(
+        matches!(e, TableError::NotShard { .. }) && e.to_string().contains("whole.mbt"),
+        "{e}"
+    );
     // A shard's table given to the lookup directly is refused too (it is not the mesh's size)
     assert!(BakedMesh::new(teapot().0.clone(), shards[0].1.table.clone(), "a.mbt").is_err());
 }
@@ -203,14 +291,29 @@ fn damaged_shard_files_are_refused() {
     // A flipped byte: the checksum
     let mut bad = bytes.clone();
     bad[200] ^= 1;
-    assert!(matches!(Shard::from_bytes("b.mbt", &bad), Err(TableError::Checksum { .. })));
+    assert!(matches!(
+        Shard::from_bytes("b.mbt", &bad),
+        Err(TableError::Checksum { .. })
+    ));
     // A range past the mesh, with a valid checksum: the shard section
     let mut past = shards[1].1.clone();
     past.mesh_vertex_count = 100;
     let e = Shard::from_bytes("b.mbt", &past.to_bytes()).unwrap_err();
-    assert!(matches!(e, TableError::BadSection { section: "shard", .. }) && e.to_string().contains("b.mbt"), "{e}");
+    assert!(
+        matches!(
+            e,
+            TableError::BadSection {
+                section: "shard",
+                ..
+            }
+        ) && e.to_string().contains("b.mbt"),
+        "{e}"
+    );
     // Truncated
-    assert!(matches!(Shard::from_bytes("b.mbt", &bytes[..bytes.len() - 9]), Err(TableError::Truncated { .. })));
+    assert!(matches!(
+        Shard::from_bytes("b.mbt", &bytes[..bytes.len() - 9]),
+        Err(TableError::Truncated { .. })
+    ));
 }
 
 #[test]
@@ -219,10 +322,15 @@ fn whole_tables_are_unchanged_by_the_shard_format() {
     // this one are the same bytes.
     let t = teapot().2.clone().with_encoding(Encoding::COMPACT);
     let bytes = t.to_bytes();
-    assert_eq!(u32::from_le_bytes(bytes[12..16].try_into().unwrap()), Encoding::COMPACT.to_bits());
+    assert_eq!(
+        u32::from_le_bytes(bytes[12..16].try_into().unwrap()),
+        Encoding::COMPACT.to_bits()
+    );
     assert_eq!(Table::from_bytes("t", &bytes).unwrap(), t);
     assert!(!mirrorbake_core::table::shard::is_shard_file(&bytes));
-    assert!(mirrorbake_core::table::shard::is_shard_file(&halves(Encoding::COMPACT).1[0].1.to_bytes()));
+    assert!(mirrorbake_core::table::shard::is_shard_file(
+        &halves(Encoding::COMPACT).1[0].1.to_bytes()
+    ));
 }
 
 #[test]
@@ -232,7 +340,10 @@ fn bad_vertex_ranges_are_refused() {
     let p = BakeParams::paper();
     #[allow(clippy::reversed_empty_ranges)]
     let e = bake_shard(&mesh, &p, 10..10, &BakeOptions::default()).unwrap_err();
-    assert!(matches!(e, BakeError::Range { .. }) && e.to_string().contains("empty"), "{e}");
+    assert!(
+        matches!(e, BakeError::Range { .. }) && e.to_string().contains("empty"),
+        "{e}"
+    );
     let e = bake_shard(&mesh, &p, 10..n + 1, &BakeOptions::default()).unwrap_err();
     assert!(e.to_string().contains(&format!("only {n} vertices")), "{e}");
 }
@@ -243,7 +354,15 @@ fn a_cancelled_bake_stops_with_cancelled() {
     let params = BakeParams::paper();
     // Cancelled before it starts
     let cancel = Arc::new(AtomicBool::new(true));
-    let e = bake(mesh, &params, &BakeOptions { cancel: Some(cancel), ..Default::default() }).unwrap_err();
+    let e = bake(
+        mesh,
+        &params,
+        &BakeOptions {
+            cancel: Some(cancel),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
     assert!(matches!(e, BakeError::Cancelled), "{e}");
     // Cancelled from the progress callback after the first chunk: far fewer vertices traced
     let cancel = Arc::new(AtomicBool::new(false));
@@ -260,5 +379,9 @@ fn a_cancelled_bake_stops_with_cancelled() {
     };
     let e = bake_shard(mesh, &params, 0..mesh.vertex_count(), &options).unwrap_err();
     assert!(matches!(e, BakeError::Cancelled), "{e}");
-    assert_eq!(calls.load(Ordering::Relaxed), 1, "one thread: the chunk after the cancel must not run");
+    assert_eq!(
+        calls.load(Ordering::Relaxed),
+        1,
+        "one thread: the chunk after the cancel must not run"
+    );
 }

@@ -37,10 +37,21 @@ fn teapot() -> &'static Teapot {
     static T: OnceLock<Teapot> = OnceLock::new();
     T.get_or_init(|| {
         let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
-        let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap().table;
+        let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())
+            .unwrap()
+            .table;
         let vertex_part = parts(&mesh);
-        let triangle_part = mesh.triangles().iter().map(|t| vertex_part[t[0] as usize]).collect();
-        Teapot { mesh, table, vertex_part, triangle_part }
+        let triangle_part = mesh
+            .triangles()
+            .iter()
+            .map(|t| vertex_part[t[0] as usize])
+            .collect();
+        Teapot {
+            mesh,
+            table,
+            vertex_part,
+            triangle_part,
+        }
     })
 }
 
@@ -77,12 +88,30 @@ fn parts(mesh: &Mesh) -> Vec<Part> {
             None => comps.push((r, 1, x, x)),
         }
     }
-    assert_eq!(comps.len(), 3, "the teapot should be body, handle and spout: {comps:?}");
+    assert_eq!(
+        comps.len(),
+        3,
+        "the teapot should be body, handle and spout: {comps:?}"
+    );
     let body = comps.iter().max_by_key(|c| c.1).unwrap().0;
     let spout = comps.iter().max_by(|a, b| a.3.total_cmp(&b.3)).unwrap().0;
     let handle = comps.iter().min_by(|a, b| a.2.total_cmp(&b.2)).unwrap().0;
-    assert!(body != spout && body != handle && spout != handle, "{comps:?}");
-    roots.iter().map(|&r| if r == body { Part::Body } else if r == spout { Part::Spout } else { Part::Handle }).collect()
+    assert!(
+        body != spout && body != handle && spout != handle,
+        "{comps:?}"
+    );
+    roots
+        .iter()
+        .map(|&r| {
+            if r == body {
+                Part::Body
+            } else if r == spout {
+                Part::Spout
+            } else {
+                Part::Handle
+            }
+        })
+        .collect()
 }
 
 /// Closest hit of a ray against every triangle (Möller–Trumbore, no BVH): (triangle, t).
@@ -117,14 +146,26 @@ fn brute_force_hit(mesh: &Mesh, o: Vec3, d: Vec3) -> Option<(usize, f32)> {
 fn first_ray(mesh: &Mesh, layout: SampleLayout, v: usize, s: u32) -> (Vec3, Vec3) {
     let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
     let wo = Frame::from_normal(n).to_world(layout.direction(s));
-    (p + DEFAULT_OFFSET_SCALE * mesh.extent() * n, reflect(-wo, n))
+    (
+        p + DEFAULT_OFFSET_SCALE * mesh.extent() * n,
+        reflect(-wo, n),
+    )
 }
 
 /// For the vertices of one region: checks the table against brute force on every sample (k = 1
 /// exactly where the first reflected ray leaves the object) and returns the share of vertices
 /// with a sample that self-reflects on what `target(triangle, hit point)` accepts.
-fn region_self_reflects_on(t: &Teapot, name: &str, vertices: &[usize], target: impl Fn(usize, Vec3) -> bool) -> f64 {
-    assert!(vertices.len() >= 5, "region {name}: only {} vertices selected", vertices.len());
+fn region_self_reflects_on(
+    t: &Teapot,
+    name: &str,
+    vertices: &[usize],
+    target: impl Fn(usize, Vec3) -> bool,
+) -> f64 {
+    assert!(
+        vertices.len() >= 5,
+        "region {name}: only {} vertices selected",
+        vertices.len()
+    );
     let layout = t.table.header.params.layout;
     let mut with_target = 0;
     for &v in vertices {
@@ -135,19 +176,30 @@ fn region_self_reflects_on(t: &Teapot, name: &str, vertices: &[usize], target: i
             let hit = brute_force_hit(&t.mesh, o, d);
             // The table's k = 1 means "the first reflected ray leaves the object": brute force
             // must agree on every sample.
-            assert_eq!(k[s as usize] == 1, hit.is_none(), "region {name}, vertex {v}, sample {s}: table k = {}, brute-force hit {hit:?}", k[s as usize]);
+            assert_eq!(
+                k[s as usize] == 1,
+                hit.is_none(),
+                "region {name}, vertex {v}, sample {s}: table k = {}, brute-force hit {hit:?}",
+                k[s as usize]
+            );
             hits_target |= hit.is_some_and(|(tri, dist)| target(tri, o + dist * d));
         }
         with_target += usize::from(hits_target);
     }
     let share = with_target as f64 / vertices.len() as f64;
-    println!("{name}: {with_target} of {} vertices self-reflect there ({:.0} %)", vertices.len(), 100.0 * share);
+    println!(
+        "{name}: {with_target} of {} vertices self-reflect there ({:.0} %)",
+        vertices.len(),
+        100.0 * share
+    );
     share
 }
 
 /// Vertices of `part` that pass `keep(position, normal)`, thinned to about `count`.
 fn select(t: &Teapot, part: Part, count: usize, keep: impl Fn(Vec3, Vec3) -> bool) -> Vec<usize> {
-    let all: Vec<usize> = (0..t.mesh.vertex_count()).filter(|&v| t.vertex_part[v] == part && keep(t.mesh.positions()[v], t.mesh.normals()[v])).collect();
+    let all: Vec<usize> = (0..t.mesh.vertex_count())
+        .filter(|&v| t.vertex_part[v] == part && keep(t.mesh.positions()[v], t.mesh.normals()[v]))
+        .collect();
     let step = (all.len() / count).max(1);
     all.into_iter().step_by(step).collect()
 }
@@ -172,44 +224,79 @@ fn self_reflection_is_baked_where_parts_face_each_other() {
     let radial = |p: Vec3| ((p.x - ax).powi(2) + (p.z - az).powi(2)).sqrt();
 
     // The body beside the spout's root, facing it (+X), at the spout's height.
-    let body = select(t, Part::Body, 30, |p, n| n.x > 0.6 && p.y > -0.25 && p.y < 0.2 && p.z.abs() < 0.12);
-    let body_sees_spout = region_self_reflects_on(t, "body facing the spout", &body, |tri, _| part(tri) == Part::Spout);
+    let body = select(t, Part::Body, 30, |p, n| {
+        n.x > 0.6 && p.y > -0.25 && p.y < 0.2 && p.z.abs() < 0.12
+    });
+    let body_sees_spout = region_self_reflects_on(t, "body facing the spout", &body, |tri, _| {
+        part(tri) == Part::Spout
+    });
     // The spout's underside and back, facing the body (−X).
     let spout = select(t, Part::Spout, 30, |_, n| n.x < -0.5);
-    let spout_sees_body = region_self_reflects_on(t, "spout facing the body", &spout, |tri, _| part(tri) == Part::Body);
+    let spout_sees_body = region_self_reflects_on(t, "spout facing the body", &spout, |tri, _| {
+        part(tri) == Part::Body
+    });
     // The inside of the handle: its normals face +X, toward the body.
     let handle = select(t, Part::Handle, 30, |_, n| n.x > 0.5);
-    let handle_sees_body = region_self_reflects_on(t, "inside of the handle", &handle, |tri, _| part(tri) == Part::Body);
+    let handle_sees_body = region_self_reflects_on(t, "inside of the handle", &handle, |tri, _| {
+        part(tri) == Part::Body
+    });
     // The lid around the knob's base: high, near the axis but off it, facing up; the knob is the
     // part of the lid above the vertex, near the axis.
-    let lid = select(t, Part::Body, 30, |p, n| p.y > 0.3 && n.y > 0.7 && radial(p) > 0.05 && radial(p) < 0.3);
-    let lid_sees_knob = region_self_reflects_on(t, "lid around the knob", &lid, |tri, q| part(tri) == Part::Body && radial(q) < 0.12 && q.y > 0.3);
+    let lid = select(t, Part::Body, 30, |p, n| {
+        p.y > 0.3 && n.y > 0.7 && radial(p) > 0.05 && radial(p) < 0.3
+    });
+    let lid_sees_knob = region_self_reflects_on(t, "lid around the knob", &lid, |tri, q| {
+        part(tri) == Part::Body && radial(q) < 0.12 && q.y > 0.3
+    });
     // Measured: 100 % in the first three regions, 70 % on the lid (the outer vertices of the
     // ring see the knob only at grazing angles the 16 rings do not sample). Every vertex of the
     // first three regions faces the other part over a wide solid angle, so all of them must.
-    assert_eq!(body_sees_spout, 1.0, "some body vertices facing the spout never reflect it");
-    assert_eq!(spout_sees_body, 1.0, "some spout vertices facing the body never reflect it");
-    assert_eq!(handle_sees_body, 1.0, "some vertices inside the handle never reflect the body");
-    assert!(lid_sees_knob >= 0.5, "only {:.0} % of the lid vertices around the knob reflect it", 100.0 * lid_sees_knob);
+    assert_eq!(
+        body_sees_spout, 1.0,
+        "some body vertices facing the spout never reflect it"
+    );
+    assert_eq!(
+        spout_sees_body, 1.0,
+        "some spout vertices facing the body never reflect it"
+    );
+    assert_eq!(
+        handle_sees_body, 1.0,
+        "some vertices inside the handle never reflect the body"
+    );
+    assert!(
+        lid_sees_knob >= 0.5,
+        "only {:.0} % of the lid vertices around the knob reflect it",
+        100.0 * lid_sees_knob
+    );
 }
 
 #[test]
 fn a_vertex_that_sees_no_other_part_has_only_k_1() {
     let t = teapot();
     // The body's most −Z vertex: the plane through it facing −Z supports the whole teapot.
-    let v = (0..t.mesh.vertex_count()).min_by(|&a, &b| t.mesh.positions()[a].z.total_cmp(&t.mesh.positions()[b].z)).unwrap();
+    let v = (0..t.mesh.vertex_count())
+        .min_by(|&a, &b| t.mesh.positions()[a].z.total_cmp(&t.mesh.positions()[b].z))
+        .unwrap();
     let (p, n) = (t.mesh.positions()[v], t.mesh.normals()[v]);
     println!("vertex {v} at {p}, normal {n}");
     // Verify the premise with the BVH on a dense direction set (8,193 directions, 32 × the bake's).
     let bvh = Bvh::build(&t.mesh);
-    let dense = SampleLayout::LatLong { azimuths: 128, rings: 64 };
+    let dense = SampleLayout::LatLong {
+        azimuths: 128,
+        rings: 64,
+    };
     let hits = (0..dense.count() as u32)
         .filter(|&s| {
             let (o, d) = first_ray(&t.mesh, dense, v, s);
             bvh.intersect(o, d, f32::INFINITY).is_some()
         })
         .count();
-    assert_eq!(hits, 0, "vertex {v}'s hemisphere sees the teapot in {hits} of {} directions: pick another vertex", dense.count());
+    assert_eq!(
+        hits,
+        0,
+        "vertex {v}'s hemisphere sees the teapot in {hits} of {} directions: pick another vertex",
+        dense.count()
+    );
     let k = t.table.k_of(v);
     assert!(k.iter().all(|&k| k == 1), "vertex {v}: {k:?}");
 }
@@ -221,7 +308,11 @@ fn teapot_self_reflecting_share_is_reported() {
     let total = t.table.k.len() as f64;
     let k2 = hist[2..].iter().sum::<u64>() as f64 / total;
     let trapped = hist[0] as f64 / total;
-    println!("k >= 2: {:.3} %, trapped {:.3} %, histogram {hist:?}", 100.0 * k2, 100.0 * trapped);
+    println!(
+        "k >= 2: {:.3} %, trapped {:.3} %, histogram {hist:?}",
+        100.0 * k2,
+        100.0 * trapped
+    );
     // Trapped samples by ring (0 = the zenith, 16 = the horizon): about even across rings, as if
     // whole vertices were trapped: presumably the parts of the spout and handle tubes that lie
     // inside the closed body (not verified here).
@@ -232,7 +323,11 @@ fn teapot_self_reflecting_share_is_reported() {
     for (i, &k) in t.table.k.iter().enumerate() {
         if k == TRAPPED {
             let s = i % s_count;
-            by_ring[if s == 0 { 0 } else { 1 + (s - 1) / azimuths as usize }] += 1;
+            by_ring[if s == 0 {
+                0
+            } else {
+                1 + (s - 1) / azimuths as usize
+            }] += 1;
         }
     }
     println!("trapped by ring: {by_ring:?}");
@@ -240,5 +335,9 @@ fn teapot_self_reflecting_share_is_reported() {
     // spout, handle, lid and rim) was measured. A bake that lost its self-reflection (0 %) or
     // hit itself everywhere (offset too small) falls outside.
     assert!(k2 > 0.05 && k2 < 0.30, "k >= 2 share {k2}");
-    assert!(hist[1] as f64 / total > 0.6, "k = 1 share {}", hist[1] as f64 / total);
+    assert!(
+        hist[1] as f64 / total > 0.6,
+        "k = 1 share {}",
+        hist[1] as f64 / total
+    );
 }

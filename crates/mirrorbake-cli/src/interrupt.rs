@@ -20,7 +20,8 @@ static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
 /// The flag the first signal sets (shared with the bake).
 pub fn flag() -> Arc<AtomicBool> {
-    FLAG.get_or_init(|| Arc::new(AtomicBool::new(false))).clone()
+    FLAG.get_or_init(|| Arc::new(AtomicBool::new(false)))
+        .clone()
 }
 
 /// True once SIGINT or SIGTERM arrived.
@@ -49,16 +50,20 @@ pub fn install() {
         libc::sigaction(libc::SIGTERM, &action, std::ptr::null_mut());
     }
     // The watchdog: a polled flag, because a signal handler may not take locks or allocate.
-    let spawned = std::thread::Builder::new().name("interrupt-watchdog".into()).spawn(move || {
-        while !flag.load(Ordering::SeqCst) {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        std::thread::sleep(Duration::from_millis(900));
-        mirrorbake_core::output::remove_pending_temps();
-        eprintln!("mirrorbake: interrupted");
-        std::process::exit(EXIT_INTERRUPTED as i32);
-    });
+    let spawned = std::thread::Builder::new()
+        .name("interrupt-watchdog".into())
+        .spawn(move || {
+            while !flag.load(Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            std::thread::sleep(Duration::from_millis(900));
+            mirrorbake_core::output::remove_pending_temps();
+            eprintln!("mirrorbake: interrupted");
+            std::process::exit(EXIT_INTERRUPTED as i32);
+        });
     if let Err(e) = spawned {
-        eprintln!("warning: no Ctrl-C watchdog ({e}); an interrupted render finishes before it stops");
+        eprintln!(
+            "warning: no Ctrl-C watchdog ({e}); an interrupted render finishes before it stops"
+        );
     }
 }

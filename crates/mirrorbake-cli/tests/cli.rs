@@ -17,7 +17,11 @@ fn bin() -> Command {
 }
 
 fn run_in(dir: &Path, args: &[&str]) -> Output {
-    bin().current_dir(dir).args(args).output().expect("the mirrorbake binary runs")
+    bin()
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("the mirrorbake binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -26,7 +30,13 @@ fn stderr(o: &Output) -> String {
 
 #[track_caller]
 fn assert_ok(o: &Output, what: &str) {
-    assert!(o.status.success(), "{what}: exit {:?}\nstdout:\n{}\nstderr:\n{}", o.status, String::from_utf8_lossy(&o.stdout), stderr(o));
+    assert!(
+        o.status.success(),
+        "{what}: exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stdout),
+        stderr(o)
+    );
 }
 
 /// A bad-input run: non-zero exit, no panic, and stderr names `needle` (case-insensitive).
@@ -34,16 +44,31 @@ fn assert_ok(o: &Output, what: &str) {
 fn assert_rejected(o: &Output, what: &str, needle: &str) {
     let err = stderr(o);
     assert!(!o.status.success(), "{what}: exited 0\nstderr:\n{err}");
-    assert!(o.status.code().is_some(), "{what}: killed by a signal\nstderr:\n{err}");
-    assert!(!err.contains("panicked"), "{what}: panicked\nstderr:\n{err}");
-    assert!(!err.contains("RUST_BACKTRACE"), "{what}: panicked\nstderr:\n{err}");
-    assert!(err.to_lowercase().contains(&needle.to_lowercase()), "{what}: stderr does not name {needle:?}\nstderr:\n{err}");
+    assert!(
+        o.status.code().is_some(),
+        "{what}: killed by a signal\nstderr:\n{err}"
+    );
+    assert!(
+        !err.contains("panicked"),
+        "{what}: panicked\nstderr:\n{err}"
+    );
+    assert!(
+        !err.contains("RUST_BACKTRACE"),
+        "{what}: panicked\nstderr:\n{err}"
+    );
+    assert!(
+        err.to_lowercase().contains(&needle.to_lowercase()),
+        "{what}: stderr does not name {needle:?}\nstderr:\n{err}"
+    );
 }
 
 /// The files in `dir`, sorted: a failed command must leave exactly the inputs there (no output,
 /// no temporary file from an interrupted atomic write).
 fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     v.sort();
     v
 }
@@ -62,11 +87,23 @@ fn fixtures() -> &'static Fixtures {
     F.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path();
-        for (mesh, out, k) in [("corner", "corner.mbt", "8"), ("corner", "corner-k4.mbt", "4"), ("sphere", "sphere.mbt", "8")] {
-            let o = run_in(p, &["bake", mesh, "--samples", "coarse", "-K", k, "-o", out]);
+        for (mesh, out, k) in [
+            ("corner", "corner.mbt", "8"),
+            ("corner", "corner-k4.mbt", "4"),
+            ("sphere", "sphere.mbt", "8"),
+        ] {
+            let o = run_in(
+                p,
+                &["bake", mesh, "--samples", "coarse", "-K", k, "-o", out],
+            );
             assert_ok(&o, &format!("bake {mesh} -K {k}"));
         }
-        Fixtures { corner: p.join("corner.mbt"), corner_k4: p.join("corner-k4.mbt"), sphere: p.join("sphere.mbt"), _dir: dir }
+        Fixtures {
+            corner: p.join("corner.mbt"),
+            corner_k4: p.join("corner-k4.mbt"),
+            sphere: p.join("sphere.mbt"),
+            _dir: dir,
+        }
     })
 }
 
@@ -82,23 +119,41 @@ fn every_subcommand_has_help() {
     let top = bin().arg("--help").output().unwrap();
     assert_ok(&top, "--help");
     let text = String::from_utf8_lossy(&top.stdout).into_owned();
-    for sub in ["bake", "merge", "info", "render", "compare", "demo", "bench", "export"] {
-        assert!(text.contains(sub), "top-level help does not list {sub}:\n{text}");
+    for sub in [
+        "bake", "merge", "info", "render", "compare", "demo", "bench", "export",
+    ] {
+        assert!(
+            text.contains(sub),
+            "top-level help does not list {sub}:\n{text}"
+        );
         let o = bin().args([sub, "--help"]).output().unwrap();
         assert_ok(&o, &format!("{sub} --help"));
         let help = String::from_utf8_lossy(&o.stdout);
-        assert!(help.contains("Usage:") && help.contains(&format!("mirrorbake {sub}")), "{sub} --help:\n{help}");
+        assert!(
+            help.contains("Usage:") && help.contains(&format!("mirrorbake {sub}")),
+            "{sub} --help:\n{help}"
+        );
     }
 }
 
 #[test]
 fn baked_table_is_described_by_info() {
     let f = fixtures();
-    let o = bin().args(["info", s(&f.corner), "--mesh", "corner"]).output().unwrap();
+    let o = bin()
+        .args(["info", s(&f.corner), "--mesh", "corner"])
+        .output()
+        .unwrap();
     assert_ok(&o, "info corner.mbt");
     let out = String::from_utf8_lossy(&o.stdout);
     // corner: 3 squares × 25 vertices, 3 × 32 triangles; coarse = 8 × 8 + 1 samples; K = 8.
-    for needle in ["75 vertices", "96 triangles", "latlong:8x8", "65 per vertex", "K = 8", "corner: matches"] {
+    for needle in [
+        "75 vertices",
+        "96 triangles",
+        "latlong:8x8",
+        "65 per vertex",
+        "K = 8",
+        "corner: matches",
+    ] {
         assert!(out.contains(needle), "info does not say {needle:?}:\n{out}");
     }
     let o = bin().args(["info", s(&f.corner_k4)]).output().unwrap();
@@ -110,11 +165,30 @@ fn baked_table_is_described_by_info() {
 fn render_writes_a_decodable_png_in_every_mode() {
     let f = fixtures();
     let dir = tempfile::tempdir().unwrap();
-    for mode in ["envmap", "table-vertex", "table-pixel", "raytrace", "hybrid"] {
+    for mode in [
+        "envmap",
+        "table-vertex",
+        "table-pixel",
+        "raytrace",
+        "hybrid",
+    ] {
         let out = dir.path().join(format!("{mode}.png"));
         let mask = dir.path().join(format!("{mode}-mask.png"));
         let o = bin()
-            .args(["render", "sphere", "--table", s(&f.sphere), "--mode", mode, "--size", "32x24", "-o", s(&out), "--mask", s(&mask)])
+            .args([
+                "render",
+                "sphere",
+                "--table",
+                s(&f.sphere),
+                "--mode",
+                mode,
+                "--size",
+                "32x24",
+                "-o",
+                s(&out),
+                "--mask",
+                s(&mask),
+            ])
             .output()
             .unwrap();
         assert_ok(&o, &format!("render --mode {mode}"));
@@ -124,9 +198,16 @@ fn render_writes_a_decodable_png_in_every_mode() {
         // sphere under `city` is not black.
         let (w, h, m) = mirrorbake_assets::read_mask(&mask).unwrap();
         assert_eq!((w, h), (32, 24));
-        assert_eq!(m[(12 * 32 + 16) as usize], 1.0, "{mode}: the centre pixel misses the sphere");
+        assert_eq!(
+            m[(12 * 32 + 16) as usize],
+            1.0,
+            "{mode}: the centre pixel misses the sphere"
+        );
         assert_eq!(m[0], 0.0, "{mode}: the corner pixel hits the sphere");
-        assert!(img.get(16, 12).max_element() > 0.0, "{mode}: the sphere is black");
+        assert!(
+            img.get(16, 12).max_element() > 0.0,
+            "{mode}: the sphere is black"
+        );
     }
 }
 
@@ -137,25 +218,68 @@ fn gpu_render_matches_the_cpu_in_every_mode() {
     // command falls back to the CPU and says so (under CI=true an adapter is required).
     let f = fixtures();
     let dir = tempfile::tempdir().unwrap();
-    for mode in ["envmap", "table-vertex", "table-pixel", "raytrace", "hybrid"] {
-        let (cpu, gpu) = (dir.path().join(format!("{mode}-cpu.exr")), dir.path().join(format!("{mode}-gpu.exr")));
-        let base = ["render", "corner", "--table", s(&f.corner), "--mode", mode, "--size", "48x40"];
-        assert_ok(&bin().args(base).args(["-o", s(&cpu)]).output().unwrap(), &format!("render --mode {mode}"));
-        let o = bin().args(base).args(["--gpu", "-o", s(&gpu)]).output().unwrap();
+    for mode in [
+        "envmap",
+        "table-vertex",
+        "table-pixel",
+        "raytrace",
+        "hybrid",
+    ] {
+        let (cpu, gpu) = (
+            dir.path().join(format!("{mode}-cpu.exr")),
+            dir.path().join(format!("{mode}-gpu.exr")),
+        );
+        let base = [
+            "render",
+            "corner",
+            "--table",
+            s(&f.corner),
+            "--mode",
+            mode,
+            "--size",
+            "48x40",
+        ];
+        assert_ok(
+            &bin().args(base).args(["-o", s(&cpu)]).output().unwrap(),
+            &format!("render --mode {mode}"),
+        );
+        let o = bin()
+            .args(base)
+            .args(["--gpu", "-o", s(&gpu)])
+            .output()
+            .unwrap();
         assert_ok(&o, &format!("render --gpu --mode {mode}"));
         let err = stderr(&o);
         if err.contains("rendering on the CPU instead") {
-            assert!(std::env::var("CI").map_or(true, |v| v != "true"), "CI=true but the GPU render fell back: {err}");
+            assert!(
+                std::env::var("CI").map_or(true, |v| v != "true"),
+                "CI=true but the GPU render fell back: {err}"
+            );
             eprintln!("SKIP gpu_render_matches_the_cpu_in_every_mode: {err}");
             return;
         }
         if mode == "hybrid" || mode == "raytrace" {
-            assert!(err.contains("traced") && err.contains("secondary rays"), "{mode}: {err}");
+            assert!(
+                err.contains("traced") && err.contains("secondary rays"),
+                "{mode}: {err}"
+            );
         }
-        let (a, b) = (mirrorbake_assets::read_image(&cpu).unwrap(), mirrorbake_assets::read_image(&gpu).unwrap());
-        let worst = a.pixels.iter().zip(&b.pixels).filter(|(p, q)| (**p - **q).abs().max_element() > 0.02).count();
+        let (a, b) = (
+            mirrorbake_assets::read_image(&cpu).unwrap(),
+            mirrorbake_assets::read_image(&gpu).unwrap(),
+        );
+        let worst = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .filter(|(p, q)| (**p - **q).abs().max_element() > 0.02)
+            .count();
         // Rasterization and ray casting may part on a few silhouette pixels
-        assert!(worst <= a.pixels.len() / 100, "{mode}: {worst} of {} pixels differ by > 0.02", a.pixels.len());
+        assert!(
+            worst <= a.pixels.len() / 100,
+            "{mode}: {worst} of {} pixels differ by > 0.02",
+            a.pixels.len()
+        );
     }
 }
 
@@ -174,10 +298,40 @@ fn scene_file_and_flags_give_identical_images() {
         ),
     )
     .unwrap();
-    assert_ok(&run_in(p, &["render", "--scene", "view.json", "-o", "from-file.png"]), "render --scene");
+    assert_ok(
+        &run_in(
+            p,
+            &["render", "--scene", "view.json", "-o", "from-file.png"],
+        ),
+        "render --scene",
+    );
     let flags = [
-        "render", "corner", "--table", s(&f.corner), "--mode", "table-pixel", "--origin", "5,4,6", "--target", "1,1,1", "--up", "0,1,0",
-        "--fov", "40", "--size", "40x30", "--spp", "2", "-K", "8", "--exposure", "0.5", "--env-rotate", "30", "-o", "from-flags.png",
+        "render",
+        "corner",
+        "--table",
+        s(&f.corner),
+        "--mode",
+        "table-pixel",
+        "--origin",
+        "5,4,6",
+        "--target",
+        "1,1,1",
+        "--up",
+        "0,1,0",
+        "--fov",
+        "40",
+        "--size",
+        "40x30",
+        "--spp",
+        "2",
+        "-K",
+        "8",
+        "--exposure",
+        "0.5",
+        "--env-rotate",
+        "30",
+        "-o",
+        "from-flags.png",
     ];
     assert_ok(&run_in(p, &flags), "render with flags");
     let a = std::fs::read(p.join("from-file.png")).unwrap();
@@ -188,7 +342,10 @@ fn scene_file_and_flags_give_identical_images() {
     other[7] = "5,4.5,6";
     *other.last_mut().unwrap() = "other.png";
     assert_ok(&run_in(p, &other), "render with another origin");
-    assert!(std::fs::read(p.join("other.png")).unwrap() != a, "moving the camera did not change the image");
+    assert!(
+        std::fs::read(p.join("other.png")).unwrap() != a,
+        "moving the camera did not change the image"
+    );
     // A ../shared/reference/scenes.json entry as is: its camera object, max_reflections, and the
     // reference's own fields (name, image, mask, preview), which the render ignores
     let entry = p.join("entry.json");
@@ -203,8 +360,17 @@ fn scene_file_and_flags_give_identical_images() {
         ),
     )
     .unwrap();
-    assert_ok(&run_in(p, &["render", "--scene", "entry.json", "-o", "from-entry.png"]), "render --scene with a scenes.json entry");
-    assert!(std::fs::read(p.join("from-entry.png")).unwrap() == a, "the scenes.json entry gives another image");
+    assert_ok(
+        &run_in(
+            p,
+            &["render", "--scene", "entry.json", "-o", "from-entry.png"],
+        ),
+        "render --scene with a scenes.json entry",
+    );
+    assert!(
+        std::fs::read(p.join("from-entry.png")).unwrap() == a,
+        "the scenes.json entry gives another image"
+    );
 }
 
 #[test]
@@ -213,11 +379,31 @@ fn bake_is_byte_identical_at_any_thread_count() {
     let p = dir.path();
     for t in ["1", "2"] {
         let out = format!("sphere-t{t}.mbt");
-        assert_ok(&run_in(p, &["bake", "sphere", "--samples", "coarse", "--threads", t, "-o", &out]), &format!("bake --threads {t}"));
+        assert_ok(
+            &run_in(
+                p,
+                &[
+                    "bake",
+                    "sphere",
+                    "--samples",
+                    "coarse",
+                    "--threads",
+                    t,
+                    "-o",
+                    &out,
+                ],
+            ),
+            &format!("bake --threads {t}"),
+        );
     }
     let a = std::fs::read(p.join("sphere-t1.mbt")).unwrap();
     let b = std::fs::read(p.join("sphere-t2.mbt")).unwrap();
-    assert!(!a.is_empty() && a == b, "the 1- and 2-thread bakes differ ({} vs {} bytes)", a.len(), b.len());
+    assert!(
+        !a.is_empty() && a == b,
+        "the 1- and 2-thread bakes differ ({} vs {} bytes)",
+        a.len(),
+        b.len()
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -234,46 +420,161 @@ fn rejects(what: &str, files: &[(&str, &[u8])], args: &[&str], needle: &str) {
     let before = listing(dir.path());
     let o = run_in(dir.path(), args);
     assert_rejected(&o, what, needle);
-    assert_eq!(listing(dir.path()), before, "{what}: the failed run left files behind");
+    assert_eq!(
+        listing(dir.path()),
+        before,
+        "{what}: the failed run left files behind"
+    );
 }
 
 /// The bad mesh files, each with what its message must name.
 const BAD_MESHES: &[(&str, &str, &[u8], &str)] = &[
-    ("garbage OBJ", "garbage.obj", b"\x00\x01\x02 this is not an OBJ file\nv 1 2\nf x y z\n", "garbage.obj"),
-    ("OBJ with a NaN coordinate", "nan.obj", b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n", "nan.obj"),
-    ("OBJ with an out-of-range index", "index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "index.obj"),
-    ("OBJ with no faces", "nofaces.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "nofaces.obj"),
+    (
+        "garbage OBJ",
+        "garbage.obj",
+        b"\x00\x01\x02 this is not an OBJ file\nv 1 2\nf x y z\n",
+        "garbage.obj",
+    ),
+    (
+        "OBJ with a NaN coordinate",
+        "nan.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n",
+        "nan.obj",
+    ),
+    (
+        "OBJ with an out-of-range index",
+        "index.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+        "index.obj",
+    ),
+    (
+        "OBJ with no faces",
+        "nofaces.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+        "nofaces.obj",
+    ),
 ];
 
 #[test]
 fn bad_meshes_are_rejected_by_bake_and_render() {
-    rejects("bake of a missing mesh file", &[], &["bake", "missing.obj", "-o", "t.mbt"], "missing.obj");
-    rejects("render of a missing mesh file", &[], &["render", "missing.obj", "--mode", "envmap", "--size", "8x8", "-o", "o.png"], "missing.obj");
+    rejects(
+        "bake of a missing mesh file",
+        &[],
+        &["bake", "missing.obj", "-o", "t.mbt"],
+        "missing.obj",
+    );
+    rejects(
+        "render of a missing mesh file",
+        &[],
+        &[
+            "render",
+            "missing.obj",
+            "--mode",
+            "envmap",
+            "--size",
+            "8x8",
+            "-o",
+            "o.png",
+        ],
+        "missing.obj",
+    );
     for (what, name, bytes, needle) in BAD_MESHES {
-        rejects(&format!("bake of a {what}"), &[(name, bytes)], &["bake", name, "-o", "t.mbt"], needle);
-        rejects(&format!("render of a {what}"), &[(name, bytes)], &["render", name, "--mode", "envmap", "--size", "8x8", "-o", "o.png"], needle);
+        rejects(
+            &format!("bake of a {what}"),
+            &[(name, bytes)],
+            &["bake", name, "-o", "t.mbt"],
+            needle,
+        );
+        rejects(
+            &format!("render of a {what}"),
+            &[(name, bytes)],
+            &[
+                "render", name, "--mode", "envmap", "--size", "8x8", "-o", "o.png",
+            ],
+            needle,
+        );
     }
 }
 
 #[test]
 fn bad_bake_parameters_are_rejected() {
-    rejects("--samples latlong:0x4", &[], &["bake", "corner", "--samples", "latlong:0x4", "-o", "t.mbt"], "azimuths");
-    rejects("-K 0", &[], &["bake", "corner", "-K", "0", "-o", "t.mbt"], "max-bounces");
+    rejects(
+        "--samples latlong:0x4",
+        &[],
+        &["bake", "corner", "--samples", "latlong:0x4", "-o", "t.mbt"],
+        "azimuths",
+    );
+    rejects(
+        "-K 0",
+        &[],
+        &["bake", "corner", "-K", "0", "-o", "t.mbt"],
+        "max-bounces",
+    );
     // 4096 × 4096 + 1 samples × 2,562 sphere vertices × 3 bytes ≈ 120 GiB: the bake must refuse
     // before allocating, on any machine this runs on.
-    rejects("--samples latlong:4096x4096", &[], &["bake", "sphere", "--samples", "latlong:4096x4096", "-o", "t.mbt"], "samples");
-    rejects("render -K 0", &[], &["render", "corner", "--mode", "envmap", "-K", "0", "--size", "8x8", "-o", "o.png"], "max-bounces");
+    rejects(
+        "--samples latlong:4096x4096",
+        &[],
+        &[
+            "bake",
+            "sphere",
+            "--samples",
+            "latlong:4096x4096",
+            "-o",
+            "t.mbt",
+        ],
+        "samples",
+    );
+    rejects(
+        "render -K 0",
+        &[],
+        &[
+            "render", "corner", "--mode", "envmap", "-K", "0", "--size", "8x8", "-o", "o.png",
+        ],
+        "max-bounces",
+    );
 }
 
 #[test]
 fn bad_render_options_are_rejected() {
     let base = ["render", "corner", "--mode", "envmap", "--size", "8x8"];
-    let with = |extra: &[&'static str]| -> Vec<&'static str> { base.iter().copied().chain(extra.iter().copied()).collect() };
-    rejects("an unknown mode", &[], &["render", "corner", "--mode", "phong", "-o", "o.png"], "phong");
-    rejects("a zero-size image", &[], &["render", "corner", "--mode", "envmap", "--size", "0x10", "-o", "o.png"], "0x10");
-    rejects("an origin equal to the target", &[], &with(&["--origin", "1,1,1", "--target", "1,1,1", "-o", "o.png"]), "origin");
-    rejects("an up vector parallel to the view", &[], &with(&["--origin", "0,9,0", "--target", "0,0,0", "--up", "0,1,0", "-o", "o.png"]), "parallel");
-    rejects("an output with an unknown extension", &[], &with(&["-o", "o.bmp"]), "o.bmp");
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        base.iter().copied().chain(extra.iter().copied()).collect()
+    };
+    rejects(
+        "an unknown mode",
+        &[],
+        &["render", "corner", "--mode", "phong", "-o", "o.png"],
+        "phong",
+    );
+    rejects(
+        "a zero-size image",
+        &[],
+        &[
+            "render", "corner", "--mode", "envmap", "--size", "0x10", "-o", "o.png",
+        ],
+        "0x10",
+    );
+    rejects(
+        "an origin equal to the target",
+        &[],
+        &with(&["--origin", "1,1,1", "--target", "1,1,1", "-o", "o.png"]),
+        "origin",
+    );
+    rejects(
+        "an up vector parallel to the view",
+        &[],
+        &with(&[
+            "--origin", "0,9,0", "--target", "0,0,0", "--up", "0,1,0", "-o", "o.png",
+        ]),
+        "parallel",
+    );
+    rejects(
+        "an output with an unknown extension",
+        &[],
+        &with(&["-o", "o.bmp"]),
+        "o.bmp",
+    );
 }
 
 #[test]
@@ -282,7 +583,21 @@ fn environment_map_that_is_not_two_to_one_is_rejected() {
     let env = dir.path().join("square.png");
     mirrorbake_assets::write_png_rgb8(&env, 3, 3, &[128u8; 27]).unwrap();
     let before = listing(dir.path());
-    let o = run_in(dir.path(), &["render", "corner", "--mode", "envmap", "--env", "square.png", "--size", "8x8", "-o", "o.png"]);
+    let o = run_in(
+        dir.path(),
+        &[
+            "render",
+            "corner",
+            "--mode",
+            "envmap",
+            "--env",
+            "square.png",
+            "--size",
+            "8x8",
+            "-o",
+            "o.png",
+        ],
+    );
     assert_rejected(&o, "a 3×3 environment map", "square.png");
     assert_rejected(&o, "a 3×3 environment map", "2 × height");
     assert_eq!(listing(dir.path()), before);
@@ -293,7 +608,18 @@ fn damaged_or_foreign_tables_are_rejected() {
     let f = fixtures();
     let good = std::fs::read(&f.corner).unwrap();
     let render = |table: &'static str, mesh: &'static str| -> Vec<&'static str> {
-        vec!["render", mesh, "--table", table, "--mode", "table-pixel", "--size", "8x8", "-o", "o.png"]
+        vec![
+            "render",
+            mesh,
+            "--table",
+            table,
+            "--mode",
+            "table-pixel",
+            "--size",
+            "8x8",
+            "-o",
+            "o.png",
+        ]
     };
     // The file itself reads and renders: the failures below are the damage's.
     let ok = {
@@ -304,20 +630,45 @@ fn damaged_or_foreign_tables_are_rejected() {
     assert_ok(&ok, "render with the undamaged table");
 
     for cut in [0, 7, 16, good.len() / 2, good.len() - 1] {
-        rejects(&format!("a table truncated to {cut} of {} bytes", good.len()), &[("t.mbt", &good[..cut])], &render("t.mbt", "corner"), "t.mbt");
+        rejects(
+            &format!("a table truncated to {cut} of {} bytes", good.len()),
+            &[("t.mbt", &good[..cut])],
+            &render("t.mbt", "corner"),
+            "t.mbt",
+        );
     }
     // A flipped byte anywhere, header or payload, is caught (magic, fields or checksum).
     let n = good.len();
     for at in [0, 9, 20, 40, n / 3, n / 2, n - 5, n - 1] {
         let mut bad = good.clone();
         bad[at] ^= 0x10;
-        rejects(&format!("a table with byte {at} of {n} flipped"), &[("t.mbt", &bad)], &render("t.mbt", "corner"), "t.mbt");
+        rejects(
+            &format!("a table with byte {at} of {n} flipped"),
+            &[("t.mbt", &bad)],
+            &render("t.mbt", "corner"),
+            "t.mbt",
+        );
     }
     let sphere = std::fs::read(&f.sphere).unwrap();
-    rejects("a table baked for another mesh", &[("corner.mbt", &good)], &render("corner.mbt", "sphere"), "corner.mbt");
-    rejects("a table baked for another mesh (info --mesh)", &[("sphere.mbt", &sphere)], &["info", "sphere.mbt", "--mesh", "corner"], "sphere.mbt");
+    rejects(
+        "a table baked for another mesh",
+        &[("corner.mbt", &good)],
+        &render("corner.mbt", "sphere"),
+        "corner.mbt",
+    );
+    rejects(
+        "a table baked for another mesh (info --mesh)",
+        &[("sphere.mbt", &sphere)],
+        &["info", "sphere.mbt", "--mesh", "corner"],
+        "sphere.mbt",
+    );
     let k4 = std::fs::read(&f.corner_k4).unwrap();
-    rejects("a table baked with K = 4 used at K = 8", &[("k4.mbt", &k4)], &render("k4.mbt", "corner"), "K = 4");
+    rejects(
+        "a table baked with K = 4 used at K = 8",
+        &[("k4.mbt", &k4)],
+        &render("k4.mbt", "corner"),
+        "K = 4",
+    );
 }
 
 #[test]
@@ -330,15 +681,39 @@ fn failed_render_leaves_an_existing_output_untouched() {
     std::fs::write(p.join("k4.mbt"), std::fs::read(&f.corner_k4).unwrap()).unwrap();
     let before = listing(p);
     // Fails late, after loading everything: the table's K differs from the render's.
-    let o = run_in(p, &["render", "corner", "--table", "k4.mbt", "--mode", "hybrid", "--size", "8x8", "-o", "o.png"]);
+    let o = run_in(
+        p,
+        &[
+            "render", "corner", "--table", "k4.mbt", "--mode", "hybrid", "--size", "8x8", "-o",
+            "o.png",
+        ],
+    );
     assert_rejected(&o, "render with a K = 4 table at K = 8", "K = 4");
     // Fails early: a bad camera.
-    let o = run_in(p, &["render", "corner", "--mode", "envmap", "--origin", "1,1,1", "--target", "1,1,1", "--size", "8x8", "-o", "o.png"]);
+    let o = run_in(
+        p,
+        &[
+            "render", "corner", "--mode", "envmap", "--origin", "1,1,1", "--target", "1,1,1",
+            "--size", "8x8", "-o", "o.png",
+        ],
+    );
     assert_rejected(&o, "render with origin = target", "origin");
-    assert_eq!(std::fs::read(p.join("o.png")).unwrap(), old, "the failed render changed the existing output");
+    assert_eq!(
+        std::fs::read(p.join("o.png")).unwrap(),
+        old,
+        "the failed render changed the existing output"
+    );
     assert_eq!(listing(p), before);
     // And the same output is overwritten by a render that succeeds (the file was writable).
-    assert_ok(&run_in(p, &["render", "corner", "--mode", "envmap", "--size", "8x8", "-o", "o.png"]), "render over o.png");
+    assert_ok(
+        &run_in(
+            p,
+            &[
+                "render", "corner", "--mode", "envmap", "--size", "8x8", "-o", "o.png",
+            ],
+        ),
+        "render over o.png",
+    );
     assert!(std::fs::read(p.join("o.png")).unwrap() != old);
 }
 
@@ -347,36 +722,142 @@ fn exported_glb_carries_the_table_and_renders_like_the_table_file() {
     let f = fixtures();
     let dir = tempfile::tempdir().unwrap();
     let glb = dir.path().join("corner.glb");
-    assert_ok(&run_in(dir.path(), &["export", "corner", "--table", s(&f.corner), "-o", s(&glb)]), "export");
+    assert_ok(
+        &run_in(
+            dir.path(),
+            &["export", "corner", "--table", s(&f.corner), "-o", s(&glb)],
+        ),
+        "export",
+    );
     // The GLB is both the mesh and the table: the same hybrid image as from the table file
     let common = ["--mode", "table-pixel", "--size", "48x48", "--spp", "1"];
     let from_file = dir.path().join("file.exr");
     let from_glb = dir.path().join("glb.exr");
-    assert_ok(&run_in(dir.path(), &[&["render", "corner", "--table", s(&f.corner), "-o", s(&from_file)][..], &common].concat()), "render with the .mbt");
-    assert_ok(&run_in(dir.path(), &[&["render", s(&glb), "--table", s(&glb), "-o", s(&from_glb)][..], &common].concat()), "render with the .glb");
-    assert_eq!(std::fs::read(&from_file).unwrap(), std::fs::read(&from_glb).unwrap(), "the exported mesh and table render other bytes");
+    assert_ok(
+        &run_in(
+            dir.path(),
+            &[
+                &[
+                    "render",
+                    "corner",
+                    "--table",
+                    s(&f.corner),
+                    "-o",
+                    s(&from_file),
+                ][..],
+                &common,
+            ]
+            .concat(),
+        ),
+        "render with the .mbt",
+    );
+    assert_ok(
+        &run_in(
+            dir.path(),
+            &[
+                &["render", s(&glb), "--table", s(&glb), "-o", s(&from_glb)][..],
+                &common,
+            ]
+            .concat(),
+        ),
+        "render with the .glb",
+    );
+    assert_eq!(
+        std::fs::read(&from_file).unwrap(),
+        std::fs::read(&from_glb).unwrap(),
+        "the exported mesh and table render other bytes"
+    );
     // Without --table, the GLB's own table is used (no bake: the same bytes again)
     let implicit = dir.path().join("implicit.exr");
-    assert_ok(&run_in(dir.path(), &[&["render", s(&glb), "-o", s(&implicit)][..], &common].concat()), "render of the .glb alone");
-    assert_eq!(std::fs::read(&from_file).unwrap(), std::fs::read(&implicit).unwrap(), "the GLB's own table was not used");
+    assert_ok(
+        &run_in(
+            dir.path(),
+            &[&["render", s(&glb), "-o", s(&implicit)][..], &common].concat(),
+        ),
+        "render of the .glb alone",
+    );
+    assert_eq!(
+        std::fs::read(&from_file).unwrap(),
+        std::fs::read(&implicit).unwrap(),
+        "the GLB's own table was not used"
+    );
     // A flags export drives hybrid only
     let flags = dir.path().join("flags.glb");
-    assert_ok(&run_in(dir.path(), &["export", "corner", "--table", s(&f.corner), "--preset", "flags", "-o", s(&flags)]), "export --preset flags");
-    let o = run_in(dir.path(), &["render", s(&flags), "--table", s(&flags), "--mode", "table-pixel", "--size", "8x8", "-o", "x.png"]);
+    assert_ok(
+        &run_in(
+            dir.path(),
+            &[
+                "export",
+                "corner",
+                "--table",
+                s(&f.corner),
+                "--preset",
+                "flags",
+                "-o",
+                s(&flags),
+            ],
+        ),
+        "export --preset flags",
+    );
+    let o = run_in(
+        dir.path(),
+        &[
+            "render",
+            s(&flags),
+            "--table",
+            s(&flags),
+            "--mode",
+            "table-pixel",
+            "--size",
+            "8x8",
+            "-o",
+            "x.png",
+        ],
+    );
     assert_rejected(&o, "table-pixel with a flags GLB", "flag-only");
 }
 
 #[test]
 fn bad_exports_are_rejected_and_leave_no_file() {
     let f = fixtures();
-    rejects("export of a missing mesh", &[], &["export", "missing.obj", "-o", "o.glb"], "missing.obj");
+    rejects(
+        "export of a missing mesh",
+        &[],
+        &["export", "missing.obj", "-o", "o.glb"],
+        "missing.obj",
+    );
     for (what, name, bytes, needle) in BAD_MESHES {
-        rejects(&format!("export of a {what}"), &[(name, bytes)], &["export", name, "-o", "o.glb"], needle);
+        rejects(
+            &format!("export of a {what}"),
+            &[(name, bytes)],
+            &["export", name, "-o", "o.glb"],
+            needle,
+        );
     }
-    rejects("export with another mesh's table", &[], &["export", "sphere", "--table", s(&f.corner), "-o", "o.glb"], "another mesh");
-    rejects("export with a damaged table", &[("bad.mbt", b"MIRRBAKE not really")], &["export", "corner", "--table", "bad.mbt", "-o", "o.glb"], "bad.mbt");
-    rejects("export to another format", &[], &["export", "corner", "--table", s(&f.corner), "-o", "o.gltf"], ".glb");
-    rejects("export --preset paper", &[], &["export", "corner", "--preset", "paper", "-o", "o.glb"], "texture layout");
+    rejects(
+        "export with another mesh's table",
+        &[],
+        &["export", "sphere", "--table", s(&f.corner), "-o", "o.glb"],
+        "another mesh",
+    );
+    rejects(
+        "export with a damaged table",
+        &[("bad.mbt", b"MIRRBAKE not really")],
+        &["export", "corner", "--table", "bad.mbt", "-o", "o.glb"],
+        "bad.mbt",
+    );
+    rejects(
+        "export to another format",
+        &[],
+        &["export", "corner", "--table", s(&f.corner), "-o", "o.gltf"],
+        ".glb",
+    );
+    rejects(
+        "export --preset paper",
+        &[],
+        &["export", "corner", "--preset", "paper", "-o", "o.glb"],
+        "texture layout",
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -387,13 +868,43 @@ fn shards_merged_by_the_cli_are_the_whole_bake_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path();
     // The teapot (12,802 vertices) at the coarse layout; splits off the bake's 64-vertex chunks
-    assert_ok(&run_in(p, &["bake", "teapot", "--samples", "coarse", "-o", "whole.mbt"]), "bake teapot");
+    assert_ok(
+        &run_in(
+            p,
+            &["bake", "teapot", "--samples", "coarse", "-o", "whole.mbt"],
+        ),
+        "bake teapot",
+    );
     let whole = std::fs::read(p.join("whole.mbt")).unwrap();
-    for (split, ranges, threads) in [("halves", &["0..6401", "6401..12802"][..], "1"), ("uneven", &["0..1", "1..5000", "5000..12801", "12801..12802"][..], "2")] {
+    for (split, ranges, threads) in [
+        ("halves", &["0..6401", "6401..12802"][..], "1"),
+        (
+            "uneven",
+            &["0..1", "1..5000", "5000..12801", "12801..12802"][..],
+            "2",
+        ),
+    ] {
         let mut names = vec![];
         for (i, r) in ranges.iter().enumerate() {
             let name = format!("{split}-{i}.mbt");
-            assert_ok(&run_in(p, &["bake", "teapot", "--samples", "coarse", "--vertices", r, "--threads", threads, "-o", &name]), &format!("bake --vertices {r}"));
+            assert_ok(
+                &run_in(
+                    p,
+                    &[
+                        "bake",
+                        "teapot",
+                        "--samples",
+                        "coarse",
+                        "--vertices",
+                        r,
+                        "--threads",
+                        threads,
+                        "-o",
+                        &name,
+                    ],
+                ),
+                &format!("bake --vertices {r}"),
+            );
             names.push(name);
         }
         names.reverse(); // any order
@@ -402,42 +913,171 @@ fn shards_merged_by_the_cli_are_the_whole_bake_byte_for_byte() {
         args.extend(names.iter().map(String::as_str));
         args.extend(["-o", &out]);
         assert_ok(&run_in(p, &args), &format!("merge {split}"));
-        assert!(std::fs::read(p.join(&out)).unwrap() == whole, "{split}: the merged table differs from the whole bake");
+        assert!(
+            std::fs::read(p.join(&out)).unwrap() == whole,
+            "{split}: the merged table differs from the whole bake"
+        );
     }
     // info describes a shard
     let o = run_in(p, &["info", "halves-1.mbt", "--mesh", "teapot"]);
     assert_ok(&o, "info on a shard");
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("vertices 6401..12802 of 12802") && text.contains("matches"), "{text}");
+    assert!(
+        text.contains("vertices 6401..12802 of 12802") && text.contains("matches"),
+        "{text}"
+    );
 }
 
 #[test]
 fn bad_shards_are_rejected_naming_the_files() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path();
-    for (mesh, r, out) in [("corner", "0..40", "a.mbt"), ("corner", "40..75", "b.mbt"), ("corner", "30..75", "c.mbt"), ("sphere", "40..75", "s.mbt")] {
-        assert_ok(&run_in(p, &["bake", mesh, "--samples", "coarse", "--vertices", r, "-o", out]), &format!("bake {mesh} --vertices {r}"));
+    for (mesh, r, out) in [
+        ("corner", "0..40", "a.mbt"),
+        ("corner", "40..75", "b.mbt"),
+        ("corner", "30..75", "c.mbt"),
+        ("sphere", "40..75", "s.mbt"),
+    ] {
+        assert_ok(
+            &run_in(
+                p,
+                &[
+                    "bake",
+                    mesh,
+                    "--samples",
+                    "coarse",
+                    "--vertices",
+                    r,
+                    "-o",
+                    out,
+                ],
+            ),
+            &format!("bake {mesh} --vertices {r}"),
+        );
     }
-    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "-K", "4", "--vertices", "40..75", "-o", "k4.mbt"]), "bake -K 4 shard");
-    let files: Vec<(String, Vec<u8>)> = ["a.mbt", "b.mbt", "c.mbt", "s.mbt", "k4.mbt"].iter().map(|n| (n.to_string(), std::fs::read(p.join(n)).unwrap())).collect();
-    let f: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (n.as_str(), b.as_slice())).collect();
-    rejects("a missing range", &f, &["merge", "a.mbt", "-o", "t.mbt"], "40..75");
-    rejects("overlapping shards", &f, &["merge", "a.mbt", "c.mbt", "-o", "t.mbt"], "c.mbt");
-    rejects("overlapping shards", &f, &["merge", "a.mbt", "c.mbt", "-o", "t.mbt"], "overlap");
-    rejects("shards of two meshes", &f, &["merge", "a.mbt", "s.mbt", "-o", "t.mbt"], "different meshes");
-    rejects("shards of two K", &f, &["merge", "a.mbt", "k4.mbt", "-o", "t.mbt"], "k4.mbt");
-    rejects("a missing shard file", &f, &["merge", "a.mbt", "nope.mbt", "-o", "t.mbt"], "nope.mbt");
-    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "-o", "whole.mbt"]), "bake corner");
+    assert_ok(
+        &run_in(
+            p,
+            &[
+                "bake",
+                "corner",
+                "--samples",
+                "coarse",
+                "-K",
+                "4",
+                "--vertices",
+                "40..75",
+                "-o",
+                "k4.mbt",
+            ],
+        ),
+        "bake -K 4 shard",
+    );
+    let files: Vec<(String, Vec<u8>)> = ["a.mbt", "b.mbt", "c.mbt", "s.mbt", "k4.mbt"]
+        .iter()
+        .map(|n| (n.to_string(), std::fs::read(p.join(n)).unwrap()))
+        .collect();
+    let f: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.as_slice()))
+        .collect();
+    rejects(
+        "a missing range",
+        &f,
+        &["merge", "a.mbt", "-o", "t.mbt"],
+        "40..75",
+    );
+    rejects(
+        "overlapping shards",
+        &f,
+        &["merge", "a.mbt", "c.mbt", "-o", "t.mbt"],
+        "c.mbt",
+    );
+    rejects(
+        "overlapping shards",
+        &f,
+        &["merge", "a.mbt", "c.mbt", "-o", "t.mbt"],
+        "overlap",
+    );
+    rejects(
+        "shards of two meshes",
+        &f,
+        &["merge", "a.mbt", "s.mbt", "-o", "t.mbt"],
+        "different meshes",
+    );
+    rejects(
+        "shards of two K",
+        &f,
+        &["merge", "a.mbt", "k4.mbt", "-o", "t.mbt"],
+        "k4.mbt",
+    );
+    rejects(
+        "a missing shard file",
+        &f,
+        &["merge", "a.mbt", "nope.mbt", "-o", "t.mbt"],
+        "nope.mbt",
+    );
+    assert_ok(
+        &run_in(
+            p,
+            &["bake", "corner", "--samples", "coarse", "-o", "whole.mbt"],
+        ),
+        "bake corner",
+    );
     let whole = std::fs::read(p.join("whole.mbt")).unwrap();
     let mut f2 = f.clone();
     f2.push(("whole.mbt", &whole));
-    rejects("a whole table given to merge", &f2, &["merge", "a.mbt", "whole.mbt", "-o", "t.mbt"], "whole.mbt: a whole table, not a shard");
+    rejects(
+        "a whole table given to merge",
+        &f2,
+        &["merge", "a.mbt", "whole.mbt", "-o", "t.mbt"],
+        "whole.mbt: a whole table, not a shard",
+    );
     // A shard is no table: render, info --mesh of the wrong mesh and export refuse it
-    rejects("render with a shard", &f, &["render", "corner", "--table", "b.mbt", "--size", "8x8", "-o", "o.png"], "b.mbt: a shard (vertices 40..75 of 75)");
-    rejects("render with a shard", &f, &["render", "corner", "--table", "b.mbt", "--size", "8x8", "-o", "o.png"], "mirrorbake merge");
-    rejects("export with a shard", &f, &["export", "corner", "--table", "b.mbt", "-o", "o.glb"], "b.mbt: a shard");
-    rejects("info --mesh with another mesh", &f, &["info", "s.mbt", "--mesh", "corner"], "s.mbt");
-    rejects("bad ranges", &[], &["bake", "corner", "--vertices", "10..10", "-o", "t.mbt"], "empty");
-    rejects("bad ranges", &[], &["bake", "corner", "--vertices", "0..76", "-o", "t.mbt"], "only 75 vertices");
-    rejects("bad ranges", &[], &["bake", "corner", "--vertices", "5-9", "-o", "t.mbt"], "FIRST..END");
+    rejects(
+        "render with a shard",
+        &f,
+        &[
+            "render", "corner", "--table", "b.mbt", "--size", "8x8", "-o", "o.png",
+        ],
+        "b.mbt: a shard (vertices 40..75 of 75)",
+    );
+    rejects(
+        "render with a shard",
+        &f,
+        &[
+            "render", "corner", "--table", "b.mbt", "--size", "8x8", "-o", "o.png",
+        ],
+        "mirrorbake merge",
+    );
+    rejects(
+        "export with a shard",
+        &f,
+        &["export", "corner", "--table", "b.mbt", "-o", "o.glb"],
+        "b.mbt: a shard",
+    );
+    rejects(
+        "info --mesh with another mesh",
+        &f,
+        &["info", "s.mbt", "--mesh", "corner"],
+        "s.mbt",
+    );
+    rejects(
+        "bad ranges",
+        &[],
+        &["bake", "corner", "--vertices", "10..10", "-o", "t.mbt"],
+        "empty",
+    );
+    rejects(
+        "bad ranges",
+        &[],
+        &["bake", "corner", "--vertices", "0..76", "-o", "t.mbt"],
+        "only 75 vertices",
+    );
+    rejects(
+        "bad ranges",
+        &[],
+        &["bake", "corner", "--vertices", "5-9", "-o", "t.mbt"],
+        "FIRST..END",
+    );
 }

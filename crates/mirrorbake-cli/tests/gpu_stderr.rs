@@ -13,7 +13,9 @@ fn a_successful_gpu_render_prints_no_error_line() {
     for mode in ["envmap", "hybrid"] {
         let o = Command::new(env!("CARGO_BIN_EXE_mirrorbake"))
             .current_dir(dir.path())
-            .args(["render", "corner", "--gpu", "--mode", mode, "--size", "32x32", "-o", "g.png"])
+            .args([
+                "render", "corner", "--gpu", "--mode", mode, "--size", "32x32", "-o", "g.png",
+            ])
             .env_remove("XDG_RUNTIME_DIR")
             .env_remove("WAYLAND_DISPLAY")
             .env_remove("NODEVICE_SELECT")
@@ -23,12 +25,24 @@ fn a_successful_gpu_render_prints_no_error_line() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{mode}: exit {:?}\n{err}", o.status);
         if err.contains("GPU render unavailable") {
-            assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true but no GPU adapter:\n{err}");
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "CI=true but no GPU adapter:\n{err}"
+            );
             eprintln!("skipped: no GPU adapter here ({})", err.trim());
             return;
         }
-        assert!(err.contains("on the GPU"), "{mode}: did not render on the GPU:\n{err}");
-        let bad: Vec<&str> = err.lines().filter(|l| l.trim_start().to_lowercase().starts_with("error")).collect();
-        assert!(bad.is_empty(), "{mode}: a successful GPU render printed {bad:?}\nfull stderr:\n{err}");
+        assert!(
+            err.contains("on the GPU"),
+            "{mode}: did not render on the GPU:\n{err}"
+        );
+        let bad: Vec<&str> = err
+            .lines()
+            .filter(|l| l.trim_start().to_lowercase().starts_with("error"))
+            .collect();
+        assert!(
+            bad.is_empty(),
+            "{mode}: a successful GPU render printed {bad:?}\nfull stderr:\n{err}"
+        );
     }
 }

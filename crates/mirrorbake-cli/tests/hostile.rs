@@ -30,7 +30,11 @@ fn run_measured(dir: &Path, args: &[&str]) -> (Option<i32>, f64, String) {
     let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
     assert_eq!(pid, child.id() as libc::pid_t, "wait4 failed");
     let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
-    (code, usage.ru_maxrss as f64 / 1024.0, std::fs::read_to_string(&err_path).unwrap())
+    (
+        code,
+        usage.ru_maxrss as f64 / 1024.0,
+        std::fs::read_to_string(&err_path).unwrap(),
+    )
 }
 
 fn le32(v: u32) -> [u8; 4] {
@@ -60,7 +64,10 @@ fn exr(width: i32, height: i32, compression: u8) -> Vec<u8> {
         channels.extend_from_slice(&1i32.to_le_bytes());
     }
     channels.push(0);
-    let window: Vec<u8> = [0, 0, width - 1, height - 1].iter().flat_map(|v: &i32| v.to_le_bytes()).collect();
+    let window: Vec<u8> = [0, 0, width - 1, height - 1]
+        .iter()
+        .flat_map(|v: &i32| v.to_le_bytes())
+        .collect();
     let mut out = vec![0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0];
     attr(&mut out, "channels", "chlist", &channels);
     attr(&mut out, "compression", "compression", &[compression]);
@@ -102,7 +109,11 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         crc ^= b as u32;
         for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
         }
     }
     !crc
@@ -172,22 +183,74 @@ fn corpus() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     let mut hdr_mid = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 5000 +X 10000\n".to_vec();
     hdr_mid.extend_from_slice(&[0; 64]);
     vec![
-        ("ply-ascii-2e40-vertices.ply", ply_ascii, "expected 1099511627776"),
-        ("ply-binary-2e40-vertices.ply", ply_bin, "not a valid PLY file"),
+        (
+            "ply-ascii-2e40-vertices.ply",
+            ply_ascii,
+            "expected 1099511627776",
+        ),
+        (
+            "ply-binary-2e40-vertices.ply",
+            ply_bin,
+            "not a valid PLY file",
+        ),
         ("ply-list-of-4e9.ply", ply_list, "not a valid PLY file"),
         ("stl-4e9-triangles.stl", stl, "not a valid STL file"),
-        ("obj-index-4e9.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4000000000\n".to_vec(), "4000000000"),
-        ("gltf-accessor-1e9.glb", glb(gltf_json, &[0; 16], None), "1000000000000 bytes"),
-        ("glb-chunk-4gib.glb", glb(gltf_json, &[0; 16], Some(0xffff_fff0)), "not a valid glTF file"),
-        ("table-1e9-samples.mbt", table_v1(3_891_050, 0), "--max-table-samples"),
-        ("table-payload-3gb.mbt", table_v1(100_000, 3 * 100_000 * 257), "truncated"),
-        ("exr-1e6-square.exr", exr(1_000_000, 1_000_000, 0), "--max-image-pixels"),
-        ("exr-16k-zip-no-data.exr", exr(16384, 8192, 3), "truncated EXR"),
-        ("exr-2e31-lines.exr", exr(1, i32::MAX, 0), "not a readable RGB EXR file"),
+        (
+            "obj-index-4e9.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4000000000\n".to_vec(),
+            "4000000000",
+        ),
+        (
+            "gltf-accessor-1e9.glb",
+            glb(gltf_json, &[0; 16], None),
+            "1000000000000 bytes",
+        ),
+        (
+            "glb-chunk-4gib.glb",
+            glb(gltf_json, &[0; 16], Some(0xffff_fff0)),
+            "not a valid glTF file",
+        ),
+        (
+            "table-1e9-samples.mbt",
+            table_v1(3_891_050, 0),
+            "--max-table-samples",
+        ),
+        (
+            "table-payload-3gb.mbt",
+            table_v1(100_000, 3 * 100_000 * 257),
+            "truncated",
+        ),
+        (
+            "exr-1e6-square.exr",
+            exr(1_000_000, 1_000_000, 0),
+            "--max-image-pixels",
+        ),
+        (
+            "exr-16k-zip-no-data.exr",
+            exr(16384, 8192, 3),
+            "truncated EXR",
+        ),
+        (
+            "exr-2e31-lines.exr",
+            exr(1, i32::MAX, 0),
+            "not a readable RGB EXR file",
+        ),
         ("hdr-1e6-square.hdr", hdr, "--max-image-pixels"),
-        ("hdr-10000x5000-no-data.hdr", hdr_mid, "not a valid Radiance HDR file"),
-        ("png-1e6-square.png", png(1_000_000, 1_000_000), "--max-image-pixels"),
-        ("png-16k-no-data.png", png(16384, 8192), "not a valid PNG/JPEG image"),
+        (
+            "hdr-10000x5000-no-data.hdr",
+            hdr_mid,
+            "not a valid Radiance HDR file",
+        ),
+        (
+            "png-1e6-square.png",
+            png(1_000_000, 1_000_000),
+            "--max-image-pixels",
+        ),
+        (
+            "png-16k-no-data.png",
+            png(16384, 8192),
+            "not a valid PNG/JPEG image",
+        ),
     ]
 }
 
@@ -195,7 +258,9 @@ fn corpus() -> Vec<(&'static str, Vec<u8>, &'static str)> {
 fn args_for(name: &str) -> Vec<&str> {
     match name.rsplit('.').next().unwrap() {
         "mbt" => vec!["info", name],
-        "exr" | "hdr" | "png" => vec!["render", "corner", "--mode", "envmap", "--size", "8x8", "--env", name, "-o", "out.png"],
+        "exr" | "hdr" | "png" => vec![
+            "render", "corner", "--mode", "envmap", "--size", "8x8", "--env", name, "-o", "out.png",
+        ],
         _ => vec!["info", "corner.mbt", "--mesh", name],
     }
 }
@@ -211,12 +276,32 @@ fn lying_headers_are_refused_in_under_64_mib() {
         assert!(bytes.len() < 1 << 20);
         std::fs::write(d.join(name), &bytes).unwrap();
         let (code, peak_mib, err) = run_measured(d, &args_for(name));
-        report.push(format!("{name:32} {:>7} bytes  peak {peak_mib:5.1} MiB  {}", bytes.len(), err.lines().next().unwrap_or("")));
-        assert_eq!(code, Some(1), "{name}: exit {code:?} (killed or aborted?)\n{err}");
-        assert!(!err.contains("panicked") && !err.contains("memory allocation"), "{name}:\n{err}");
-        assert!(err.contains(name), "{name}: the error does not name the file:\n{err}");
-        assert!(err.contains(needle), "{name}: the error does not say {needle:?}:\n{err}");
-        assert!(peak_mib < PEAK_LIMIT_MIB, "{name}: peak RSS {peak_mib:.1} MiB ≥ {PEAK_LIMIT_MIB} MiB\n{err}");
+        report.push(format!(
+            "{name:32} {:>7} bytes  peak {peak_mib:5.1} MiB  {}",
+            bytes.len(),
+            err.lines().next().unwrap_or("")
+        ));
+        assert_eq!(
+            code,
+            Some(1),
+            "{name}: exit {code:?} (killed or aborted?)\n{err}"
+        );
+        assert!(
+            !err.contains("panicked") && !err.contains("memory allocation"),
+            "{name}:\n{err}"
+        );
+        assert!(
+            err.contains(name),
+            "{name}: the error does not name the file:\n{err}"
+        );
+        assert!(
+            err.contains(needle),
+            "{name}: the error does not say {needle:?}:\n{err}"
+        );
+        assert!(
+            peak_mib < PEAK_LIMIT_MIB,
+            "{name}: peak RSS {peak_mib:.1} MiB ≥ {PEAK_LIMIT_MIB} MiB\n{err}"
+        );
         assert!(!d.join("out.png").exists());
     }
     eprintln!("{}", report.join("\n"));
@@ -241,20 +326,44 @@ fn dense_inputs_under_1_mib_stay_under_64_mib() {
     let mut stl = vec![0u8; 80];
     stl.extend_from_slice(&le32(t));
     for i in 0..t {
-        let facet: [f32; 12] = [0.0, 0.0, 1.0, i as f32, 0.0, 0.0, i as f32 + 1.0, 0.0, 0.0, i as f32, 1.0, 0.0];
+        let facet: [f32; 12] = [
+            0.0,
+            0.0,
+            1.0,
+            i as f32,
+            0.0,
+            0.0,
+            i as f32 + 1.0,
+            0.0,
+            0.0,
+            i as f32,
+            1.0,
+            0.0,
+        ];
         stl.extend(facet.iter().flat_map(|f| f.to_le_bytes()));
         stl.extend_from_slice(&[0, 0]);
     }
     let mut report = Vec::new();
-    for (name, bytes) in [("dense-ascii.ply", ply_ascii), ("dense-binary.ply", ply_bin), ("dense.obj", obj), ("dense-binary.stl", stl)] {
+    for (name, bytes) in [
+        ("dense-ascii.ply", ply_ascii),
+        ("dense-binary.ply", ply_bin),
+        ("dense.obj", obj),
+        ("dense-binary.stl", stl),
+    ] {
         assert!(bytes.len() < 1 << 20, "{name}: {} bytes", bytes.len());
         std::fs::write(d.join(name), &bytes).unwrap();
         // They parse; the table check then fails (another mesh), or the mesh has no triangles
         let (code, peak_mib, err) = run_measured(d, &args_for(name));
-        report.push(format!("{name:20} {:>7} bytes  peak {peak_mib:5.1} MiB", bytes.len()));
+        report.push(format!(
+            "{name:20} {:>7} bytes  peak {peak_mib:5.1} MiB",
+            bytes.len()
+        ));
         assert_eq!(code, Some(1), "{name}:\n{err}");
         assert!(!err.contains("panicked"), "{name}:\n{err}");
-        assert!(peak_mib < PEAK_LIMIT_MIB, "{name}: peak RSS {peak_mib:.1} MiB ≥ {PEAK_LIMIT_MIB} MiB\n{err}");
+        assert!(
+            peak_mib < PEAK_LIMIT_MIB,
+            "{name}: peak RSS {peak_mib:.1} MiB ≥ {PEAK_LIMIT_MIB} MiB\n{err}"
+        );
     }
     eprintln!("{}", report.join("\n"));
 }
@@ -262,18 +371,65 @@ fn dense_inputs_under_1_mib_stay_under_64_mib() {
 #[test]
 fn the_limits_are_flags_and_say_so() {
     let dir = tempfile::tempdir().unwrap();
-    let (code, _, err) = run_measured(dir.path(), &["--max-mesh-vertices", "100", "bake", "teapot", "-o", "t.mbt"]);
-    assert_eq!(code, Some(0), "built-ins are not files: the limit is for what is read\n{err}");
-    std::fs::write(dir.path().join("tri.obj"), b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n").unwrap();
-    let (code, _, err) = run_measured(dir.path(), &["bake", "tri.obj", "-o", "t.mbt", "--max-mesh-vertices", "3"]);
+    let (code, _, err) = run_measured(
+        dir.path(),
+        &[
+            "--max-mesh-vertices",
+            "100",
+            "bake",
+            "teapot",
+            "-o",
+            "t.mbt",
+        ],
+    );
+    assert_eq!(
+        code,
+        Some(0),
+        "built-ins are not files: the limit is for what is read\n{err}"
+    );
+    std::fs::write(
+        dir.path().join("tri.obj"),
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n",
+    )
+    .unwrap();
+    let (code, _, err) = run_measured(
+        dir.path(),
+        &["bake", "tri.obj", "-o", "t.mbt", "--max-mesh-vertices", "3"],
+    );
     assert_eq!(code, Some(1));
-    assert!(err.contains("4 vertices exceed the limit of 3 (--max-mesh-vertices"), "{err}");
-    let (code, _, err) = run_measured(dir.path(), &["render", "corner", "--mode", "envmap", "--size", "8x8", "-o", "o.png", "--max-image-pixels", "1000"]);
+    assert!(
+        err.contains("4 vertices exceed the limit of 3 (--max-mesh-vertices"),
+        "{err}"
+    );
+    let (code, _, err) = run_measured(
+        dir.path(),
+        &[
+            "render",
+            "corner",
+            "--mode",
+            "envmap",
+            "--size",
+            "8x8",
+            "-o",
+            "o.png",
+            "--max-image-pixels",
+            "1000",
+        ],
+    );
     assert_eq!(code, Some(1));
-    assert!(err.contains("512 × 256 pixels exceed the limit of 1000 (--max-image-pixels"), "{err}");
-    let (code, _, err) = run_measured(dir.path(), &["info", "t.mbt", "--max-table-samples", "1000"]);
+    assert!(
+        err.contains("512 × 256 pixels exceed the limit of 1000 (--max-image-pixels"),
+        "{err}"
+    );
+    let (code, _, err) = run_measured(
+        dir.path(),
+        &["info", "t.mbt", "--max-table-samples", "1000"],
+    );
     assert_eq!(code, Some(1));
     assert!(err.contains("--max-table-samples"), "{err}");
-    let (code, _, err) = run_measured(dir.path(), &["info", "t.mbt", "--max-table-samples", "100000000"]);
+    let (code, _, err) = run_measured(
+        dir.path(),
+        &["info", "t.mbt", "--max-table-samples", "100000000"],
+    );
     assert_eq!(code, Some(0), "{err}");
 }

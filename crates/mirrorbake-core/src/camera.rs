@@ -49,16 +49,25 @@ impl Camera {
         if width == 0 || height == 0 {
             return Err(CameraError::EmptyImage(width, height));
         }
-        if !(self.origin.is_finite() && self.target.is_finite() && self.up.is_finite() && self.fov_y_deg.is_finite()) {
+        if !(self.origin.is_finite()
+            && self.target.is_finite()
+            && self.up.is_finite()
+            && self.fov_y_deg.is_finite())
+        {
             return Err(CameraError::NonFinite);
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
             return Err(CameraError::BadFov(self.fov_y_deg));
         }
-        let forward = (self.target - self.origin).try_normalize().ok_or(CameraError::OriginIsTarget(self.origin.to_array()))?;
+        let forward = (self.target - self.origin)
+            .try_normalize()
+            .ok_or(CameraError::OriginIsTarget(self.origin.to_array()))?;
         let right = forward.cross(self.up);
         if right.length() < 1e-6 * self.up.length().max(1e-30) || self.up.length_squared() == 0.0 {
-            return Err(CameraError::UpParallel { up: self.up.to_array(), forward: forward.to_array() });
+            return Err(CameraError::UpParallel {
+                up: self.up.to_array(),
+                forward: forward.to_array(),
+            });
         }
         let right = right.normalize();
         let up = right.cross(forward);
@@ -104,7 +113,12 @@ mod tests {
     use super::*;
 
     fn front() -> Camera {
-        Camera { origin: Vec3::new(0.0, 0.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 90.0 }
+        Camera {
+            origin: Vec3::new(0.0, 0.0, 5.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 90.0,
+        }
     }
 
     #[test]
@@ -133,11 +147,20 @@ mod tests {
     fn bad_cameras_are_refused() {
         let mut c = front();
         c.target = c.origin;
-        assert!(matches!(c.try_build(8, 8), Err(CameraError::OriginIsTarget(_))));
+        assert!(matches!(
+            c.try_build(8, 8),
+            Err(CameraError::OriginIsTarget(_))
+        ));
         let mut c = front();
         c.up = Vec3::Z;
-        assert!(matches!(c.try_build(8, 8), Err(CameraError::UpParallel { .. })));
-        assert!(matches!(front().try_build(0, 8), Err(CameraError::EmptyImage(0, 8))));
+        assert!(matches!(
+            c.try_build(8, 8),
+            Err(CameraError::UpParallel { .. })
+        ));
+        assert!(matches!(
+            front().try_build(0, 8),
+            Err(CameraError::EmptyImage(0, 8))
+        ));
         let mut c = front();
         c.fov_y_deg = 180.0;
         assert!(matches!(c.try_build(8, 8), Err(CameraError::BadFov(_))));

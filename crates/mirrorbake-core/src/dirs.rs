@@ -37,7 +37,10 @@ pub type SampleWeights = [(u32, f32); 4];
 
 impl SampleLayout {
     /// The paper's layout: 16 × 16 + 1 = 257 samples.
-    pub const PAPER: SampleLayout = SampleLayout::LatLong { azimuths: 16, rings: 16 };
+    pub const PAPER: SampleLayout = SampleLayout::LatLong {
+        azimuths: 16,
+        rings: 16,
+    };
 
     /// Number of samples S.
     pub fn count(&self) -> usize {
@@ -72,11 +75,22 @@ impl SampleLayout {
         match *self {
             SampleLayout::LatLong { azimuths, rings } => {
                 let c = self.cell_coords(wo_local);
-                let index = |ring: i32, az: u32| if ring < 0 { 0 } else { 1 + ring as u32 * azimuths + az };
+                let index = |ring: i32, az: u32| {
+                    if ring < 0 {
+                        0
+                    } else {
+                        1 + ring as u32 * azimuths + az
+                    }
+                };
                 let a1 = (c.a0 + 1) % azimuths;
                 if rings == 1 {
                     // Only the zenith and the horizon ring.
-                    return [(0, (1.0 - c.fr) * (1.0 - c.fa)), (0, (1.0 - c.fr) * c.fa), (index(0, c.a0), c.fr * (1.0 - c.fa)), (index(0, a1), c.fr * c.fa)];
+                    return [
+                        (0, (1.0 - c.fr) * (1.0 - c.fa)),
+                        (0, (1.0 - c.fr) * c.fa),
+                        (index(0, c.a0), c.fr * (1.0 - c.fa)),
+                        (index(0, a1), c.fr * c.fa),
+                    ];
                 }
                 [
                     (index(c.r0, c.a0), (1.0 - c.fr) * (1.0 - c.fa)),
@@ -104,7 +118,8 @@ impl SampleLayout {
                         continue;
                     }
                     for i in 0..az_span {
-                        let az = (c.a0 as i64 - d as i64 + i as i64).rem_euclid(azimuths as i64) as u32;
+                        let az =
+                            (c.a0 as i64 - d as i64 + i as i64).rem_euclid(azimuths as i64) as u32;
                         f(1 + ring as u32 * azimuths + az);
                     }
                 }
@@ -125,12 +140,22 @@ impl SampleLayout {
         let fa = a - a0f;
         let a0 = (a0f as i64).rem_euclid(azimuths as i64) as u32;
         if rings == 1 {
-            return CellCoords { r0: -1, fr: (theta / FRAC_PI_2).clamp(0.0, 1.0), a0, fa };
+            return CellCoords {
+                r0: -1,
+                fr: (theta / FRAC_PI_2).clamp(0.0, 1.0),
+                a0,
+                fa,
+            };
         }
         // Ring coordinate: −1 at the zenith, r at ring r, rings − 1 at the horizon.
         let c = (theta / (FRAC_PI_2 / rings as f32) - 1.0).clamp(-1.0, rings as f32 - 1.0);
         let r0 = c.floor().min(rings as f32 - 2.0).max(-1.0);
-        CellCoords { r0: r0 as i32, fr: (c - r0).clamp(0.0, 1.0), a0, fa }
+        CellCoords {
+            r0: r0 as i32,
+            fr: (c - r0).clamp(0.0, 1.0),
+            a0,
+            fa,
+        }
     }
 
     /// Parses `paper`, `latlong:AxR` (azimuths × rings) or a preset name.
@@ -140,15 +165,29 @@ impl SampleLayout {
     pub fn parse(s: &str) -> Result<SampleLayout, String> {
         let layout = match s {
             "paper" => SampleLayout::PAPER,
-            "coarse" => SampleLayout::LatLong { azimuths: 8, rings: 8 },
-            "fine" => SampleLayout::LatLong { azimuths: 32, rings: 32 },
+            "coarse" => SampleLayout::LatLong {
+                azimuths: 8,
+                rings: 8,
+            },
+            "fine" => SampleLayout::LatLong {
+                azimuths: 32,
+                rings: 32,
+            },
             _ => {
                 let spec = s.strip_prefix("latlong:").ok_or_else(|| {
                     format!("unknown sample layout '{s}': expected a preset (paper, coarse, fine) or latlong:AZIMUTHSxRINGS")
                 })?;
-                let (a, r) = spec.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected latlong:AZIMUTHSxRINGS, e.g. latlong:16x16"))?;
-                let azimuths: u32 = a.trim().parse().map_err(|_| format!("'{s}': azimuth count '{a}' is not a whole number"))?;
-                let rings: u32 = r.trim().parse().map_err(|_| format!("'{s}': ring count '{r}' is not a whole number"))?;
+                let (a, r) = spec.split_once(['x', 'X']).ok_or_else(|| {
+                    format!("'{s}': expected latlong:AZIMUTHSxRINGS, e.g. latlong:16x16")
+                })?;
+                let azimuths: u32 = a
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("'{s}': azimuth count '{a}' is not a whole number"))?;
+                let rings: u32 = r
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("'{s}': ring count '{r}' is not a whole number"))?;
                 SampleLayout::LatLong { azimuths, rings }
             }
         };
@@ -192,7 +231,10 @@ pub struct ExitQuantizer {
 }
 
 impl ExitQuantizer {
-    pub const PAPER: ExitQuantizer = ExitQuantizer { azimuths: 256, rings: 127 };
+    pub const PAPER: ExitQuantizer = ExitQuantizer {
+        azimuths: 256,
+        rings: 127,
+    };
 
     pub fn count(&self) -> u32 {
         self.azimuths * self.rings + 2
@@ -208,7 +250,8 @@ impl ExitQuantizer {
         if ring > self.rings as i64 {
             return self.count() - 1;
         }
-        let az = ((uv.x * self.azimuths as f32).round() as i64).rem_euclid(self.azimuths as i64) as u32;
+        let az =
+            ((uv.x * self.azimuths as f32).round() as i64).rem_euclid(self.azimuths as i64) as u32;
         1 + (ring as u32 - 1) * self.azimuths + az
     }
 
@@ -222,7 +265,10 @@ impl ExitQuantizer {
         }
         let ring = (i - 1) / self.azimuths;
         let az = (i - 1) % self.azimuths;
-        uv_to_dir(Vec2::new(az as f32 / self.azimuths as f32, (ring + 1) as f32 / (self.rings + 1) as f32))
+        uv_to_dir(Vec2::new(
+            az as f32 / self.azimuths as f32,
+            (ring + 1) as f32 / (self.rings + 1) as f32,
+        ))
     }
 
     /// Largest angle, radians, between a direction and its decoded index (half a cell diagonal
@@ -270,7 +316,9 @@ mod tests {
             let w = l.cell(d);
             let sum: f32 = w.iter().map(|(_, w)| w).sum();
             assert!((sum - 1.0).abs() < 1e-5);
-            assert!(w.iter().all(|(j, w)| (*j as usize) < l.count() && *w >= 0.0));
+            assert!(w
+                .iter()
+                .all(|(j, w)| (*j as usize) < l.count() && *w >= 0.0));
             // The cell's corners surround d: every corner with weight is within one cell of it.
             for (j, wt) in w {
                 if wt > 1e-3 {
@@ -291,7 +339,10 @@ mod tests {
             let mut near0 = vec![];
             l.for_each_near(d, 0, |j| near0.push(j));
             for (j, w) in l.cell(d) {
-                assert!(w == 0.0 || near0.contains(&j), "{d}: corner {j} not in {near0:?}");
+                assert!(
+                    w == 0.0 || near0.contains(&j),
+                    "{d}: corner {j} not in {near0:?}"
+                );
             }
             let mut near1 = vec![];
             l.for_each_near(d, 1, |j| near1.push(j));
@@ -304,7 +355,10 @@ mod tests {
         let l = SampleLayout::PAPER;
         let w = l.cell(Vec3::new(1.0, 0.0, -0.3));
         let horizon_start = 1 + 15 * 16;
-        assert!(w.iter().all(|(j, wt)| *wt < 1e-6 || *j >= horizon_start), "{w:?}");
+        assert!(
+            w.iter().all(|(j, wt)| *wt < 1e-6 || *j >= horizon_start),
+            "{w:?}"
+        );
     }
 
     #[test]
@@ -329,6 +383,8 @@ mod tests {
         assert_eq!(SampleLayout::parse("latlong:8x8").unwrap().count(), 65);
         assert!(SampleLayout::parse("latlong:0x8").is_err());
         assert!(SampleLayout::parse("latlong:99999x8").is_err());
-        assert!(SampleLayout::parse("spiral").unwrap_err().contains("spiral"));
+        assert!(SampleLayout::parse("spiral")
+            .unwrap_err()
+            .contains("spiral"));
     }
 }

@@ -38,22 +38,52 @@ pub struct EnvMap {
 #[derive(Debug, thiserror::Error)]
 pub enum EnvMapError {
     #[error("{file}: environment map is {width}×{height}; it must be equirectangular with width = 2 × height")]
-    NotTwoToOne { file: String, width: usize, height: usize },
+    NotTwoToOne {
+        file: String,
+        width: usize,
+        height: usize,
+    },
     #[error("{file}: {texels} texels for a {width}×{height} image")]
-    SizeMismatch { file: String, width: usize, height: usize, texels: usize },
+    SizeMismatch {
+        file: String,
+        width: usize,
+        height: usize,
+        texels: usize,
+    },
 }
 
 impl EnvMap {
     /// # Errors
     /// If the image is not 2:1 or `texels.len() != width * height`.
-    pub fn new(source: &str, width: usize, height: usize, texels: Vec<Vec3>) -> Result<EnvMap, EnvMapError> {
+    pub fn new(
+        source: &str,
+        width: usize,
+        height: usize,
+        texels: Vec<Vec3>,
+    ) -> Result<EnvMap, EnvMapError> {
         if width == 0 || height == 0 || width != 2 * height {
-            return Err(EnvMapError::NotTwoToOne { file: source.to_string(), width, height });
+            return Err(EnvMapError::NotTwoToOne {
+                file: source.to_string(),
+                width,
+                height,
+            });
         }
         if texels.len() != width * height {
-            return Err(EnvMapError::SizeMismatch { file: source.to_string(), width, height, texels: texels.len() });
+            return Err(EnvMapError::SizeMismatch {
+                file: source.to_string(),
+                width,
+                height,
+                texels: texels.len(),
+            });
         }
-        Ok(EnvMap { width, height, texels, rotation_rad: 0.0, rot_cos: 1.0, rot_sin: 0.0 })
+        Ok(EnvMap {
+            width,
+            height,
+            texels,
+            rotation_rad: 0.0,
+            rot_cos: 1.0,
+            rot_sin: 0.0,
+        })
     }
 
     /// The same map rotated about +Y by `degrees` (a direction `d` reads what `R_y(−θ) d` read before).
@@ -106,7 +136,8 @@ impl EnvMap {
         let j0 = y0 as usize;
         let j1 = (j0 + 1).min(self.height - 1);
         let t = |i: usize, j: usize| self.texels[j * self.width + i];
-        (t(i0, j0) * (1.0 - fx) + t(i1, j0) * fx) * (1.0 - fy) + (t(i0, j1) * (1.0 - fx) + t(i1, j1) * fx) * fy
+        (t(i0, j0) * (1.0 - fx) + t(i1, j0) * fx) * (1.0 - fy)
+            + (t(i0, j1) * (1.0 - fx) + t(i1, j1) * fx) * fy
     }
 }
 
@@ -131,7 +162,10 @@ mod tests {
     #[test]
     fn uv_round_trips() {
         for i in 0..100 {
-            let uv = Vec2::new((i as f32 * 0.137).fract(), 0.01 + 0.98 * (i as f32 * 0.071).fract());
+            let uv = Vec2::new(
+                (i as f32 * 0.137).fract(),
+                0.01 + 0.98 * (i as f32 * 0.071).fract(),
+            );
             let back = dir_to_uv(uv_to_dir(uv));
             assert!((back - uv).length() < 1e-4, "{uv} {back}");
         }
@@ -141,7 +175,9 @@ mod tests {
     fn lookup_reads_the_texel_a_direction_maps_to() {
         // 8×4 map whose texel (i, j) holds (i, j, 0): the +X direction (u = 0.25, v = 0.5) sits at
         // x = 0.25·8 − 0.5 = 1.5, y = 0.5·4 − 0.5 = 1.5: the average of texels i ∈ {1, 2}, j ∈ {1, 2}.
-        let texels = (0..4).flat_map(|j| (0..8).map(move |i| Vec3::new(i as f32, j as f32, 0.0))).collect();
+        let texels = (0..4)
+            .flat_map(|j| (0..8).map(move |i| Vec3::new(i as f32, j as f32, 0.0)))
+            .collect();
         let env = EnvMap::new("test", 8, 4, texels).unwrap();
         let r = env.radiance(Vec3::X);
         assert!((r - Vec3::new(1.5, 1.5, 0.0)).length() < 1e-4, "{r}");
@@ -154,7 +190,9 @@ mod tests {
 
     #[test]
     fn rotation_turns_about_y() {
-        let texels = (0..4).flat_map(|j| (0..8).map(move |i| Vec3::new(i as f32, j as f32, 0.0))).collect();
+        let texels = (0..4)
+            .flat_map(|j| (0..8).map(move |i| Vec3::new(i as f32, j as f32, 0.0)))
+            .collect();
         let env = EnvMap::new("test", 8, 4, texels).unwrap();
         let rotated = env.clone().with_rotation_deg(90.0);
         // After rotating the map by +90° about Y, what was seen toward +X is seen toward R_y(90°)·X = −Z.
@@ -165,7 +203,9 @@ mod tests {
 
     #[test]
     fn refuses_non_two_to_one() {
-        let e = EnvMap::new("pano.exr", 10, 10, vec![Vec3::ZERO; 100]).unwrap_err().to_string();
+        let e = EnvMap::new("pano.exr", 10, 10, vec![Vec3::ZERO; 100])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("pano.exr") && e.contains("2 × height"));
     }
 }

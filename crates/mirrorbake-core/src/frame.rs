@@ -29,7 +29,11 @@ impl Frame {
     /// World → local (t, b, n) coordinates.
     #[inline]
     pub fn to_local(&self, v_world: Vec3) -> Vec3 {
-        Vec3::new(v_world.dot(self.t), v_world.dot(self.b), v_world.dot(self.n))
+        Vec3::new(
+            v_world.dot(self.t),
+            v_world.dot(self.b),
+            v_world.dot(self.n),
+        )
     }
 
     /// Local (t, b, n) → world coordinates.
@@ -52,7 +56,14 @@ mod tests {
     #[test]
     fn frames_are_orthonormal_and_right_handed_everywhere() {
         let mut worst = 0.0f32;
-        let specials = [Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::Y, Vec3::new(0.0, 1e-20, -1.0), Vec3::new(1e-8, 0.0, -1.0)];
+        let specials = [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            -Vec3::Y,
+            Vec3::new(0.0, 1e-20, -1.0),
+            Vec3::new(1e-8, 0.0, -1.0),
+        ];
         let mut dirs: Vec<Vec3> = specials.to_vec();
         for i in 0..2000 {
             // Fibonacci sphere
@@ -64,7 +75,13 @@ mod tests {
         for n in dirs {
             let f = Frame::from_normal(n);
             assert!(f.t.is_finite() && f.b.is_finite(), "{n}");
-            for e in [f.t.length() - 1.0, f.b.length() - 1.0, f.t.dot(f.b), f.t.dot(f.n), f.b.dot(f.n)] {
+            for e in [
+                f.t.length() - 1.0,
+                f.b.length() - 1.0,
+                f.t.dot(f.b),
+                f.t.dot(f.n),
+                f.b.dot(f.n),
+            ] {
                 worst = worst.max(e.abs());
             }
             assert!((f.t.cross(f.b) - f.n).length() < 1e-4, "{n}");

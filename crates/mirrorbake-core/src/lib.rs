@@ -26,7 +26,8 @@ pub mod limits;
 pub mod mesh;
 pub mod mode;
 pub mod output;
-pub mod view;
 pub mod table;
+pub mod view;
+pub mod visibility;
 
 pub use glam;

@@ -22,7 +22,12 @@ pub struct Limits {
 impl Limits {
     /// 16384 × 8192 pixels (a 16k environment map, 1.5 GiB as f32 RGB); 2^25 vertices and
     /// 2^26 triangles; 2^28 table samples (1 M vertices at the paper's 257, 768 MiB).
-    pub const DEFAULT: Limits = Limits { max_image_pixels: 1 << 27, max_mesh_vertices: 1 << 25, max_mesh_triangles: 1 << 26, max_table_samples: 1 << 28 };
+    pub const DEFAULT: Limits = Limits {
+        max_image_pixels: 1 << 27,
+        max_mesh_vertices: 1 << 25,
+        max_mesh_triangles: 1 << 26,
+        max_table_samples: 1 << 28,
+    };
 }
 
 impl Default for Limits {
@@ -62,7 +67,9 @@ pub fn check_image(width: u64, height: u64) -> Result<(), String> {
     let max = get().max_image_pixels;
     match width.checked_mul(height) {
         Some(n) if n <= max => Ok(()),
-        _ => Err(format!("{width} × {height} pixels exceed the limit of {max} (--max-image-pixels raises it)")),
+        _ => Err(format!(
+            "{width} × {height} pixels exceed the limit of {max} (--max-image-pixels raises it)"
+        )),
     }
 }
 
@@ -73,10 +80,16 @@ pub fn check_image(width: u64, height: u64) -> Result<(), String> {
 pub fn check_mesh(vertices: u64, triangles: u64) -> Result<(), String> {
     let l = get();
     if vertices > l.max_mesh_vertices {
-        return Err(format!("{vertices} vertices exceed the limit of {} (--max-mesh-vertices raises it)", l.max_mesh_vertices));
+        return Err(format!(
+            "{vertices} vertices exceed the limit of {} (--max-mesh-vertices raises it)",
+            l.max_mesh_vertices
+        ));
     }
     if triangles > l.max_mesh_triangles {
-        return Err(format!("{triangles} triangles exceed the limit of {} (--max-mesh-triangles raises it)", l.max_mesh_triangles));
+        return Err(format!(
+            "{triangles} triangles exceed the limit of {} (--max-mesh-triangles raises it)",
+            l.max_mesh_triangles
+        ));
     }
     Ok(())
 }
@@ -88,7 +101,9 @@ pub fn check_mesh(vertices: u64, triangles: u64) -> Result<(), String> {
 pub fn check_table(samples: u64) -> Result<(), String> {
     let max = get().max_table_samples;
     if samples > max {
-        return Err(format!("{samples} samples exceed the limit of {max} (--max-table-samples raises it)"));
+        return Err(format!(
+            "{samples} samples exceed the limit of {max} (--max-table-samples raises it)"
+        ));
     }
     Ok(())
 }

@@ -9,17 +9,38 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum MeshError {
     #[error("{file}: vertex {index} has a non-finite coordinate {value:?}")]
-    NonFinitePosition { file: String, index: usize, value: [f32; 3] },
+    NonFinitePosition {
+        file: String,
+        index: usize,
+        value: [f32; 3],
+    },
     #[error("{file}: normal {index} is not finite or has zero length: {value:?}")]
-    BadNormal { file: String, index: usize, value: [f32; 3] },
+    BadNormal {
+        file: String,
+        index: usize,
+        value: [f32; 3],
+    },
     #[error("{file}: triangle {triangle} refers to vertex {index}, but there are only {vertex_count} vertices")]
-    IndexOutOfRange { file: String, triangle: usize, index: u32, vertex_count: usize },
+    IndexOutOfRange {
+        file: String,
+        triangle: usize,
+        index: u32,
+        vertex_count: usize,
+    },
     #[error("{file}: {normals} normals for {positions} positions")]
-    NormalCountMismatch { file: String, normals: usize, positions: usize },
+    NormalCountMismatch {
+        file: String,
+        normals: usize,
+        positions: usize,
+    },
     #[error("{file}: the mesh has no triangles{detail}")]
     NoTriangles { file: String, detail: String },
     #[error("{file}: {count} vertices is more than a table can index (at most {max})")]
-    TooManyVertices { file: String, count: usize, max: usize },
+    TooManyVertices {
+        file: String,
+        count: usize,
+        max: usize,
+    },
 }
 
 /// A validated triangle mesh with one unit normal per vertex.
@@ -54,14 +75,27 @@ impl Mesh {
         let source = source.into();
         // Validate positions and indices
         if positions.len() > u32::MAX as usize / 2 {
-            return Err(MeshError::TooManyVertices { file: source, count: positions.len(), max: u32::MAX as usize / 2 });
+            return Err(MeshError::TooManyVertices {
+                file: source,
+                count: positions.len(),
+                max: u32::MAX as usize / 2,
+            });
         }
         if let Some(index) = positions.iter().position(|p| !p.is_finite()) {
-            return Err(MeshError::NonFinitePosition { file: source, index, value: positions[index].to_array() });
+            return Err(MeshError::NonFinitePosition {
+                file: source,
+                index,
+                value: positions[index].to_array(),
+            });
         }
         for (triangle, tri) in triangles.iter().enumerate() {
             if let Some(&index) = tri.iter().find(|&&i| i as usize >= positions.len()) {
-                return Err(MeshError::IndexOutOfRange { file: source, triangle, index, vertex_count: positions.len() });
+                return Err(MeshError::IndexOutOfRange {
+                    file: source,
+                    triangle,
+                    index,
+                    vertex_count: positions.len(),
+                });
             }
         }
         // Drop degenerate triangles (zero area or repeated corners)
@@ -70,19 +104,33 @@ impl Mesh {
             .into_iter()
             .filter(|t| {
                 let [a, b, c] = t.map(|i| positions[i as usize]);
-                t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0
+                t[0] != t[1]
+                    && t[1] != t[2]
+                    && t[0] != t[2]
+                    && (b - a).cross(c - a).length_squared() > 0.0
             })
             .collect();
         let degenerate_dropped = input_count - triangles.len();
         if triangles.is_empty() {
-            let detail = if input_count > 0 { format!(" ({input_count} were all degenerate)") } else { String::new() };
-            return Err(MeshError::NoTriangles { file: source, detail });
+            let detail = if input_count > 0 {
+                format!(" ({input_count} were all degenerate)")
+            } else {
+                String::new()
+            };
+            return Err(MeshError::NoTriangles {
+                file: source,
+                detail,
+            });
         }
         // Normals: the file's, else smooth area-weighted
         let normals = match normals {
             Some(normals) => {
                 if normals.len() != positions.len() {
-                    return Err(MeshError::NormalCountMismatch { file: source, normals: normals.len(), positions: positions.len() });
+                    return Err(MeshError::NormalCountMismatch {
+                        file: source,
+                        normals: normals.len(),
+                        positions: positions.len(),
+                    });
                 }
                 let mut unit = Vec::with_capacity(normals.len());
                 for (index, n) in normals.iter().enumerate() {
@@ -95,14 +143,26 @@ impl Mesh {
                     }
                     match n.try_normalize() {
                         Some(n) => unit.push(n),
-                        None => return Err(MeshError::BadNormal { file: source, index, value: n.to_array() }),
+                        None => {
+                            return Err(MeshError::BadNormal {
+                                file: source,
+                                index,
+                                value: n.to_array(),
+                            })
+                        }
                     }
                 }
                 unit
             }
             None => area_weighted_normals(&positions, &triangles),
         };
-        Ok(Mesh { positions, normals, triangles, degenerate_dropped, file: source })
+        Ok(Mesh {
+            positions,
+            normals,
+            triangles,
+            degenerate_dropped,
+            file: source,
+        })
     }
 
     pub fn positions(&self) -> &[Vec3] {
@@ -130,7 +190,11 @@ impl Mesh {
 
     /// Axis-aligned bounds `(min, max)` of the vertex positions.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+        self.positions
+            .iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
+                (lo.min(p), hi.max(p))
+            })
     }
 
     /// Length of the bounding box diagonal: the scale every epsilon is relative to.
@@ -191,7 +255,9 @@ pub fn area_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<
             sums[i as usize] += area_normal;
         }
     }
-    sums.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y)).collect()
+    sums.into_iter()
+        .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
+        .collect()
 }
 
 #[cfg(test)]
@@ -199,7 +265,12 @@ mod tests {
     use super::*;
 
     fn quad() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let p = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
         (p, vec![[0, 1, 2], [0, 2, 3]])
     }
 
@@ -226,12 +297,18 @@ mod tests {
     fn bad_inputs_name_the_element() {
         let (mut p, t) = quad();
         p[2].y = f32::NAN;
-        let e = Mesh::new("bad.obj", p, None, t.clone()).unwrap_err().to_string();
+        let e = Mesh::new("bad.obj", p, None, t.clone())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("bad.obj") && e.contains("vertex 2"), "{e}");
         let (p, _) = quad();
-        let e = Mesh::new("bad.obj", p.clone(), None, vec![[0, 1, 7]]).unwrap_err().to_string();
+        let e = Mesh::new("bad.obj", p.clone(), None, vec![[0, 1, 7]])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("triangle 0") && e.contains('7'), "{e}");
-        let e = Mesh::new("empty.obj", p, None, vec![]).unwrap_err().to_string();
+        let e = Mesh::new("empty.obj", p, None, vec![])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no triangles"), "{e}");
     }
 

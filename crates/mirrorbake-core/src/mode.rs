@@ -20,7 +20,13 @@ pub enum Mode {
 }
 
 impl Mode {
-    pub const ALL: [Mode; 5] = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Raytrace, Mode::Hybrid];
+    pub const ALL: [Mode; 5] = [
+        Mode::Envmap,
+        Mode::TableVertex,
+        Mode::TablePixel,
+        Mode::Raytrace,
+        Mode::Hybrid,
+    ];
 
     pub fn name(&self) -> &'static str {
         match self {
@@ -47,9 +53,15 @@ impl std::fmt::Display for Mode {
 impl FromStr for Mode {
     type Err = String;
     fn from_str(s: &str) -> Result<Mode, String> {
-        Mode::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            format!("unknown mode '{s}': expected one of {}", Mode::ALL.map(|m| m.name()).join(", "))
-        })
+        Mode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown mode '{s}': expected one of {}",
+                    Mode::ALL.map(|m| m.name()).join(", ")
+                )
+            })
     }
 }
 

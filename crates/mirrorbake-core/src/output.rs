@@ -65,11 +65,17 @@ impl OutputTarget {
 /// True when `path` names standard output (`-`, `/dev/stdout`, `/dev/fd/1`, `/proc/self/fd/1`):
 /// commands print their reports to standard error then, so the output stays clean.
 pub fn is_stdout(path: &Path) -> bool {
-    matches!(path.to_str(), Some("-" | "/dev/stdout" | "/dev/fd/1" | "/proc/self/fd/1"))
+    matches!(
+        path.to_str(),
+        Some("-" | "/dev/stdout" | "/dev/fd/1" | "/proc/self/fd/1")
+    )
 }
 
 fn is_stderr(path: &Path) -> bool {
-    matches!(path.to_str(), Some("/dev/stderr" | "/dev/fd/2" | "/proc/self/fd/2"))
+    matches!(
+        path.to_str(),
+        Some("/dev/stderr" | "/dev/fd/2" | "/proc/self/fd/2")
+    )
 }
 
 /// How [`write_output`] will treat `path`.
@@ -84,8 +90,13 @@ pub fn classify(path: &Path) -> io::Result<OutputTarget> {
         return Ok(OutputTarget::Stderr);
     }
     match std::fs::metadata(path) {
-        Ok(meta) if meta.is_dir() => Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory: name a file inside it")),
-        Ok(meta) if meta.is_file() => Ok(OutputTarget::File(std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()))),
+        Ok(meta) if meta.is_dir() => Err(io::Error::new(
+            io::ErrorKind::IsADirectory,
+            "is a directory: name a file inside it",
+        )),
+        Ok(meta) if meta.is_file() => Ok(OutputTarget::File(
+            std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
+        )),
         Ok(_) => Ok(OutputTarget::Stream(path.to_path_buf())),
         // Absent, or a path through a non-folder: the create below says which
         Err(_) => Ok(OutputTarget::File(path.to_path_buf())),
@@ -105,10 +116,22 @@ pub fn preflight(path: &Path) -> io::Result<OutputTarget> {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
-        let file_name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+        let file_name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
         let probe = dir.join(format!("{}{}", temp_prefix(&file_name), std::process::id()));
         let _ = std::fs::remove_file(&probe);
-        OpenOptions::new().write(true).create_new(true).open(&probe).map_err(|e| io::Error::new(e.kind(), format!("{e}: cannot create a file in {}", dir.display())))?;
+        OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&probe)
+            .map_err(|e| {
+                io::Error::new(
+                    e.kind(),
+                    format!("{e}: cannot create a file in {}", dir.display()),
+                )
+            })?;
         let _ = std::fs::remove_file(&probe);
     }
     Ok(target)
@@ -165,7 +188,10 @@ fn replace_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
     remove_stale_temps(dir, &file_name);
     let tmp = dir.join(format!("{}{}", temp_prefix(&file_name), std::process::id()));
     let existed = path.exists();
@@ -194,8 +220,15 @@ fn replace_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
         pending.retain(|p| p != &tmp);
     }
     result.map_err(|e| {
-        let left = if existed { "the file is as it was" } else { "no file was created" };
-        io::Error::new(e.kind(), format!("{e}: nothing was written ({left}, no temporary file is left)"))
+        let left = if existed {
+            "the file is as it was"
+        } else {
+            "no file was created"
+        };
+        io::Error::new(
+            e.kind(),
+            format!("{e}: nothing was written ({left}, no temporary file is left)"),
+        )
     })
 }
 
@@ -205,7 +238,9 @@ fn sync_dir(dir: &Path) -> io::Result<()> {
     {
         match File::open(dir).and_then(|d| d.sync_all()) {
             // Some file systems cannot fsync a directory; the rename itself has happened.
-            Err(e) if e.kind() == io::ErrorKind::InvalidInput || e.raw_os_error() == Some(22) => Ok(()),
+            Err(e) if e.kind() == io::ErrorKind::InvalidInput || e.raw_os_error() == Some(22) => {
+                Ok(())
+            }
             r => r,
         }
     }
@@ -223,10 +258,18 @@ fn remove_stale_temps(dir: &Path, file_name: &str) {
         return;
     }
     let prefix = temp_prefix(file_name);
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     for entry in entries.flatten() {
         let name = entry.file_name();
-        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(&prefix)).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(&prefix))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
         if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
             let _ = std::fs::remove_file(entry.path());
         }
@@ -240,10 +283,21 @@ pub fn temp_files_for(path: &Path) -> Vec<PathBuf> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let Some(file_name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else { return Vec::new() };
+    let Some(file_name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return Vec::new();
+    };
     let prefix = temp_prefix(&file_name);
     let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|it| it.flatten().filter(|e| e.file_name().to_str().is_some_and(|n| n.starts_with(&prefix))).map(|e| e.path()).collect())
+        .map(|it| {
+            it.flatten()
+                .filter(|e| {
+                    e.file_name()
+                        .to_str()
+                        .is_some_and(|n| n.starts_with(&prefix))
+                })
+                .map(|e| e.path())
+                .collect()
+        })
         .unwrap_or_default();
     out.sort();
     out

@@ -30,8 +30,15 @@ impl View {
             .map(|i| {
                 let (cx, cy) = (i % cols, i / cols);
                 // Jitter-free strata: the last row may be partial, so it is spread evenly.
-                let in_row = if cy + 1 == rows { spp - cy * cols } else { cols };
-                ((cx as f32 + 0.5) / in_row as f32, (cy as f32 + 0.5) / rows as f32)
+                let in_row = if cy + 1 == rows {
+                    spp - cy * cols
+                } else {
+                    cols
+                };
+                (
+                    (cx as f32 + 0.5) / in_row as f32,
+                    (cy as f32 + 0.5) / rows as f32,
+                )
             })
             .collect()
     }
@@ -47,8 +54,14 @@ mod tests {
             let o = View::pixel_offsets(spp);
             assert_eq!(o.len(), spp as usize);
             let mean = o.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-            assert!((mean.0 / spp as f32 - 0.5).abs() < 1e-4 && (mean.1 / spp as f32 - 0.5).abs() < 1e-4, "{spp}");
-            assert!(o.iter().all(|p| p.0 > 0.0 && p.0 < 1.0 && p.1 > 0.0 && p.1 < 1.0));
+            assert!(
+                (mean.0 / spp as f32 - 0.5).abs() < 1e-4
+                    && (mean.1 / spp as f32 - 0.5).abs() < 1e-4,
+                "{spp}"
+            );
+            assert!(o
+                .iter()
+                .all(|p| p.0 > 0.0 && p.0 < 1.0 && p.1 > 0.0 && p.1 < 1.0));
         }
     }
 }

@@ -19,9 +19,16 @@ fn regular_files_are_replaced_whole_and_keep_their_permissions() {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        assert_eq!(std::fs::metadata(&path).unwrap().permissions().mode() & 0o777, 0o640);
+        assert_eq!(
+            std::fs::metadata(&path).unwrap().permissions().mode() & 0o777,
+            0o640
+        );
     }
-    assert!(temp_files_for(&path).is_empty(), "{:?}", temp_files_for(&path));
+    assert!(
+        temp_files_for(&path).is_empty(),
+        "{:?}",
+        temp_files_for(&path)
+    );
 }
 
 #[test]
@@ -39,16 +46,34 @@ fn a_directory_is_refused_and_left_alone() {
 #[test]
 fn devices_and_standard_streams_are_written_through() {
     assert_eq!(classify(Path::new("-")).unwrap(), OutputTarget::Stdout);
-    assert_eq!(classify(Path::new("/dev/stdout")).unwrap(), OutputTarget::Stdout);
-    assert_eq!(classify(Path::new("/dev/stderr")).unwrap(), OutputTarget::Stderr);
-    assert_eq!(classify(Path::new("/dev/null")).unwrap(), OutputTarget::Stream("/dev/null".into()));
+    assert_eq!(
+        classify(Path::new("/dev/stdout")).unwrap(),
+        OutputTarget::Stdout
+    );
+    assert_eq!(
+        classify(Path::new("/dev/stderr")).unwrap(),
+        OutputTarget::Stderr
+    );
+    assert_eq!(
+        classify(Path::new("/dev/null")).unwrap(),
+        OutputTarget::Stream("/dev/null".into())
+    );
     write_output(Path::new("/dev/null"), b"discarded").unwrap();
     use std::os::unix::fs::FileTypeExt;
-    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
+    assert!(std::fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
     if Path::new("/dev/full").exists() {
         let err = write_output(Path::new("/dev/full"), &[0u8; 4096]).unwrap_err();
         assert_eq!(err.raw_os_error(), Some(28), "{err}");
-        assert!(std::fs::metadata("/dev/full").unwrap().file_type().is_char_device(), "/dev/full was replaced");
+        assert!(
+            std::fs::metadata("/dev/full")
+                .unwrap()
+                .file_type()
+                .is_char_device(),
+            "/dev/full was replaced"
+        );
     }
 }
 
@@ -57,7 +82,10 @@ fn devices_and_standard_streams_are_written_through() {
 fn a_fifo_is_written_through_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("pipe");
-    let status = std::process::Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+    let status = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
     assert!(status.success());
     let reader = {
         let fifo = fifo.clone();
@@ -94,7 +122,10 @@ fn a_symlink_keeps_pointing_at_the_replaced_file() {
     std::fs::write(&real, b"old").unwrap();
     std::os::unix::fs::symlink(&real, &link).unwrap();
     write_output(&link, b"new").unwrap();
-    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
     assert_eq!(std::fs::read(&real).unwrap(), b"new");
 }
 

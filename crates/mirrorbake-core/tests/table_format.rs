@@ -5,7 +5,8 @@
 use mirrorbake_core::dirs::ExitQuantizer;
 use mirrorbake_core::table::octahedral::OCT16_MAX_ERROR_DEG;
 use mirrorbake_core::table::{
-    BakeParams, Compression, Contents, Encoding, ExitEncoding, Storage, Table, TableError, TableHeader, FLAGGED, FORMAT_VERSION, FORMAT_VERSION_V1, TRAPPED,
+    BakeParams, Compression, Contents, Encoding, ExitEncoding, Storage, Table, TableError,
+    TableHeader, FLAGGED, FORMAT_VERSION, FORMAT_VERSION_V1, TRAPPED,
 };
 
 /// A deterministic table shaped like a teapot's: ~80 % k = 1, a tail of k = 2..=8, ~5 % trapped,
@@ -34,7 +35,8 @@ fn synthetic(vertices: usize) -> Table {
                 _ => TRAPPED,
             };
             if k[i] >= 2 {
-                exit[i] = ((base as u32 + si as u32 * 3 + (next() % 5) as u32) % ExitQuantizer::PAPER.count()) as u16;
+                exit[i] = ((base as u32 + si as u32 * 3 + (next() % 5) as u32)
+                    % ExitQuantizer::PAPER.count()) as u16;
             }
         }
     }
@@ -56,7 +58,12 @@ fn all_encodings() -> Vec<Encoding> {
         for exits in [ExitEncoding::LatLong16, ExitEncoding::Octahedral16] {
             for compression in [Compression::None, Compression::Zstd] {
                 for contents in [Contents::Full, Contents::FlagOnly] {
-                    let e = Encoding { storage, exits, compression, contents };
+                    let e = Encoding {
+                        storage,
+                        exits,
+                        compression,
+                        contents,
+                    };
                     if e.validate().is_ok() {
                         out.push(e);
                     }
@@ -68,7 +75,11 @@ fn all_encodings() -> Vec<Encoding> {
 }
 
 fn with_encoding(table: &Table, enc: Encoding) -> Table {
-    let mut t = if enc.contents == Contents::FlagOnly { table.to_flag_only() } else { table.clone() };
+    let mut t = if enc.contents == Contents::FlagOnly {
+        table.to_flag_only()
+    } else {
+        table.clone()
+    };
     t.header.version = FORMAT_VERSION;
     t.header.encoding = enc.to_bits();
     t
@@ -82,7 +93,11 @@ fn fix_crc(bytes: &mut [u8]) {
 }
 
 fn angle_deg(q: ExitQuantizer, a: u16, b: u16) -> f32 {
-    q.decode(a as u32).dot(q.decode(b as u32)).clamp(-1.0, 1.0).acos().to_degrees()
+    q.decode(a as u32)
+        .dot(q.decode(b as u32))
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 #[test]
@@ -124,8 +139,22 @@ fn sparse_zstd_is_smaller_than_dense() {
     assert!(flags < 96 + 64 + 200 * 257 / 8 + 200, "flags {flags}");
     let (_, parts) = table.encode_with_parts(Encoding::COMPACT);
     let names: Vec<_> = parts.iter().map(|p| p.name).collect();
-    assert_eq!(names, ["header", "directory", "offsets", "mask", "k", "exits", "checksum"]);
-    assert_eq!(parts.iter().map(|p| p.stored_bytes).sum::<u64>() as usize, compact);
+    assert_eq!(
+        names,
+        [
+            "header",
+            "directory",
+            "offsets",
+            "mask",
+            "k",
+            "exits",
+            "checksum"
+        ]
+    );
+    assert_eq!(
+        parts.iter().map(|p| p.stored_bytes).sum::<u64>() as usize,
+        compact
+    );
 }
 
 #[test]
@@ -170,7 +199,13 @@ fn truncated_or_flipped_files_are_refused_for_every_encoding() {
         let step = (bytes.len() / 97).max(1);
         for cut in (0..bytes.len()).step_by(step).chain([bytes.len() - 1]) {
             let err = Table::from_bytes("cut.mbt", &bytes[..cut]).unwrap_err();
-            assert!(matches!(err, TableError::Truncated { .. } | TableError::BadMagic { .. }), "{enc}, cut {cut}: {err}");
+            assert!(
+                matches!(
+                    err,
+                    TableError::Truncated { .. } | TableError::BadMagic { .. }
+                ),
+                "{enc}, cut {cut}: {err}"
+            );
             assert!(err.to_string().contains("cut.mbt"), "{err}");
         }
         // One flipped byte anywhere: header, directory, sections, checksum
@@ -179,9 +214,23 @@ fn truncated_or_flipped_files_are_refused_for_every_encoding() {
             let mut bad = bytes.clone();
             bad[at] ^= 0x20;
             let err = Table::from_bytes("flip.mbt", &bad).unwrap_err();
-            assert!(err.to_string().contains("flip.mbt"), "{enc}, byte {at}: {err}");
+            assert!(
+                err.to_string().contains("flip.mbt"),
+                "{enc}, byte {at}: {err}"
+            );
             if at >= 16 {
-                assert!(matches!(err, TableError::Checksum { .. } | TableError::Truncated { .. } | TableError::BadField { field: "payload_bytes", .. }), "{enc}, byte {at}: {err}");
+                assert!(
+                    matches!(
+                        err,
+                        TableError::Checksum { .. }
+                            | TableError::Truncated { .. }
+                            | TableError::BadField {
+                                field: "payload_bytes",
+                                ..
+                            }
+                    ),
+                    "{enc}, byte {at}: {err}"
+                );
             }
         }
     }
@@ -200,48 +249,141 @@ fn bad_fields_behind_a_valid_checksum_are_named() {
     let err = edit(Encoding::COMPACT, &|b| b[8] = 3);
     assert!(matches!(err, TableError::Version { found: 3, .. }), "{err}");
     let err = edit(Encoding::COMPACT, &|b| b[12] = 0x03);
-    assert!(matches!(err, TableError::BadField { field: "encoding", .. }) && err.to_string().contains("storage"), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadField {
+                field: "encoding",
+                ..
+            }
+        ) && err.to_string().contains("storage"),
+        "{err}"
+    );
     // Bit 8 is the shard flag (docs/table-format.md, "Shards"): 9–31 are reserved
     let err = edit(Encoding::COMPACT, &|b| b[13] = 0x02);
-    assert!(matches!(err, TableError::BadField { field: "encoding", .. }) && err.to_string().contains("reserved"), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadField {
+                field: "encoding",
+                ..
+            }
+        ) && err.to_string().contains("reserved"),
+        "{err}"
+    );
     // The shard flag on a whole table: its first section is no shard section
     let err = edit(Encoding::COMPACT, &|b| b[13] = 0x01);
-    assert!(matches!(err, TableError::BadSection { section: "shard", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection {
+                section: "shard",
+                ..
+            }
+        ),
+        "{err}"
+    );
     let err = edit(Encoding::COMPACT, &|b| b[12] = 0x21);
     assert!(err.to_string().contains("compression"), "{err}");
     // Flag-only must be dense
     let err = edit(Encoding::FLAGS, &|b| b[12] |= 1);
-    assert!(matches!(err, TableError::BadField { field: "encoding", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadField {
+                field: "encoding",
+                ..
+            }
+        ),
+        "{err}"
+    );
     // Counts that do not match the sections
     let err = edit(Encoding::COMPACT, &|b| b[80] ^= 1);
-    assert!(matches!(err, TableError::BadSection { .. } | TableError::BadField { .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection { .. } | TableError::BadField { .. }
+        ),
+        "{err}"
+    );
     // A directory entry with the wrong raw length
     let err = edit(Encoding::COMPACT, &|b| b[96 + 8] ^= 4);
-    assert!(matches!(err, TableError::BadSection { section: "offsets", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection {
+                section: "offsets",
+                ..
+            }
+        ),
+        "{err}"
+    );
     // A stored length running past the payload
     let err = edit(Encoding::COMPACT, &|b| b[96 + 16 + 7] = 0x7f);
-    assert!(matches!(err, TableError::BadSection { section: "mask", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection {
+                section: "mask",
+                ..
+            }
+        ),
+        "{err}"
+    );
     // Garbage inside a zstd frame
     let err = edit(Encoding::COMPACT, &|b| {
         let at = 96 + 64 + 4;
         b[at] ^= 0xff;
         b[at + 1] ^= 0xff;
     });
-    assert!(matches!(err, TableError::BadSection { section: "offsets", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection {
+                section: "offsets",
+                ..
+            }
+        ),
+        "{err}"
+    );
 
     // Uncompressed sparse: offsets, mask padding, k = 1 stored, exit index out of range
-    let raw = Encoding { compression: Compression::None, ..Encoding::COMPACT };
+    let raw = Encoding {
+        compression: Compression::None,
+        ..Encoding::COMPACT
+    };
     let s = 257usize;
     let v = 10usize;
     let offsets_at = 96 + 64;
     let mask_at = offsets_at + 4 * (v + 1);
     let k_at = mask_at + v * s.div_ceil(8);
     let err = edit(raw, &|b| b[offsets_at + 4] ^= 1);
-    assert!(matches!(err, TableError::BadSection { section: "offsets", .. }) && err.to_string().contains("vertex 0"), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection {
+                section: "offsets",
+                ..
+            }
+        ) && err.to_string().contains("vertex 0"),
+        "{err}"
+    );
     let err = edit(raw, &|b| b[mask_at + 32] |= 0x80);
-    assert!(matches!(err, TableError::BadSection { section: "mask", .. }) && err.to_string().contains("padding"), "{err}");
+    assert!(
+        matches!(
+            err,
+            TableError::BadSection {
+                section: "mask",
+                ..
+            }
+        ) && err.to_string().contains("padding"),
+        "{err}"
+    );
     let err = edit(raw, &|b| b[k_at] = 1);
-    assert!(matches!(err, TableError::BadSample { vertex: 0, .. }), "{err}");
+    assert!(
+        matches!(err, TableError::BadSample { vertex: 0, .. }),
+        "{err}"
+    );
     let err = edit(raw, &|b| b[k_at] = 9);
     assert!(err.to_string().contains("exceeds K"), "{err}");
     let flagged = table.k.iter().filter(|&&k| k != 1).count();
@@ -250,9 +392,18 @@ fn bad_fields_behind_a_valid_checksum_are_named() {
         // The first exit's high byte: past the 32,514-direction grid.
         b[k_at + flagged + exits] = 0xff;
     });
-    assert!(matches!(err, TableError::BadSample { .. }) && err.to_string().contains("exit index"), "{err}");
+    assert!(
+        matches!(err, TableError::BadSample { .. }) && err.to_string().contains("exit index"),
+        "{err}"
+    );
     // Trailing bytes after the checksum
     let mut b = table.encode(Encoding::COMPACT);
     b.extend_from_slice(&[0; 4]);
-    assert!(matches!(Table::from_bytes("t.mbt", &b), Err(TableError::BadField { field: "payload_bytes", .. })));
+    assert!(matches!(
+        Table::from_bytes("t.mbt", &b),
+        Err(TableError::BadField {
+            field: "payload_bytes",
+            ..
+        })
+    ));
 }

@@ -7,7 +7,9 @@ use crate::headless::{create_targets, OFFSCREEN_FORMAT};
 use crate::renderer::{DrawTarget, GpuRenderer, GPU_MODES};
 use crate::uniforms::OutputEncoding;
 use glam::Vec3;
-use mirrorbake_core::{camera::Camera, env::EnvMap, mesh::Mesh, mode::Mode, table::Table, view::View};
+use mirrorbake_core::{
+    camera::Camera, env::EnvMap, mesh::Mesh, mode::Mode, table::Table, view::View,
+};
 use std::time::Instant;
 
 /// Frames rendered and discarded before timing (pipeline compilation, caches).
@@ -36,14 +38,25 @@ pub fn framing_camera(mesh: &Mesh) -> Camera {
     let fov_y_deg: f32 = 40.0;
     let dist = radius / (fov_y_deg.to_radians() * 0.5).sin() * 1.05;
     let dir = Vec3::new(0.5, 0.35, 1.0).normalize();
-    Camera { origin: centre + dir * dist, target: centre, up: Vec3::Y, fov_y_deg }
+    Camera {
+        origin: centre + dir * dist,
+        target: centre,
+        up: Vec3::Y,
+        fov_y_deg,
+    }
 }
 
 /// Times every GPU mode (table modes only with a table) at every size, `frames` frames each.
 ///
 /// # Errors
 /// No adapter, the scene does not fit the device, or a frame failed.
-pub fn bench(mesh: &Mesh, table: Option<&Table>, env: &EnvMap, sizes: &[(u32, u32)], frames: usize) -> Result<Vec<BenchRow>, GpuError> {
+pub fn bench(
+    mesh: &Mesh,
+    table: Option<&Table>,
+    env: &EnvMap,
+    sizes: &[(u32, u32)],
+    frames: usize,
+) -> Result<Vec<BenchRow>, GpuError> {
     let renderer = GpuRenderer::new(mesh, table, env)?;
     bench_with(&renderer, &framing_camera(mesh), sizes, frames)
 }
@@ -52,7 +65,12 @@ pub fn bench(mesh: &Mesh, table: Option<&Table>, env: &EnvMap, sizes: &[(u32, u3
 ///
 /// # Errors
 /// As [`bench`].
-pub fn bench_with(renderer: &GpuRenderer, camera: &Camera, sizes: &[(u32, u32)], frames: usize) -> Result<Vec<BenchRow>, GpuError> {
+pub fn bench_with(
+    renderer: &GpuRenderer,
+    camera: &Camera,
+    sizes: &[(u32, u32)],
+    frames: usize,
+) -> Result<Vec<BenchRow>, GpuError> {
     let frames = frames.max(1);
     let ctx = renderer.context();
     let mut rows = Vec::new();
@@ -61,15 +79,36 @@ pub fn bench_with(renderer: &GpuRenderer, camera: &Camera, sizes: &[(u32, u32)],
         let (color, depth) = create_targets(&ctx.device, width, height, OFFSCREEN_FORMAT);
         let color_view = color.create_view(&Default::default());
         let depth_view = depth.create_view(&Default::default());
-        let target = DrawTarget { color: &color_view, depth: &depth_view, format: OFFSCREEN_FORMAT, width, height };
-        let view = View { camera: *camera, width, height, spp: 1, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
+        let target = DrawTarget {
+            color: &color_view,
+            depth: &depth_view,
+            format: OFFSCREEN_FORMAT,
+            width,
+            height,
+        };
+        let view = View {
+            camera: *camera,
+            width,
+            height,
+            spp: 1,
+            max_bounces: 8,
+            exposure: 0.0,
+            env_rotate_deg: 0.0,
+        };
         renderer.write_frame(&view, width, height, (0.5, 0.5), OutputEncoding::LINEAR)?;
         let mut size_rows: Vec<BenchRow> = Vec::new();
-        for mode in GPU_MODES.into_iter().filter(|m| !m.needs_table() || renderer.has_table()) {
+        for mode in GPU_MODES
+            .into_iter()
+            .filter(|m| !m.needs_table() || renderer.has_table())
+        {
             let mut times = Vec::with_capacity(frames);
             for i in 0..WARM_UP_FRAMES + frames {
                 let start = Instant::now();
-                let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bench") });
+                let mut encoder =
+                    ctx.device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("bench"),
+                        });
                 renderer.draw(&mut encoder, &target, mode, None, true)?;
                 ctx.queue.submit([encoder.finish()]);
                 ctx.wait_idle()?;
@@ -78,11 +117,31 @@ pub fn bench_with(renderer: &GpuRenderer, camera: &Camera, sizes: &[(u32, u32)],
                 }
             }
             times.sort_by(f64::total_cmp);
-            let median_ms = if times.len() % 2 == 1 { times[times.len() / 2] } else { 0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2]) };
-            let traced_share = if crate::hybrid::traces(mode) { Some(renderer.last_trace_counts()?.traced_share()) } else { None };
-            size_rows.push(BenchRow { mode, width, height, median_ms, ratio_to_envmap: 1.0, frames, traced_share });
+            let median_ms = if times.len() % 2 == 1 {
+                times[times.len() / 2]
+            } else {
+                0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2])
+            };
+            let traced_share = if crate::hybrid::traces(mode) {
+                Some(renderer.last_trace_counts()?.traced_share())
+            } else {
+                None
+            };
+            size_rows.push(BenchRow {
+                mode,
+                width,
+                height,
+                median_ms,
+                ratio_to_envmap: 1.0,
+                frames,
+                traced_share,
+            });
         }
-        let base = size_rows.iter().find(|r| r.mode == Mode::Envmap).map(|r| r.median_ms).unwrap_or(f64::NAN);
+        let base = size_rows
+            .iter()
+            .find(|r| r.mode == Mode::Envmap)
+            .map(|r| r.median_ms)
+            .unwrap_or(f64::NAN);
         for r in &mut size_rows {
             r.ratio_to_envmap = r.median_ms / base;
         }

@@ -38,7 +38,18 @@ impl GpuBvh {
         let tri_ids = mesh.triangles();
         if tri_ids.is_empty() {
             // An empty box (min > max): every ray misses
-            return GpuBvh { nodes: vec![GpuBvhNode { lo: [1.0; 3], first: 0, hi: [-1.0; 3], count: 1, miss: u32::MAX, pad: [0; 3] }], tris: vec![[0.0; 4]; 6], leaf_triangles: vec![u32::MAX] };
+            return GpuBvh {
+                nodes: vec![GpuBvhNode {
+                    lo: [1.0; 3],
+                    first: 0,
+                    hi: [-1.0; 3],
+                    count: 1,
+                    miss: u32::MAX,
+                    pad: [0; 3],
+                }],
+                tris: vec![[0.0; 4]; 6],
+                leaf_triangles: vec![u32::MAX],
+            };
         }
         let triangles: Vec<Triangle> = tri_ids
             .iter()
@@ -56,7 +67,14 @@ impl GpuBvh {
             .iter()
             .map(|node| {
                 let (lo, hi) = (node.aabb.min - pad, node.aabb.max + pad);
-                GpuBvhNode { lo: [lo.x, lo.y, lo.z], first: node.first_index, hi: [hi.x, hi.y, hi.z], count: node.prim_count, miss: u32::MAX, pad: [0; 3] }
+                GpuBvhNode {
+                    lo: [lo.x, lo.y, lo.z],
+                    first: node.first_index,
+                    hi: [hi.x, hi.y, hi.z],
+                    count: node.prim_count,
+                    miss: u32::MAX,
+                    pad: [0; 3],
+                }
             })
             .collect();
         // Miss links: the left child's is its sibling, the right child's its parent's
@@ -85,7 +103,11 @@ impl GpuBvh {
                 [v(0), v(1), v(2), m(0), m(1), m(2)]
             })
             .collect();
-        GpuBvh { nodes, tris, leaf_triangles: bvh2.primitive_indices.clone() }
+        GpuBvh {
+            nodes,
+            tris,
+            leaf_triangles: bvh2.primitive_indices.clone(),
+        }
     }
 }
 

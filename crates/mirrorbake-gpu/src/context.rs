@@ -41,9 +41,12 @@ fn quiet_device_select_probe() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let set = |name: &str| std::env::var_os(name).is_some_and(|v| !v.is_empty());
-        let runtime_dir_usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+        let runtime_dir_usable =
+            std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
         let wayland_possible = set("WAYLAND_DISPLAY") || runtime_dir_usable;
-        let layer_asked_for = set("MESA_VK_DEVICE_SELECT") || set("DRI_PRIME") || std::env::var_os("NODEVICE_SELECT").is_some();
+        let layer_asked_for = set("MESA_VK_DEVICE_SELECT")
+            || set("DRI_PRIME")
+            || std::env::var_os("NODEVICE_SELECT").is_some();
         if cfg!(target_os = "linux") && !wayland_possible && !layer_asked_for {
             // Before the Vulkan loader reads its environment (at instance creation)
             std::env::set_var("NODEVICE_SELECT", "1");
@@ -52,7 +55,9 @@ fn quiet_device_select_probe() {
 }
 
 /// A new instance over [`backends_from_env`], with `display` for windowed use (GL needs it).
-pub fn create_instance(display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>) -> wgpu::Instance {
+pub fn create_instance(
+    display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
+) -> wgpu::Instance {
     quiet_device_select_probe();
     let mut desc = match display {
         Some(display) => wgpu::InstanceDescriptor::new_with_display_handle(display),
@@ -68,7 +73,10 @@ pub fn create_instance(display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>
 ///
 /// # Errors
 /// [`GpuError::AdapterNotFound`] or [`GpuError::NoAdapter`].
-pub async fn select_adapter(instance: &wgpu::Instance, surface: Option<&wgpu::Surface<'_>>) -> Result<wgpu::Adapter, GpuError> {
+pub async fn select_adapter(
+    instance: &wgpu::Instance,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Result<wgpu::Adapter, GpuError> {
     let backends = backends_from_env();
     if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
         let wanted_lc = wanted.to_lowercase();
@@ -77,7 +85,10 @@ pub async fn select_adapter(instance: &wgpu::Instance, surface: Option<&wgpu::Su
         for adapter in adapters {
             let info = adapter.get_info();
             if surface.is_some_and(|s| !adapter.is_surface_supported(s)) {
-                names.push(format!("{} ({:?}, cannot present)", info.name, info.backend));
+                names.push(format!(
+                    "{} ({:?}, cannot present)",
+                    info.name, info.backend
+                ));
                 continue;
             }
             if info.name.to_lowercase().contains(&wanted_lc) {
@@ -85,7 +96,11 @@ pub async fn select_adapter(instance: &wgpu::Instance, surface: Option<&wgpu::Su
             }
             names.push(format!("{} ({:?})", info.name, info.backend));
         }
-        let available = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+        let available = if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        };
         return Err(GpuError::AdapterNotFound { wanted, available });
     }
     instance
@@ -119,7 +134,10 @@ impl GpuContext {
     ///
     /// # Errors
     /// [`GpuError::RequestDevice`].
-    pub async fn open(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<GpuContext, GpuError> {
+    pub async fn open(
+        instance: wgpu::Instance,
+        adapter: wgpu::Adapter,
+    ) -> Result<GpuContext, GpuError> {
         let info = adapter.get_info();
         let optional = wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
         let desc = wgpu::DeviceDescriptor {
@@ -128,10 +146,14 @@ impl GpuContext {
             required_limits: adapter.limits(),
             ..Default::default()
         };
-        let (device, queue) = adapter
-            .request_device(&desc)
-            .await
-            .map_err(|e| GpuError::RequestDevice { adapter: info.name.clone(), reason: e.to_string() })?;
+        let (device, queue) =
+            adapter
+                .request_device(&desc)
+                .await
+                .map_err(|e| GpuError::RequestDevice {
+                    adapter: info.name.clone(),
+                    reason: e.to_string(),
+                })?;
         // Capture errors instead of wgpu's default panic
         let errors = Arc::new(Mutex::new(None::<String>));
         let slot = errors.clone();
@@ -149,7 +171,14 @@ impl GpuContext {
                 }
             }
         });
-        Ok(GpuContext { instance, adapter, device, queue, errors, lost })
+        Ok(GpuContext {
+            instance,
+            adapter,
+            device,
+            queue,
+            errors,
+            lost,
+        })
     }
 
     /// "name (backend, driver driver_info, device type)".
@@ -159,7 +188,9 @@ impl GpuContext {
 
     /// Whether Rgba32Float textures can be sampled with linear filtering.
     pub fn float32_filterable(&self) -> bool {
-        self.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE)
+        self.device
+            .features()
+            .contains(wgpu::Features::FLOAT32_FILTERABLE)
     }
 
     /// Turns a lost device or a captured validation error into a [`GpuError`].
@@ -181,15 +212,32 @@ impl GpuContext {
     /// # Errors
     /// [`GpuError::Poll`] (a timeout or a lost device), or what [`GpuContext::check`] reports.
     pub fn wait_idle(&self) -> Result<(), GpuError> {
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Poll(e.to_string()))?;
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Poll(e.to_string()))?;
         self.check()
     }
 }
 
 /// One line about an adapter.
 pub fn describe(info: &wgpu::AdapterInfo) -> String {
-    let driver = [info.driver.as_str(), info.driver_info.as_str()].iter().filter(|s| !s.is_empty()).copied().collect::<Vec<_>>().join(" ");
-    format!("{} ({:?}, {:?}{})", info.name, info.backend, info.device_type, if driver.is_empty() { String::new() } else { format!(", {driver}") })
+    let driver = [info.driver.as_str(), info.driver_info.as_str()]
+        .iter()
+        .filter(|s| !s.is_empty())
+        .copied()
+        .collect::<Vec<_>>()
+        .join(" ");
+    format!(
+        "{} ({:?}, {:?}{})",
+        info.name,
+        info.backend,
+        info.device_type,
+        if driver.is_empty() {
+            String::new()
+        } else {
+            format!(", {driver}")
+        }
+    )
 }
 
 /// The adapter [`GpuContext::new_headless`] would pick, described in one line.

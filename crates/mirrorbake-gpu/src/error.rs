@@ -14,7 +14,11 @@ pub enum GpuError {
     #[error("could not open a device on adapter '{adapter}': {reason}")]
     RequestDevice { adapter: String, reason: String },
     #[error("table of {bytes} bytes exceeds this device's max_storage_buffer_binding_size of {limit} bytes (adapter '{adapter}')")]
-    TableTooLarge { bytes: u64, limit: u64, adapter: String },
+    TableTooLarge {
+        bytes: u64,
+        limit: u64,
+        adapter: String,
+    },
     #[error("table does not belong to mesh '{mesh}': {reason}")]
     TableMismatch { mesh: String, reason: String },
     #[error("mode {0} needs a baked table, but the renderer was created without one")]
@@ -24,9 +28,17 @@ pub enum GpuError {
     #[error("mode {0} is not implemented on the GPU (use the CPU renderer)")]
     UnsupportedMode(Mode),
     #[error("environment map {width}×{height} exceeds this device's max_texture_dimension_2d of {limit}")]
-    EnvTooLarge { width: usize, height: usize, limit: u32 },
+    EnvTooLarge {
+        width: usize,
+        height: usize,
+        limit: u32,
+    },
     #[error("image {width}×{height} exceeds this device's limits ({reason})")]
-    ImageTooLarge { width: u32, height: u32, reason: String },
+    ImageTooLarge {
+        width: u32,
+        height: u32,
+        reason: String,
+    },
     #[error("the table was baked with K = {table}, but the render asks for K = {view}: bake again with --max-bounces {view}")]
     BounceMismatch { table: u8, view: u8 },
     #[error("spp must be at least 1 and at most 65536 (got {0})")]

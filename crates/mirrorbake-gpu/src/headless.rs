@@ -7,7 +7,9 @@ use crate::error::GpuError;
 use crate::hybrid::{TraceCounts, COUNTS_BYTES};
 use crate::renderer::{compute_pipeline, DrawTarget, GpuRenderer, DEPTH_FORMAT};
 use crate::shaders;
-use crate::uniforms::{AccumUniforms, OutputEncoding, ProbeQuery, ProbeResult, TraceQuery, TraceResult};
+use crate::uniforms::{
+    AccumUniforms, OutputEncoding, ProbeQuery, ProbeResult, TraceQuery, TraceResult,
+};
 use glam::Vec3;
 use mirrorbake_core::{camera::Camera, image::RgbImage, mode::Mode, view::View};
 use wgpu::util::DeviceExt;
@@ -29,8 +31,17 @@ pub(crate) struct Offscreen {
 }
 
 /// A colour texture and a depth texture of one size.
-pub(crate) fn create_targets(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat) -> (wgpu::Texture, wgpu::Texture) {
-    let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+pub(crate) fn create_targets(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+) -> (wgpu::Texture, wgpu::Texture) {
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
     let tex = |label, format, usage| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
@@ -43,8 +54,18 @@ pub(crate) fn create_targets(device: &wgpu::Device, width: u32, height: u32, for
             view_formats: &[],
         })
     };
-    let color = tex("offscreen colour", format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC);
-    let depth = tex("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+    let color = tex(
+        "offscreen colour",
+        format,
+        wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+    );
+    let depth = tex(
+        "depth",
+        DEPTH_FORMAT,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    );
     (color, depth)
 }
 
@@ -78,7 +99,11 @@ impl Offscreen {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 wgpu::BindGroupLayoutEntry {
@@ -94,7 +119,11 @@ impl Offscreen {
                 wgpu::BindGroupLayoutEntry {
                     binding: 2,
                     visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: false }, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: false },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
             ],
@@ -103,18 +132,45 @@ impl Offscreen {
             label: Some("accumulate"),
             layout: &layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: accum_uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&color_view) },
-                wgpu::BindGroupEntry { binding: 2, resource: accum.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: accum_uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&color_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: accum.as_entire_binding(),
+                },
             ],
         });
-        let accum_pipeline = compute_pipeline(device, &shaders::ACCUMULATE, "cs_accumulate", &[Some(&layout)]);
-        Offscreen { width, height, color_view, depth_view, accum, readback, accum_uniforms, accum_bind_group, accum_pipeline }
+        let accum_pipeline = compute_pipeline(
+            device,
+            &shaders::ACCUMULATE,
+            "cs_accumulate",
+            &[Some(&layout)],
+        );
+        Offscreen {
+            width,
+            height,
+            color_view,
+            depth_view,
+            accum,
+            readback,
+            accum_uniforms,
+            accum_bind_group,
+            accum_pipeline,
+        }
     }
 }
 
 /// Maps `buffer` (MAP_READ), waits, and copies its bytes out.
-pub(crate) fn read_mapped(ctx: &crate::context::GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+pub(crate) fn read_mapped(
+    ctx: &crate::context::GpuContext,
+    buffer: &wgpu::Buffer,
+) -> Result<Vec<u8>, GpuError> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
@@ -125,7 +181,10 @@ pub(crate) fn read_mapped(ctx: &crate::context::GpuContext, buffer: &wgpu::Buffe
         Ok(Err(e)) => return Err(GpuError::Readback(e.to_string())),
         Err(_) => return Err(GpuError::Readback("the map callback never ran".into())),
     }
-    let bytes = buffer.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?.to_vec();
+    let bytes = buffer
+        .get_mapped_range(..)
+        .map_err(|e| GpuError::Readback(e.to_string()))?
+        .to_vec();
     buffer.unmap();
     Ok(bytes)
 }
@@ -138,11 +197,22 @@ impl GpuRenderer {
     pub fn check_size(&self, width: u32, height: u32) -> Result<(), GpuError> {
         let limits = self.ctx.device.limits();
         if width > limits.max_texture_dimension_2d || height > limits.max_texture_dimension_2d {
-            return Err(GpuError::ImageTooLarge { width, height, reason: format!("max_texture_dimension_2d is {}", limits.max_texture_dimension_2d) });
+            return Err(GpuError::ImageTooLarge {
+                width,
+                height,
+                reason: format!(
+                    "max_texture_dimension_2d is {}",
+                    limits.max_texture_dimension_2d
+                ),
+            });
         }
         let bytes = width as u64 * height as u64 * 16;
         if bytes > limits.max_storage_buffer_binding_size || bytes > limits.max_buffer_size {
-            return Err(GpuError::ImageTooLarge { width, height, reason: format!("{bytes} bytes of float RGBA exceed the storage binding limit") });
+            return Err(GpuError::ImageTooLarge {
+                width,
+                height,
+                reason: format!("{bytes} bytes of float RGBA exceed the storage binding limit"),
+            });
         }
         Ok(())
     }
@@ -162,7 +232,11 @@ impl GpuRenderer {
     ///
     /// # Errors
     /// As [`GpuRenderer::render`].
-    pub fn render_counted(&self, mode: Mode, view: &View) -> Result<(RgbImage, TraceCounts), GpuError> {
+    pub fn render_counted(
+        &self,
+        mode: Mode,
+        view: &View,
+    ) -> Result<(RgbImage, TraceCounts), GpuError> {
         self.check_view(mode, view)?;
         let (width, height) = (view.width, view.height);
         self.check_size(width, height)?;
@@ -173,7 +247,13 @@ impl GpuRenderer {
             Some(o) if o.width == width && o.height == height => slot.insert(o),
             _ => slot.insert(Offscreen::new(device, width, height)),
         };
-        let target = DrawTarget { color: &off.color_view, depth: &off.depth_view, format: OFFSCREEN_FORMAT, width, height };
+        let target = DrawTarget {
+            color: &off.color_view,
+            depth: &off.depth_view,
+            format: OFFSCREEN_FORMAT,
+            width,
+            height,
+        };
 
         // One pass per sub-pixel offset, accumulated with weight 1 / spp
         let offsets = View::pixel_offsets(view.spp);
@@ -189,18 +269,37 @@ impl GpuRenderer {
         let weight = 1.0 / offsets.len() as f32;
         for (i, &offset) in offsets.iter().enumerate() {
             self.write_frame(view, width, height, offset, OutputEncoding::LINEAR)?;
-            let accum = AccumUniforms { width, height, weight, clear: (i == 0) as u32 };
+            let accum = AccumUniforms {
+                width,
+                height,
+                weight,
+                clear: (i == 0) as u32,
+            };
             queue.write_buffer(&off.accum_uniforms, 0, bytemuck::bytes_of(&accum));
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render") });
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("render"),
+            });
             self.draw(&mut encoder, &target, mode, None, true)?;
             if let Some(readback) = &counts_readback {
-                let targets = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
+                let targets = self
+                    .hybrid_targets
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner());
                 if let Some(t) = targets.as_ref() {
-                    encoder.copy_buffer_to_buffer(&t.counts, 0, readback, COUNTS_BYTES * i as u64, COUNTS_BYTES);
+                    encoder.copy_buffer_to_buffer(
+                        &t.counts,
+                        0,
+                        readback,
+                        COUNTS_BYTES * i as u64,
+                        COUNTS_BYTES,
+                    );
                 }
             }
             {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("accumulate"), timestamp_writes: None });
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("accumulate"),
+                    timestamp_writes: None,
+                });
                 pass.set_pipeline(&off.accum_pipeline);
                 pass.set_bind_group(0, &off.accum_bind_group, &[]);
                 pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
@@ -222,7 +321,14 @@ impl GpuRenderer {
         // Read back the average
         let bytes = read_mapped(&self.ctx, &off.readback)?;
         let texels: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-        Ok((RgbImage { width, height, pixels: texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect() }, counts))
+        Ok((
+            RgbImage {
+                width,
+                height,
+                pixels: texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect(),
+            },
+            counts,
+        ))
     }
 
     /// What the last `hybrid` or `raytrace` frame drawn (by any path: headless, bench or viewer)
@@ -231,7 +337,10 @@ impl GpuRenderer {
     /// # Errors
     /// A lost device.
     pub fn last_trace_counts(&self) -> Result<TraceCounts, GpuError> {
-        let slot = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
+        let slot = self
+            .hybrid_targets
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
         let Some(targets) = slot.as_ref() else {
             return Ok(TraceCounts::default());
         };
@@ -242,12 +351,16 @@ impl GpuRenderer {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("hybrid counts") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("hybrid counts"),
+        });
         encoder.copy_buffer_to_buffer(&targets.counts, 0, &readback, 0, COUNTS_BYTES);
         self.ctx.queue.submit([encoder.finish()]);
         let bytes = read_mapped(&self.ctx, &readback)?;
         let words: &[u32] = bytemuck::cast_slice(&bytes);
-        Ok(TraceCounts::from_words([words[0], words[1], words[2], words[3]]))
+        Ok(TraceCounts::from_words([
+            words[0], words[1], words[2], words[3],
+        ]))
     }
 
     /// Runs the WGSL lookup (`table_lookup.wgsl`) on explicit queries and returns the groups it
@@ -256,7 +369,11 @@ impl GpuRenderer {
     ///
     /// # Errors
     /// [`GpuError::NoTable`], a lost device or a validation error.
-    pub fn probe_lookup(&self, queries: &[ProbeQuery], env_rotate_deg: f32) -> Result<Vec<ProbeResult>, GpuError> {
+    pub fn probe_lookup(
+        &self,
+        queries: &[ProbeQuery],
+        env_rotate_deg: f32,
+    ) -> Result<Vec<ProbeResult>, GpuError> {
         if !self.has_table() {
             return Err(GpuError::NoTable(Mode::TablePixel));
         }
@@ -264,11 +381,30 @@ impl GpuRenderer {
             return Ok(Vec::new());
         }
         // Frame uniforms: only the table constants and the env rotation matter here
-        let camera = Camera { origin: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0 };
-        let view = View { camera, width: 1, height: 1, spp: 1, max_bounces: 8, exposure: 0.0, env_rotate_deg };
+        let camera = Camera {
+            origin: Vec3::Z,
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+        };
+        let view = View {
+            camera,
+            width: 1,
+            height: 1,
+            spp: 1,
+            max_bounces: 8,
+            exposure: 0.0,
+            env_rotate_deg,
+        };
         self.write_frame(&view, 1, 1, (0.5, 0.5), OutputEncoding::LINEAR)?;
         let (frame_layout, frame_bg, table_layout, table_bg, _) = self.probe_parts();
-        self.run_probe(&shaders::LOOKUP_PROBE, "cs_probe", &[(frame_layout, frame_bg), (table_layout, table_bg)], &[], queries)
+        self.run_probe(
+            &shaders::LOOKUP_PROBE,
+            "cs_probe",
+            &[(frame_layout, frame_bg), (table_layout, table_bg)],
+            &[],
+            queries,
+        )
     }
 
     /// Runs the WGSL traversal (`trace.wgsl`) on explicit rays: the closest hit and where the
@@ -278,19 +414,49 @@ impl GpuRenderer {
     ///
     /// # Errors
     /// A lost device or a validation error.
-    pub fn probe_trace(&self, rays: &[(Vec3, Vec3)], max_bounces: u8) -> Result<Vec<TraceResult>, GpuError> {
+    pub fn probe_trace(
+        &self,
+        rays: &[(Vec3, Vec3)],
+        max_bounces: u8,
+    ) -> Result<Vec<TraceResult>, GpuError> {
         if rays.is_empty() {
             return Ok(Vec::new());
         }
-        let camera = Camera { origin: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0 };
-        let view = View { camera, width: 1, height: 1, spp: 1, max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };
+        let camera = Camera {
+            origin: Vec3::Z,
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+        };
+        let view = View {
+            camera,
+            width: 1,
+            height: 1,
+            spp: 1,
+            max_bounces,
+            exposure: 0.0,
+            env_rotate_deg: 0.0,
+        };
         self.write_frame(&view, 1, 1, (0.5, 0.5), OutputEncoding::LINEAR)?;
-        let queries: Vec<TraceQuery> = rays.iter().map(|(o, d)| TraceQuery { origin: o.to_array(), _pad0: 0, dir: d.to_array(), _pad1: 0 }).collect();
+        let queries: Vec<TraceQuery> = rays
+            .iter()
+            .map(|(o, d)| TraceQuery {
+                origin: o.to_array(),
+                _pad0: 0,
+                dir: d.to_array(),
+                _pad1: 0,
+            })
+            .collect();
         // Groups as hybrid's: 0 frame, 1 table (unused here), 2 the probe's, 3 the BVH
         let (frame_layout, frame_bg, table_layout, table_bg, _) = self.probe_parts();
         let (bvh_layout, bvh_bg, leaf_triangles) = self.trace_parts();
-        let mut results: Vec<TraceResult> =
-            self.run_probe(&shaders::TRACE_PROBE, "cs_trace_probe", &[(frame_layout, frame_bg), (table_layout, table_bg)], &[(bvh_layout, bvh_bg)], &queries)?;
+        let mut results: Vec<TraceResult> = self.run_probe(
+            &shaders::TRACE_PROBE,
+            "cs_trace_probe",
+            &[(frame_layout, frame_bg), (table_layout, table_bg)],
+            &[(bvh_layout, bvh_bg)],
+            &queries,
+        )?;
         for r in &mut results {
             if r.triangle != u32::MAX {
                 r.triangle = leaf_triangles[r.triangle as usize];
@@ -311,8 +477,12 @@ impl GpuRenderer {
     ) -> Result<Vec<R>, GpuError> {
         let device = &self.ctx.device;
         let (_, _, _, _, probe_layout) = self.probe_parts();
-        let layouts: Vec<Option<&wgpu::BindGroupLayout>> =
-            before.iter().map(|(l, _)| Some(*l)).chain([Some(probe_layout)]).chain(after.iter().map(|(l, _)| Some(*l))).collect();
+        let layouts: Vec<Option<&wgpu::BindGroupLayout>> = before
+            .iter()
+            .map(|(l, _)| Some(*l))
+            .chain([Some(probe_layout)])
+            .chain(after.iter().map(|(l, _)| Some(*l)))
+            .collect();
         let pipeline = compute_pipeline(device, shader, entry, &layouts);
         let query_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("probe queries"),
@@ -336,13 +506,24 @@ impl GpuRenderer {
             label: Some("probe"),
             layout: probe_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: query_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: results.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: query_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: results.as_entire_binding(),
+                },
             ],
         });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("probe") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("probe"),
+        });
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("probe"), timestamp_writes: None });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("probe"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(&pipeline);
             for (i, (_, bg)) in before.iter().enumerate() {
                 pass.set_bind_group(i as u32, *bg, &[]);

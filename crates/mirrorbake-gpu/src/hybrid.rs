@@ -18,8 +18,8 @@
 //! for rays that the same WGSL finds in compute (`tests/trace_matches_cpu.rs` pins the latter).
 
 use crate::renderer::compute_pipeline;
-use mirrorbake_core::mode::Mode;
 use crate::shaders;
+use mirrorbake_core::mode::Mode;
 
 /// Whether `mode` runs the trace passes: `hybrid`, and `raytrace` with every pixel flagged.
 pub fn traces(mode: Mode) -> bool {
@@ -52,7 +52,11 @@ impl TraceCounts {
 
     /// From WGSL `HybridCounts` (pixels, rays, covered, pad).
     pub(crate) fn from_words(w: [u32; 4]) -> TraceCounts {
-        TraceCounts { object_samples: w[2] as u64, traced_samples: w[0] as u64, secondary_rays: w[1] as u64 }
+        TraceCounts {
+            object_samples: w[2] as u64,
+            traced_samples: w[0] as u64,
+            secondary_rays: w[1] as u64,
+        }
     }
 }
 
@@ -75,23 +79,44 @@ pub(crate) struct HybridPasses {
 
 impl HybridPasses {
     /// `frame`, `table` and `bvh` are the renderer's groups 0, 1 and 3.
-    pub fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout, table: &wgpu::BindGroupLayout, bvh: &wgpu::BindGroupLayout) -> HybridPasses {
+    pub fn new(
+        device: &wgpu::Device,
+        frame: &wgpu::BindGroupLayout,
+        table: &wgpu::BindGroupLayout,
+        bvh: &wgpu::BindGroupLayout,
+    ) -> HybridPasses {
         let compute = wgpu::ShaderStages::COMPUTE;
         let storage = |binding, stages, read_only| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: stages,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let targets_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("hybrid targets"),
-            entries: &[visibility_entry(0, compute), storage(1, compute, false), storage(2, compute, false), storage(3, compute, false)],
+            entries: &[
+                visibility_entry(0, compute),
+                storage(1, compute, false),
+                storage(2, compute, false),
+                storage(3, compute, false),
+            ],
         });
         let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("hybrid dispatch args"),
             entries: &[storage(3, compute, false), storage(4, compute, false)],
         });
-        let pipeline = |entry, group2| compute_pipeline(device, &shaders::HYBRID_TRACE, entry, &[Some(frame), Some(table), Some(group2), Some(bvh)]);
+        let pipeline = |entry, group2| {
+            compute_pipeline(
+                device,
+                &shaders::HYBRID_TRACE,
+                entry,
+                &[Some(frame), Some(table), Some(group2), Some(bvh)],
+            )
+        };
         HybridPasses {
             queue: pipeline("cs_hybrid_queue", &targets_layout),
             args: pipeline("cs_hybrid_args", &args_layout),
@@ -111,7 +136,11 @@ impl HybridPasses {
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: fragment,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
             ],
@@ -119,8 +148,18 @@ impl HybridPasses {
     }
 
     /// Records steps 2 and 3 (the queue, its size, the trace) after the raster pass.
-    pub fn record_trace(&self, encoder: &mut wgpu::CommandEncoder, targets: &HybridTargets, frame: &wgpu::BindGroup, table: &wgpu::BindGroup, bvh: &wgpu::BindGroup) {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("hybrid trace"), timestamp_writes: None });
+    pub fn record_trace(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &HybridTargets,
+        frame: &wgpu::BindGroup,
+        table: &wgpu::BindGroup,
+        bvh: &wgpu::BindGroup,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("hybrid trace"),
+            timestamp_writes: None,
+        });
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, table, &[]);
         pass.set_bind_group(2, &targets.bind_group, &[]);
@@ -140,7 +179,11 @@ fn visibility_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindG
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
-        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Uint, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Uint,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
         count: None,
     }
 }
@@ -160,10 +203,20 @@ pub(crate) struct HybridTargets {
 }
 
 impl HybridTargets {
-    pub fn new(device: &wgpu::Device, passes: &HybridPasses, composite_layout: &wgpu::BindGroupLayout, width: u32, height: u32) -> HybridTargets {
+    pub fn new(
+        device: &wgpu::Device,
+        passes: &HybridPasses,
+        composite_layout: &wgpu::BindGroupLayout,
+        width: u32,
+        height: u32,
+    ) -> HybridTargets {
         let visibility = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("hybrid visibility"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -173,41 +226,87 @@ impl HybridTargets {
         });
         let visibility_view = visibility.create_view(&wgpu::TextureViewDescriptor::default());
         let pixels = width as u64 * height as u64;
-        let buffer = |label, size, usage| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false });
+        let buffer = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
         let traced = buffer("hybrid traced", pixels * 16, wgpu::BufferUsages::STORAGE);
         let queue = buffer("hybrid queue", pixels * 4, wgpu::BufferUsages::STORAGE);
         let counts = buffer(
             "hybrid counts",
             COUNTS_BYTES,
-            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
         );
-        let dispatch = buffer("hybrid dispatch", 12, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT);
+        let dispatch = buffer(
+            "hybrid dispatch",
+            12,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+        );
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("hybrid targets"),
             layout: &passes.targets_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&visibility_view) },
-                wgpu::BindGroupEntry { binding: 1, resource: traced.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: queue.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: counts.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&visibility_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: traced.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: queue.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: counts.as_entire_binding(),
+                },
             ],
         });
         let args_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("hybrid dispatch args"),
             layout: &passes.args_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 3, resource: counts.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: dispatch.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: counts.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: dispatch.as_entire_binding(),
+                },
             ],
         });
         let composite_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("hybrid composite"),
             layout: composite_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&visibility_view) },
-                wgpu::BindGroupEntry { binding: 1, resource: traced.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&visibility_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: traced.as_entire_binding(),
+                },
             ],
         });
-        HybridTargets { width, height, visibility_view, counts, dispatch, bind_group, args_bind_group, composite_bind_group }
+        HybridTargets {
+            width,
+            height,
+            visibility_view,
+            counts,
+            dispatch,
+            bind_group,
+            args_bind_group,
+            composite_bind_group,
+        }
     }
 }

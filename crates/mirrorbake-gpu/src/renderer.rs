@@ -15,12 +15,7 @@ use crate::shaders;
 use crate::uniforms::{depth_range, FrameUniforms, MeshVertex, OutputEncoding, VertexInterp};
 use glam::Vec3;
 use mirrorbake_core::{
-    dirs::SampleLayout,
-    env::EnvMap,
-    mesh::Mesh,
-    mode::Mode,
-    table::Table,
-    view::View,
+    dirs::SampleLayout, env::EnvMap, mesh::Mesh, mode::Mode, table::Table, view::View,
 };
 use std::sync::{Arc, Mutex, OnceLock};
 use wgpu::util::DeviceExt;
@@ -29,7 +24,13 @@ use wgpu::util::DeviceExt;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The modes this crate runs on the GPU.
-pub const GPU_MODES: [Mode; 5] = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace];
+pub const GPU_MODES: [Mode; 5] = [
+    Mode::Envmap,
+    Mode::TableVertex,
+    Mode::TablePixel,
+    Mode::Hybrid,
+    Mode::Raytrace,
+];
 
 /// Where [`GpuRenderer::draw`] draws: a colour view of `format` and a depth view
 /// ([`DEPTH_FORMAT`]), both `width` × `height`.
@@ -138,7 +139,12 @@ impl GpuRenderer {
     ///
     /// # Errors
     /// As [`GpuRenderer::new`], less the adapter.
-    pub fn with_context(ctx: GpuContext, mesh: &Mesh, table: Option<&Table>, env: &EnvMap) -> Result<GpuRenderer, GpuError> {
+    pub fn with_context(
+        ctx: GpuContext,
+        mesh: &Mesh,
+        table: Option<&Table>,
+        env: &EnvMap,
+    ) -> Result<GpuRenderer, GpuError> {
         let device = &ctx.device;
         let limits = device.limits();
 
@@ -170,7 +176,13 @@ impl GpuRenderer {
             mipmap_filter: wgpu::MipmapFilterMode::Nearest,
             ..Default::default()
         });
-        let frame_bind_group = frame_bind_group(device, &layouts.frame, &uniforms, &env_texture, &env_sampler);
+        let frame_bind_group = frame_bind_group(
+            device,
+            &layouts.frame,
+            &uniforms,
+            &env_texture,
+            &env_sampler,
+        );
 
         // hybrid and raytrace: the BVH over the mesh, traversed in trace.wgsl
         let bvh = crate::bvh::GpuBvh::build(mesh);
@@ -188,7 +200,14 @@ impl GpuRenderer {
             .triangles()
             .iter()
             .zip(&leaf_of)
-            .flat_map(|(&ids, &leaf)| ids.map(|i| MeshVertex { position: positions[i as usize].to_array(), normal: normals[i as usize].to_array(), ids, leaf }))
+            .flat_map(|(&ids, &leaf)| {
+                ids.map(|i| MeshVertex {
+                    position: positions[i as usize].to_array(),
+                    normal: normals[i as usize].to_array(),
+                    ids,
+                    leaf,
+                })
+            })
             .collect();
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh vertices (de-indexed)"),
@@ -196,9 +215,17 @@ impl GpuRenderer {
             usage: wgpu::BufferUsages::VERTEX,
         });
         let vertex_draw_count = de_indexed.len() as u32;
-        let vec4s = |v: &[Vec3]| v.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect::<Vec<[f32; 4]>>();
+        let vec4s = |v: &[Vec3]| {
+            v.iter()
+                .map(|p| [p.x, p.y, p.z, 0.0])
+                .collect::<Vec<[f32; 4]>>()
+        };
         let storage = |label: &str, bytes: &[u8]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE })
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
         };
         // w: whether the vertex's table can self-reflect at all (see table_lookup.wgsl)
         let mut normals4 = vec4s(normals);
@@ -214,9 +241,16 @@ impl GpuRenderer {
         // any stored index is in range; those past D decode as −Y, as on the CPU)
         let (packed, exit_dirs) = match table {
             Some(t) => {
-                let packed: Vec<u32> = t.k.iter().zip(&t.exit).map(|(&k, &e)| (k as u32) << 16 | e as u32).collect();
+                let packed: Vec<u32> =
+                    t.k.iter()
+                        .zip(&t.exit)
+                        .map(|(&k, &e)| (k as u32) << 16 | e as u32)
+                        .collect();
                 let q = t.header.params.quantizer;
-                let dirs: Vec<[f32; 4]> = (0..=u16::MAX as u32).map(|i| q.decode(i)).map(|d| [d.x, d.y, d.z, 0.0]).collect();
+                let dirs: Vec<[f32; 4]> = (0..=u16::MAX as u32)
+                    .map(|i| q.decode(i))
+                    .map(|d| [d.x, d.y, d.z, 0.0])
+                    .collect();
                 (packed, dirs)
             }
             None => (vec![1u32 << 16], vec![[0.0, 1.0, 0.0, 0.0]]),
@@ -227,10 +261,22 @@ impl GpuRenderer {
             label: Some("table"),
             layout: &layouts.table,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: table_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: exit_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: normals_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: positions_buf.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: table_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: exit_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: normals_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: positions_buf.as_entire_binding(),
+                },
             ],
         });
         let radiance_buf = device.create_buffer(&wgpu::BufferDescriptor {
@@ -243,7 +289,10 @@ impl GpuRenderer {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
                 layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: radiance_buf.as_entire_binding() }],
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: radiance_buf.as_entire_binding(),
+                }],
             })
         };
         let radiance_read_bind_group = one(&layouts.radiance_read, "vertex radiance (read)");
@@ -255,18 +304,30 @@ impl GpuRenderer {
             label: Some("bvh"),
             layout: &layouts.bvh,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: bvh_nodes_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: bvh_tris_buf.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: bvh_nodes_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: bvh_tris_buf.as_entire_binding(),
+                },
             ],
         });
-        let offset_scale = table.map_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE, |t| t.header.params.offset_scale);
+        let offset_scale = table.map_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE, |t| {
+            t.header.params.offset_scale
+        });
         let trace_offset = offset_scale * mesh.extent();
 
         let vertex_radiance_pipeline = compute_pipeline(
             device,
             &shaders::VERTEX_RADIANCE,
             "cs_vertex_radiance",
-            &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.radiance_write)],
+            &[
+                Some(&layouts.frame),
+                Some(&layouts.table),
+                Some(&layouts.radiance_write),
+            ],
         );
 
         let (lo, hi) = mesh.bounds();
@@ -316,7 +377,13 @@ impl GpuRenderer {
     /// [`GpuError::EnvTooLarge`] when the map exceeds the device's texture size.
     pub fn set_env(&mut self, env: &EnvMap) -> Result<(), GpuError> {
         self.env_texture = upload_env(&self.ctx, env)?;
-        self.frame_bind_group = frame_bind_group(&self.ctx.device, &self.layouts.frame, &self.uniforms, &self.env_texture, &self.env_sampler);
+        self.frame_bind_group = frame_bind_group(
+            &self.ctx.device,
+            &self.layouts.frame,
+            &self.uniforms,
+            &self.env_texture,
+            &self.env_sampler,
+        );
         self.ctx.check()
     }
 
@@ -362,7 +429,10 @@ impl GpuRenderer {
             return Err(GpuError::Spp(view.spp));
         }
         if mode.needs_table() && view.max_bounces != self.table_max_bounces {
-            return Err(GpuError::BounceMismatch { table: self.table_max_bounces, view: view.max_bounces });
+            return Err(GpuError::BounceMismatch {
+                table: self.table_max_bounces,
+                view: view.max_bounces,
+            });
         }
         view.camera.try_build(view.width, view.height)?;
         Ok(())
@@ -379,14 +449,34 @@ impl GpuRenderer {
     ///
     /// # Errors
     /// A camera that cannot define rays.
-    pub fn write_frame(&self, view: &View, width: u32, height: u32, offset: (f32, f32), output: OutputEncoding) -> Result<(), GpuError> {
+    pub fn write_frame(
+        &self,
+        view: &View,
+        width: u32,
+        height: u32,
+        offset: (f32, f32),
+        output: OutputEncoding,
+    ) -> Result<(), GpuError> {
         let rays = view.camera.try_build(width, height)?;
         let depth = depth_range(&rays, self.bounds_centre, self.bounds_radius);
-        let mut u = FrameUniforms::new(&rays, view.camera.fov_y_deg, width, height, offset, depth, self.env_rotation_rad(view), self.table_params, output, self.vertex_interp);
+        let mut u = FrameUniforms::new(
+            &rays,
+            view.camera.fov_y_deg,
+            width,
+            height,
+            offset,
+            depth,
+            self.env_rotation_rad(view),
+            self.table_params,
+            output,
+            self.vertex_interp,
+        );
         // The mirror paths of hybrid and raytrace: K and the origin offset
         u.options[1] = view.max_bounces as u32;
         u.env[2] = self.trace_offset;
-        self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        self.ctx
+            .queue
+            .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         Ok(())
     }
 
@@ -407,13 +497,23 @@ impl GpuRenderer {
     ///
     /// # Errors
     /// [`GpuError::UnsupportedMode`] or [`GpuError::NoTable`].
-    pub fn draw(&self, encoder: &mut wgpu::CommandEncoder, target: &DrawTarget<'_>, mode: Mode, scissor: Option<Scissor>, clear: bool) -> Result<(), GpuError> {
+    pub fn draw(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &DrawTarget<'_>,
+        mode: Mode,
+        scissor: Option<Scissor>,
+        clear: bool,
+    ) -> Result<(), GpuError> {
         self.check_mode(mode)?;
         let pipelines = self.pipelines_for(target.format);
 
         // table-vertex, step 1: the lookup once per vertex
         if mode == Mode::TableVertex {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vertex radiance"), timestamp_writes: None });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("vertex radiance"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(&self.vertex_radiance_pipeline);
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             pass.set_bind_group(1, &self.table_bind_group, &[]);
@@ -422,12 +522,23 @@ impl GpuRenderer {
         }
 
         // hybrid and raytrace: the visibility target (cleared to "not flagged") and the counters
-        let mut hybrid_slot = self.hybrid_targets.lock().unwrap_or_else(|p| p.into_inner());
+        let mut hybrid_slot = self
+            .hybrid_targets
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
         let hybrid = if crate::hybrid::traces(mode) {
             let passes = self.hybrid_passes();
             let targets = match hybrid_slot.take() {
-                Some(t) if t.width == target.width && t.height == target.height => hybrid_slot.insert(t),
-                _ => hybrid_slot.insert(HybridTargets::new(&self.ctx.device, passes, &self.layouts.hybrid_composite, target.width, target.height)),
+                Some(t) if t.width == target.width && t.height == target.height => {
+                    hybrid_slot.insert(t)
+                }
+                _ => hybrid_slot.insert(HybridTargets::new(
+                    &self.ctx.device,
+                    passes,
+                    &self.layouts.hybrid_composite,
+                    target.width,
+                    target.height,
+                )),
             };
             encoder.clear_buffer(&targets.counts, 0, None);
             Some((passes, &*targets))
@@ -436,15 +547,31 @@ impl GpuRenderer {
         };
 
         // Background, then the mesh over it
-        let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
-        let visibility = hybrid.map(|(_, t)| color_attachment(&t.visibility_view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)));
+        let load = if clear {
+            wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+        } else {
+            wgpu::LoadOp::Load
+        };
+        let visibility = hybrid.map(|(_, t)| {
+            color_attachment(
+                &t.visibility_view,
+                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            )
+        });
         let attachments = [Some(color_attachment(target.color, load)), visibility];
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(mode.name()),
-            color_attachments: if hybrid.is_some() { &attachments } else { &attachments[..1] },
+            color_attachments: if hybrid.is_some() {
+                &attachments
+            } else {
+                &attachments[..1]
+            },
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: target.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes: None,
@@ -455,7 +582,11 @@ impl GpuRenderer {
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         pass.set_bind_group(1, &self.table_bind_group, &[]);
         pass.set_bind_group(2, &self.radiance_read_bind_group, &[]);
-        pass.set_pipeline(if hybrid.is_some() { &pipelines.hybrid_background } else { &pipelines.background });
+        pass.set_pipeline(if hybrid.is_some() {
+            &pipelines.hybrid_background
+        } else {
+            &pipelines.background
+        });
         pass.draw(0..3, 0..1);
         let mesh_pipeline = match mode {
             Mode::TableVertex => &pipelines.table_vertex,
@@ -471,7 +602,13 @@ impl GpuRenderer {
 
         // hybrid and raytrace: trace the flagged pixels, then put their colours over the frame
         if let Some((passes, targets)) = hybrid {
-            passes.record_trace(encoder, targets, &self.frame_bind_group, &self.table_bind_group, &self.bvh_bind_group);
+            passes.record_trace(
+                encoder,
+                targets,
+                &self.frame_bind_group,
+                &self.table_bind_group,
+                &self.bvh_bind_group,
+            );
             let mut pass = begin_overlay_pass(encoder, "hybrid composite", target.color);
             set_scissor(&mut pass, scissor, target);
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
@@ -485,28 +622,68 @@ impl GpuRenderer {
 
     /// `hybrid`'s compute passes, built on first use.
     fn hybrid_passes(&self) -> &HybridPasses {
-        self.hybrid_passes.get_or_init(|| HybridPasses::new(&self.ctx.device, &self.layouts.frame, &self.layouts.table, &self.layouts.bvh))
+        self.hybrid_passes.get_or_init(|| {
+            HybridPasses::new(
+                &self.ctx.device,
+                &self.layouts.frame,
+                &self.layouts.table,
+                &self.layouts.bvh,
+            )
+        })
     }
 
     /// The table bind group and layouts, for the probe pass (`headless.rs`).
     /// The BVH bind group, its layout and the leaf → mesh triangle map, for the trace probe.
     pub(crate) fn trace_parts(&self) -> (&wgpu::BindGroupLayout, &wgpu::BindGroup, &[u32]) {
-        (&self.layouts.bvh, &self.bvh_bind_group, &self.bvh_leaf_triangles)
+        (
+            &self.layouts.bvh,
+            &self.bvh_bind_group,
+            &self.bvh_leaf_triangles,
+        )
     }
 
-    pub(crate) fn probe_parts(&self) -> (&wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout, &wgpu::BindGroup, &wgpu::BindGroupLayout) {
-        (&self.layouts.frame, &self.frame_bind_group, &self.layouts.table, &self.table_bind_group, &self.layouts.probe)
+    pub(crate) fn probe_parts(
+        &self,
+    ) -> (
+        &wgpu::BindGroupLayout,
+        &wgpu::BindGroup,
+        &wgpu::BindGroupLayout,
+        &wgpu::BindGroup,
+        &wgpu::BindGroupLayout,
+    ) {
+        (
+            &self.layouts.frame,
+            &self.frame_bind_group,
+            &self.layouts.table,
+            &self.table_bind_group,
+            &self.layouts.probe,
+        )
     }
 }
 
 /// A colour attachment that is stored after `load`.
-fn color_attachment(view: &wgpu::TextureView, load: wgpu::LoadOp<wgpu::Color>) -> wgpu::RenderPassColorAttachment<'_> {
-    wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: wgpu::Operations { load, store: wgpu::StoreOp::Store } }
+fn color_attachment(
+    view: &wgpu::TextureView,
+    load: wgpu::LoadOp<wgpu::Color>,
+) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load,
+            store: wgpu::StoreOp::Store,
+        },
+    }
 }
 
 /// A render pass drawing over what `view` holds, without depth (hybrid's composite, the
 /// viewer's panel).
-pub(crate) fn begin_overlay_pass<'e>(encoder: &'e mut wgpu::CommandEncoder, label: &str, view: &wgpu::TextureView) -> wgpu::RenderPass<'e> {
+pub(crate) fn begin_overlay_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
         color_attachments: &[Some(color_attachment(view, wgpu::LoadOp::Load))],
@@ -527,8 +704,16 @@ fn set_scissor(pass: &mut wgpu::RenderPass<'_>, scissor: Option<Scissor>, target
 }
 
 /// Checks that `table` fits `mesh` and the device; returns the lookup constants.
-fn check_table(mesh: &Mesh, table: &Table, limits: &wgpu::Limits, adapter: &str) -> Result<[u32; 4], GpuError> {
-    let mismatch = |reason: String| GpuError::TableMismatch { mesh: mesh.source().to_string(), reason };
+fn check_table(
+    mesh: &Mesh,
+    table: &Table,
+    limits: &wgpu::Limits,
+    adapter: &str,
+) -> Result<[u32; 4], GpuError> {
+    let mismatch = |reason: String| GpuError::TableMismatch {
+        mesh: mesh.source().to_string(),
+        reason,
+    };
     let h = &table.header;
     if h.vertex_count as usize != mesh.vertex_count() || h.mesh_fingerprint != mesh.fingerprint() {
         return Err(mismatch(format!(
@@ -542,12 +727,23 @@ fn check_table(mesh: &Mesh, table: &Table, limits: &wgpu::Limits, adapter: &str)
     let s = table.sample_count();
     let expected = mesh.vertex_count() * s;
     if table.k.len() != expected || table.exit.len() != expected {
-        return Err(mismatch(format!("{} k and {} exit entries for {} vertices × {s} samples", table.k.len(), table.exit.len(), mesh.vertex_count())));
+        return Err(mismatch(format!(
+            "{} k and {} exit entries for {} vertices × {s} samples",
+            table.k.len(),
+            table.exit.len(),
+            mesh.vertex_count()
+        )));
     }
     let bytes = expected as u64 * 4;
-    let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let limit = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
     if bytes > limit {
-        return Err(GpuError::TableTooLarge { bytes, limit, adapter: adapter.to_string() });
+        return Err(GpuError::TableTooLarge {
+            bytes,
+            limit,
+            adapter: adapter.to_string(),
+        });
     }
     let SampleLayout::LatLong { azimuths, rings } = h.params.layout;
     Ok([s as u32, azimuths, rings, mesh.vertex_count() as u32])
@@ -560,14 +756,26 @@ fn upload_env(ctx: &GpuContext, env: &EnvMap) -> Result<wgpu::Texture, GpuError>
     let limit = ctx.device.limits().max_texture_dimension_2d;
     let (w, h) = (env.width(), env.height());
     if w > limit as usize || h > limit as usize {
-        return Err(GpuError::EnvTooLarge { width: w, height: h, limit });
+        return Err(GpuError::EnvTooLarge {
+            width: w,
+            height: h,
+            limit,
+        });
     }
     let f32_ok = ctx.float32_filterable();
-    let format = if f32_ok { wgpu::TextureFormat::Rgba32Float } else { wgpu::TextureFormat::Rgba16Float };
+    let format = if f32_ok {
+        wgpu::TextureFormat::Rgba32Float
+    } else {
+        wgpu::TextureFormat::Rgba16Float
+    };
     let levels = 32 - (w.max(h) as u32).leading_zeros();
     let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("environment"),
-        size: wgpu::Extent3d { width: w as u32, height: h as u32, depth_or_array_layers: 1 },
+        size: wgpu::Extent3d {
+            width: w as u32,
+            height: h as u32,
+            depth_or_array_layers: 1,
+        },
         mip_level_count: levels,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -581,14 +789,31 @@ fn upload_env(ctx: &GpuContext, env: &EnvMap) -> Result<wgpu::Texture, GpuError>
         let bytes: Vec<u8> = if f32_ok {
             bytemuck::cast_slice(&level).to_vec()
         } else {
-            level.iter().flat_map(|p| p.map(f32_to_f16)).flat_map(u16::to_le_bytes).collect()
+            level
+                .iter()
+                .flat_map(|p| p.map(f32_to_f16))
+                .flat_map(u16::to_le_bytes)
+                .collect()
         };
         let texel_bytes = if f32_ok { 16 } else { 8 };
         ctx.queue.write_texture(
-            wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: mip, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: mip,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
             &bytes,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some((lw * texel_bytes) as u32), rows_per_image: Some(lh as u32) },
-            wgpu::Extent3d { width: lw as u32, height: lh as u32, depth_or_array_layers: 1 },
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some((lw * texel_bytes) as u32),
+                rows_per_image: Some(lh as u32),
+            },
+            wgpu::Extent3d {
+                width: lw as u32,
+                height: lh as u32,
+                depth_or_array_layers: 1,
+            },
         );
         // Next level: 2 × 2 box average (odd sizes clamp)
         let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
@@ -642,38 +867,66 @@ fn f32_to_f16(x: f32) -> u16 {
     sign | (half + round) as u16
 }
 
-fn frame_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, uniforms: &wgpu::Buffer, env: &wgpu::Texture, sampler: &wgpu::Sampler) -> wgpu::BindGroup {
+fn frame_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    uniforms: &wgpu::Buffer,
+    env: &wgpu::Texture,
+    sampler: &wgpu::Sampler,
+) -> wgpu::BindGroup {
     let view = env.create_view(&wgpu::TextureViewDescriptor::default());
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("frame"),
         layout,
         entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
-            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(sampler) },
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
         ],
     })
 }
 
-fn storage_entry(binding: u32, visibility: wgpu::ShaderStages, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+fn storage_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    read_only: bool,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     }
 }
 
 impl Layouts {
     fn new(device: &wgpu::Device) -> Layouts {
-        let all = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let all =
+            wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: all,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 wgpu::BindGroupLayoutEntry {
@@ -687,12 +940,22 @@ impl Layouts {
                     },
                     count: None,
                 },
-                wgpu::BindGroupLayoutEntry { binding: 2, visibility: all, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: all,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
             ],
         });
         let table = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("table"),
-            entries: &[storage_entry(0, all, true), storage_entry(1, all, true), storage_entry(2, all, true), storage_entry(3, all, true)],
+            entries: &[
+                storage_entry(0, all, true),
+                storage_entry(1, all, true),
+                storage_entry(2, all, true),
+                storage_entry(3, all, true),
+            ],
         });
         let radiance_read = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vertex radiance (read)"),
@@ -704,14 +967,28 @@ impl Layouts {
         });
         let probe = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("probe"),
-            entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, false)],
+            entries: &[
+                storage_entry(0, wgpu::ShaderStages::COMPUTE, true),
+                storage_entry(1, wgpu::ShaderStages::COMPUTE, false),
+            ],
         });
         let bvh = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bvh"),
-            entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, true)],
+            entries: &[
+                storage_entry(0, wgpu::ShaderStages::COMPUTE, true),
+                storage_entry(1, wgpu::ShaderStages::COMPUTE, true),
+            ],
         });
         let hybrid_composite = HybridPasses::composite_layout(device);
-        Layouts { frame, table, radiance_read, radiance_write, probe, bvh, hybrid_composite }
+        Layouts {
+            frame,
+            table,
+            radiance_read,
+            radiance_write,
+            probe,
+            bvh,
+            hybrid_composite,
+        }
     }
 }
 
@@ -722,7 +999,11 @@ pub(crate) fn compute_pipeline(
     layouts: &[Option<&wgpu::BindGroupLayout>],
 ) -> wgpu::ComputePipeline {
     let module = source.create_module(device);
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(source.name), bind_group_layouts: layouts, immediate_size: 0 });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(source.name),
+        bind_group_layouts: layouts,
+        immediate_size: 0,
+    });
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(source.name),
         layout: Some(&layout),
@@ -737,17 +1018,35 @@ impl ModePipelines {
     fn new(device: &wgpu::Device, layouts: &Layouts, format: wgpu::TextureFormat) -> ModePipelines {
         let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mesh modes"),
-            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.radiance_read)],
+            bind_group_layouts: &[
+                Some(&layouts.frame),
+                Some(&layouts.table),
+                Some(&layouts.radiance_read),
+            ],
             immediate_size: 0,
         });
         let composite_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("hybrid composite"),
-            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.table), Some(&layouts.hybrid_composite)],
+            bind_group_layouts: &[
+                Some(&layouts.frame),
+                Some(&layouts.table),
+                Some(&layouts.hybrid_composite),
+            ],
             immediate_size: 0,
         });
         // hybrid's raster pass also writes the visibility target (its background leaves it alone)
-        let color = Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
-        let visibility = |write_mask| Some(wgpu::ColorTargetState { format: VISIBILITY_FORMAT, blend: None, write_mask });
+        let color = Some(wgpu::ColorTargetState {
+            format,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        });
+        let visibility = |write_mask| {
+            Some(wgpu::ColorTargetState {
+                format: VISIBILITY_FORMAT,
+                blend: None,
+                write_mask,
+            })
+        };
         let plain = [color.clone()];
         let with_visibility = [color.clone(), visibility(wgpu::ColorWrites::ALL)];
         let background_with_visibility = [color, visibility(wgpu::ColorWrites::empty())];
@@ -760,13 +1059,21 @@ impl ModePipelines {
             // A fullscreen triangle with no depth buffer
             Composite,
         }
-        let build = |source: &shaders::ShaderSource, vs: &str, fs: &str, draws: Draws, targets: &[Option<wgpu::ColorTargetState>]| {
+        let build = |source: &shaders::ShaderSource,
+                     vs: &str,
+                     fs: &str,
+                     draws: Draws,
+                     targets: &[Option<wgpu::ColorTargetState>]| {
             let module = source.create_module(device);
             let buffers = [Some(MeshVertex::layout())];
             let mesh = draws == Draws::Mesh;
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(source.name),
-                layout: Some(if draws == Draws::Composite { &composite_layout } else { &mesh_layout }),
+                layout: Some(if draws == Draws::Composite {
+                    &composite_layout
+                } else {
+                    &mesh_layout
+                }),
                 vertex: wgpu::VertexState {
                     module: &module,
                     entry_point: Some(vs),
@@ -774,30 +1081,92 @@ impl ModePipelines {
                     buffers: if mesh { &buffers } else { &[] },
                 },
                 // Two-sided: no culling; the shaders turn the normal on back faces
-                primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, front_face: wgpu::FrontFace::Ccw, cull_mode: None, ..Default::default() },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: None,
+                    ..Default::default()
+                },
                 depth_stencil: (draws != Draws::Composite).then(|| wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(mesh),
-                    depth_compare: Some(if mesh { wgpu::CompareFunction::Less } else { wgpu::CompareFunction::Always }),
+                    depth_compare: Some(if mesh {
+                        wgpu::CompareFunction::Less
+                    } else {
+                        wgpu::CompareFunction::Always
+                    }),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
                 multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fs), compilation_options: Default::default(), targets }),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets,
+                }),
                 multiview_mask: None,
                 cache: None,
             })
         };
         ModePipelines {
             format,
-            background: build(&shaders::BACKGROUND, "vs_background", "fs_background", Draws::Background, &plain),
-            envmap: build(&shaders::ENVMAP, "vs_mesh", "fs_envmap", Draws::Mesh, &plain),
-            table_vertex: build(&shaders::TABLE_VERTEX, "vs_mesh", "fs_table_vertex", Draws::Mesh, &plain),
-            table_pixel: build(&shaders::TABLE_PIXEL, "vs_mesh", "fs_table_pixel", Draws::Mesh, &plain),
-            hybrid_background: build(&shaders::BACKGROUND, "vs_background", "fs_background", Draws::Background, &background_with_visibility),
-            hybrid: build(&shaders::HYBRID, "vs_mesh", "fs_hybrid", Draws::Mesh, &with_visibility),
-            raytrace: build(&shaders::HYBRID, "vs_mesh", "fs_raytrace", Draws::Mesh, &with_visibility),
-            hybrid_composite: build(&shaders::HYBRID_COMPOSITE, "vs_background", "fs_hybrid_composite", Draws::Composite, &plain),
+            background: build(
+                &shaders::BACKGROUND,
+                "vs_background",
+                "fs_background",
+                Draws::Background,
+                &plain,
+            ),
+            envmap: build(
+                &shaders::ENVMAP,
+                "vs_mesh",
+                "fs_envmap",
+                Draws::Mesh,
+                &plain,
+            ),
+            table_vertex: build(
+                &shaders::TABLE_VERTEX,
+                "vs_mesh",
+                "fs_table_vertex",
+                Draws::Mesh,
+                &plain,
+            ),
+            table_pixel: build(
+                &shaders::TABLE_PIXEL,
+                "vs_mesh",
+                "fs_table_pixel",
+                Draws::Mesh,
+                &plain,
+            ),
+            hybrid_background: build(
+                &shaders::BACKGROUND,
+                "vs_background",
+                "fs_background",
+                Draws::Background,
+                &background_with_visibility,
+            ),
+            hybrid: build(
+                &shaders::HYBRID,
+                "vs_mesh",
+                "fs_hybrid",
+                Draws::Mesh,
+                &with_visibility,
+            ),
+            raytrace: build(
+                &shaders::HYBRID,
+                "vs_mesh",
+                "fs_raytrace",
+                Draws::Mesh,
+                &with_visibility,
+            ),
+            hybrid_composite: build(
+                &shaders::HYBRID_COMPOSITE,
+                "vs_background",
+                "fs_hybrid_composite",
+                Draws::Composite,
+                &plain,
+            ),
         }
     }
 }

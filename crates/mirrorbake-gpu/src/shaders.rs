@@ -11,13 +11,22 @@ pub struct ShaderSource {
 }
 
 /// Fullscreen environment along the camera rays (pixels that miss the object).
-pub const BACKGROUND: ShaderSource =
-    ShaderSource { name: "background", wgsl: concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/background.wgsl")) };
+pub const BACKGROUND: ShaderSource = ShaderSource {
+    name: "background",
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/background.wgsl")
+    ),
+};
 
 /// `envmap`: `vs_mesh` + `fs_envmap`.
 pub const ENVMAP: ShaderSource = ShaderSource {
     name: "envmap",
-    wgsl: concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/mesh.wgsl"), include_str!("shaders/envmap.wgsl")),
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/mesh.wgsl"),
+        include_str!("shaders/envmap.wgsl")
+    ),
 };
 
 /// `table-vertex`, the per-vertex lookup: `cs_vertex_radiance`.
@@ -33,7 +42,11 @@ pub const VERTEX_RADIANCE: ShaderSource = ShaderSource {
 /// `table-vertex`, shading from the per-vertex lookups: `vs_mesh` + `fs_table_vertex`.
 pub const TABLE_VERTEX: ShaderSource = ShaderSource {
     name: "table_vertex",
-    wgsl: concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/mesh.wgsl"), include_str!("shaders/table_vertex.wgsl")),
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/mesh.wgsl"),
+        include_str!("shaders/table_vertex.wgsl")
+    ),
 };
 
 /// `table-pixel`: `vs_mesh` + `fs_table_pixel`.
@@ -82,7 +95,10 @@ pub const HYBRID_COMPOSITE: ShaderSource = ShaderSource {
 };
 
 /// The box filter over sub-pixel passes: `cs_accumulate`.
-pub const ACCUMULATE: ShaderSource = ShaderSource { name: "accumulate", wgsl: include_str!("shaders/accumulate.wgsl") };
+pub const ACCUMULATE: ShaderSource = ShaderSource {
+    name: "accumulate",
+    wgsl: include_str!("shaders/accumulate.wgsl"),
+};
 
 /// The lookup on explicit queries, for tests: `cs_probe`.
 pub const LOOKUP_PROBE: ShaderSource = ShaderSource {
@@ -105,11 +121,25 @@ pub const TRACE_PROBE: ShaderSource = ShaderSource {
 };
 
 /// Every module, for validation.
-pub const ALL: [ShaderSource; 11] =
-    [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, HYBRID_TRACE, HYBRID_COMPOSITE, ACCUMULATE, LOOKUP_PROBE, TRACE_PROBE];
+pub const ALL: [ShaderSource; 11] = [
+    BACKGROUND,
+    ENVMAP,
+    VERTEX_RADIANCE,
+    TABLE_VERTEX,
+    TABLE_PIXEL,
+    HYBRID,
+    HYBRID_TRACE,
+    HYBRID_COMPOSITE,
+    ACCUMULATE,
+    LOOKUP_PROBE,
+    TRACE_PROBE,
+];
 
 impl ShaderSource {
     pub fn create_module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
-        device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(self.name), source: wgpu::ShaderSource::Wgsl(self.wgsl.into()) })
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(self.name),
+            source: wgpu::ShaderSource::Wgsl(self.wgsl.into()),
+        })
     }
 }

@@ -52,7 +52,10 @@ pub struct OutputEncoding {
 }
 
 impl OutputEncoding {
-    pub const LINEAR: OutputEncoding = OutputEncoding { scale: 1.0, encode_srgb: false };
+    pub const LINEAR: OutputEncoding = OutputEncoding {
+        scale: 1.0,
+        encode_srgb: false,
+    };
 }
 
 /// World → view: right-handed, the camera at the origin looking down −Z with +Y up
@@ -115,7 +118,11 @@ impl FrameUniforms {
         let view = view_matrix(rays);
         let proj = perspective_matrix(tan_half, aspect, depth.0, depth.1);
         // Shift the NDC so that the rasterized centre samples the jittered position
-        let shift = Mat4::from_translation(Vec3::new(2.0 * (0.5 - offset.0) / w, -2.0 * (0.5 - offset.1) / h, 0.0));
+        let shift = Mat4::from_translation(Vec3::new(
+            2.0 * (0.5 - offset.0) / w,
+            -2.0 * (0.5 - offset.1) / h,
+            0.0,
+        ));
         let v4 = |v: Vec3| [v.x, v.y, v.z, 0.0];
         FrameUniforms {
             view_proj: (shift * proj * view).to_cols_array_2d(),
@@ -124,7 +131,12 @@ impl FrameUniforms {
             camera_right: v4(rays.right),
             camera_up: v4(rays.up),
             screen: [tan_half, aspect, w, h],
-            sample: [offset.0, offset.1, output.scale, if output.encode_srgb { 1.0 } else { 0.0 }],
+            sample: [
+                offset.0,
+                offset.1,
+                output.scale,
+                if output.encode_srgb { 1.0 } else { 0.0 },
+            ],
             env: [env_rotation_rad.cos(), env_rotation_rad.sin(), 0.0, 0.0],
             table,
             options: [(vertex_interp == VertexInterp::Direction) as u32, 0, 0, 0],
@@ -139,11 +151,27 @@ mod tests {
 
     #[test]
     fn projection_puts_points_on_the_pixels_the_camera_rays_go_through() {
-        let camera = Camera { origin: Vec3::new(1.0, 2.0, 4.0), target: Vec3::new(0.1, 0.2, 0.0), up: Vec3::Y, fov_y_deg: 50.0 };
+        let camera = Camera {
+            origin: Vec3::new(1.0, 2.0, 4.0),
+            target: Vec3::new(0.1, 0.2, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 50.0,
+        };
         let (w, h) = (160u32, 90u32);
         let rays = camera.try_build(w, h).unwrap();
         for offset in [(0.5, 0.5), (0.25, 0.75)] {
-            let u = FrameUniforms::new(&rays, camera.fov_y_deg, w, h, offset, (0.1, 100.0), 0.0, [0; 4], OutputEncoding::LINEAR, VertexInterp::default());
+            let u = FrameUniforms::new(
+                &rays,
+                camera.fov_y_deg,
+                w,
+                h,
+                offset,
+                (0.1, 100.0),
+                0.0,
+                [0; 4],
+                OutputEncoding::LINEAR,
+                VertexInterp::default(),
+            );
             let m = Mat4::from_cols_array_2d(&u.view_proj);
             for (px, py) in [(10.25f32, 20.5f32), (80.0, 45.0), (150.5, 3.25)] {
                 // A point along the ray through (px, py) must land where the rasterizer samples
@@ -186,7 +214,8 @@ pub struct MeshVertex {
 }
 
 impl MeshVertex {
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x3, 3 => Uint32];
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x3, 3 => Uint32];
 
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {

@@ -5,7 +5,10 @@ mod common;
 use mirrorbake_core::{mode::Mode, table::BakedMesh};
 
 fn check_mode(mode: Mode, spp: u32, min_masked_db: f64) {
-    let name = format!("render_matches_cpu_{}_{spp}spp", mode.name().replace('-', "_"));
+    let name = format!(
+        "render_matches_cpu_{}_{spp}spp",
+        mode.name().replace('-', "_")
+    );
     let mesh = common::two_spheres();
     let table = common::synthetic_table(&mesh);
     let env = common::test_env(256);
@@ -20,12 +23,18 @@ fn check_mode(mode: Mode, spp: u32, min_masked_db: f64) {
     let whole = common::psnr_db(&gpu, &cpu, None, 0.0);
     let covered = mask.iter().filter(|&&m| m > 0.0).count();
     let pass = masked >= min_masked_db && whole >= min_masked_db - 5.0;
-    println!("{name}: masked PSNR {masked:.1} dB over {covered} px, whole {whole:.1} dB: {}", if pass { "PASS" } else { "FAIL" });
+    println!(
+        "{name}: masked PSNR {masked:.1} dB over {covered} px, whole {whole:.1} dB: {}",
+        if pass { "PASS" } else { "FAIL" }
+    );
     if !pass {
         common::write_failure_images(&name, &gpu, &cpu);
     }
     assert!(covered > 2000, "the object should cover much of the image");
-    assert!(pass, "{name}: masked {masked:.1} dB, whole {whole:.1} dB (need {min_masked_db} dB masked)");
+    assert!(
+        pass,
+        "{name}: masked {masked:.1} dB, whole {whole:.1} dB (need {min_masked_db} dB masked)"
+    );
 }
 
 // Thresholds: the SPEC's 40 dB (masked), 35 dB over the whole image.
@@ -48,13 +57,24 @@ fn table_pixel_matches_cpu_reference() {
 fn modes_without_a_table_are_refused_with_a_message() {
     let mesh = common::two_spheres();
     let env = common::test_env(64);
-    let Some(renderer) = common::renderer_or_skip("modes_without_a_table_are_refused_with_a_message", &mesh, None, &env) else {
+    let Some(renderer) = common::renderer_or_skip(
+        "modes_without_a_table_are_refused_with_a_message",
+        &mesh,
+        None,
+        &env,
+    ) else {
         return;
     };
     let view = common::test_view(&mesh, 32, 32, 1);
-    let e = renderer.render(Mode::TablePixel, &view).unwrap_err().to_string();
+    let e = renderer
+        .render(Mode::TablePixel, &view)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("table-pixel") && e.contains("table"), "{e}");
-    let e = renderer.render(Mode::Hybrid, &view).unwrap_err().to_string();
+    let e = renderer
+        .render(Mode::Hybrid, &view)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("hybrid") && e.contains("table"), "{e}");
     // raytrace needs no table
     assert!(renderer.render(Mode::Envmap, &view).is_ok());

@@ -5,7 +5,10 @@
 mod common;
 
 use mirrorbake_bake::{bake, BakeOptions};
-use mirrorbake_core::{dirs::SampleLayout, env::EnvMap, mesh::Mesh, mode::Mode, table::BakeParams, table::Table, view::View};
+use mirrorbake_core::{
+    dirs::SampleLayout, env::EnvMap, mesh::Mesh, mode::Mode, table::BakeParams, table::Table,
+    view::View,
+};
 use std::sync::OnceLock;
 
 /// The teapot baked once per test binary. A coarse 8 × 8 sample layout keeps the bake to
@@ -14,20 +17,32 @@ fn scene() -> &'static (Mesh, Table, EnvMap) {
     static SCENE: OnceLock<(Mesh, Table, EnvMap)> = OnceLock::new();
     SCENE.get_or_init(|| {
         let mesh = mirrorbake_assets::builtin_mesh("teapot").expect("built-in teapot");
-        let params = BakeParams { layout: SampleLayout::LatLong { azimuths: 8, rings: 8 }, ..BakeParams::paper() };
-        let table = bake(&mesh, &params, &BakeOptions::default()).expect("bake").table;
+        let params = BakeParams {
+            layout: SampleLayout::LatLong {
+                azimuths: 8,
+                rings: 8,
+            },
+            ..BakeParams::paper()
+        };
+        let table = bake(&mesh, &params, &BakeOptions::default())
+            .expect("bake")
+            .table;
         let env = mirrorbake_assets::load_env("city").expect("built-in city");
         (mesh, table, env)
     })
 }
 
 fn check(mode: Mode, spp: u32) {
-    let name = format!("teapot_{}_{spp}spp_matches_cpu_renderer", mode.name().replace('-', "_"));
+    let name = format!(
+        "teapot_{}_{spp}spp_matches_cpu_renderer",
+        mode.name().replace('-', "_")
+    );
     let (mesh, table, env) = scene();
     let Some(gpu) = common::renderer_or_skip(&name, mesh, Some(table), env) else {
         return;
     };
-    let cpu = mirrorbake_render::Scene::new(mesh.clone(), Some(table.clone()), env.clone()).expect("scene");
+    let cpu = mirrorbake_render::Scene::new(mesh.clone(), Some(table.clone()), env.clone())
+        .expect("scene");
     let view = View {
         camera: mirrorbake_render::auto_camera(mesh, 40.0),
         width: 128,
@@ -43,22 +58,57 @@ fn check(mode: Mode, spp: u32) {
         // The GPU counts what the CPU counts: samples on the object, traced, and their rays
         // (rasterization and ray casting may disagree on a few silhouette and edge pixels)
         let cpu = &reference.stats;
-        println!("{name}: GPU {counts:?}, CPU object {} traced {} rays {}", cpu.object_samples, cpu.traced_samples, cpu.secondary_rays);
+        println!(
+            "{name}: GPU {counts:?}, CPU object {} traced {} rays {}",
+            cpu.object_samples, cpu.traced_samples, cpu.secondary_rays
+        );
         let close = |g: u64, c: u64| (g as f64 - c as f64).abs() <= 0.01 * c as f64 + 2.0;
-        assert!(cpu.traced_samples > 100, "the view should trace some pixels");
+        assert!(
+            cpu.traced_samples > 100,
+            "the view should trace some pixels"
+        );
         if mode == Mode::Raytrace {
-            assert_eq!(counts.traced_samples, counts.object_samples, "raytrace traces every object sample");
+            assert_eq!(
+                counts.traced_samples, counts.object_samples,
+                "raytrace traces every object sample"
+            );
         }
-        assert!(close(counts.object_samples, cpu.object_samples), "object samples: GPU {counts:?}, CPU {}", cpu.object_samples);
-        assert!(close(counts.traced_samples, cpu.traced_samples), "traced samples: GPU {counts:?}, CPU {}", cpu.traced_samples);
-        assert!(close(counts.secondary_rays, cpu.secondary_rays), "secondary rays: GPU {counts:?}, CPU {}", cpu.secondary_rays);
+        assert!(
+            close(counts.object_samples, cpu.object_samples),
+            "object samples: GPU {counts:?}, CPU {}",
+            cpu.object_samples
+        );
+        assert!(
+            close(counts.traced_samples, cpu.traced_samples),
+            "traced samples: GPU {counts:?}, CPU {}",
+            cpu.traced_samples
+        );
+        assert!(
+            close(counts.secondary_rays, cpu.secondary_rays),
+            "secondary rays: GPU {counts:?}, CPU {}",
+            cpu.secondary_rays
+        );
     } else {
-        assert_eq!(counts, mirrorbake_gpu::TraceCounts::default(), "only hybrid and raytrace trace");
+        assert_eq!(
+            counts,
+            mirrorbake_gpu::TraceCounts::default(),
+            "only hybrid and raytrace trace"
+        );
     }
-    let metrics = mirrorbake_render::compare::compare(&image, &reference.image, Some(&reference.mask), view.exposure).expect("compare");
+    let metrics = mirrorbake_render::compare::compare(
+        &image,
+        &reference.image,
+        Some(&reference.mask),
+        view.exposure,
+    )
+    .expect("compare");
     let masked = metrics.psnr_masked_db.expect("the teapot covers pixels");
     let pass = masked >= 40.0;
-    println!("{name}: masked PSNR {masked:.1} dB, whole {:.1} dB: {}", metrics.psnr_db, if pass { "PASS" } else { "FAIL" });
+    println!(
+        "{name}: masked PSNR {masked:.1} dB, whole {:.1} dB: {}",
+        metrics.psnr_db,
+        if pass { "PASS" } else { "FAIL" }
+    );
     if !pass {
         common::write_failure_images(&name, &image, &reference.image);
     }
@@ -109,14 +159,25 @@ fn hybrid_with_4_spp_matches_cpu_renderer_on_the_teapot() {
 fn real_table_lookup_matches_the_core() {
     // The WGSL lookup on the real bake: every group and its radiance, at random views
     let (mesh, table, env) = scene();
-    let Some(gpu) = common::renderer_or_skip("real_table_lookup_matches_the_core", mesh, Some(table), env) else {
+    let Some(gpu) =
+        common::renderer_or_skip("real_table_lookup_matches_the_core", mesh, Some(table), env)
+    else {
         return;
     };
-    let baked = mirrorbake_core::table::BakedMesh::new(mesh.clone(), table.clone(), "teapot bake").expect("fits");
+    let baked = mirrorbake_core::table::BakedMesh::new(mesh.clone(), table.clone(), "teapot bake")
+        .expect("fits");
     let stats = common::compare_lookups(&gpu, &baked, env, 20_000, 0x5eed);
     println!("real table: {stats}");
-    assert!(stats.self_reflecting > 100, "the teapot must self-reflect somewhere: {stats}");
-    assert!(stats.failures.is_empty(), "{} mismatches, first: {:#?}", stats.failures.len(), &stats.failures[..stats.failures.len().min(10)]);
+    assert!(
+        stats.self_reflecting > 100,
+        "the teapot must self-reflect somewhere: {stats}"
+    );
+    assert!(
+        stats.failures.is_empty(),
+        "{} mismatches, first: {:#?}",
+        stats.failures.len(),
+        &stats.failures[..stats.failures.len().min(10)]
+    );
     assert!(stats.worst_radiance < 2e-3, "{stats}");
 }
 
@@ -127,17 +188,42 @@ fn a_flag_only_table_drives_hybrid_alone() {
     let (mesh, table, env) = scene();
     let flags = table.to_flag_only();
     let (Some(full), Some(flag_only)) = (
-        common::renderer_or_skip("a_flag_only_table_drives_hybrid_alone", mesh, Some(table), env),
-        common::renderer_or_skip("a_flag_only_table_drives_hybrid_alone", mesh, Some(&flags), env),
+        common::renderer_or_skip(
+            "a_flag_only_table_drives_hybrid_alone",
+            mesh,
+            Some(table),
+            env,
+        ),
+        common::renderer_or_skip(
+            "a_flag_only_table_drives_hybrid_alone",
+            mesh,
+            Some(&flags),
+            env,
+        ),
     ) else {
         return;
     };
-    let view = View { camera: mirrorbake_render::auto_camera(mesh, 40.0), width: 96, height: 96, spp: 1, max_bounces: table.header.params.max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };
-    let (a, ca) = full.render_counted(Mode::Hybrid, &view).expect("hybrid, full table");
-    let (b, cb) = flag_only.render_counted(Mode::Hybrid, &view).expect("hybrid, flag-only table");
+    let view = View {
+        camera: mirrorbake_render::auto_camera(mesh, 40.0),
+        width: 96,
+        height: 96,
+        spp: 1,
+        max_bounces: table.header.params.max_bounces,
+        exposure: 0.0,
+        env_rotate_deg: 0.0,
+    };
+    let (a, ca) = full
+        .render_counted(Mode::Hybrid, &view)
+        .expect("hybrid, full table");
+    let (b, cb) = flag_only
+        .render_counted(Mode::Hybrid, &view)
+        .expect("hybrid, flag-only table");
     assert_eq!(ca, cb, "the same pixels traced");
     assert!(ca.traced_samples > 0);
-    assert!(a.pixels == b.pixels, "hybrid differs between the full and the flag-only table");
+    assert!(
+        a.pixels == b.pixels,
+        "hybrid differs between the full and the flag-only table"
+    );
     for mode in [Mode::TableVertex, Mode::TablePixel] {
         let e = flag_only.render(mode, &view).unwrap_err().to_string();
         assert!(e.contains("flag-only") && e.contains(mode.name()), "{e}");

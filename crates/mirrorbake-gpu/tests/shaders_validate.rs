@@ -10,13 +10,24 @@ fn every_wgsl_module_parses_and_validates() {
         let module = match naga::front::wgsl::parse_str(source.wgsl) {
             Ok(m) => m,
             Err(e) => {
-                failures.push(format!("{}: parse error:\n{}", source.name, e.emit_to_string(source.wgsl)));
+                failures.push(format!(
+                    "{}: parse error:\n{}",
+                    source.name,
+                    e.emit_to_string(source.wgsl)
+                ));
                 continue;
             }
         };
-        let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
+        let mut validator = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        );
         if let Err(e) = validator.validate(&module) {
-            failures.push(format!("{}: validation error:\n{}", source.name, e.emit_to_string(source.wgsl)));
+            failures.push(format!(
+                "{}: validation error:\n{}",
+                source.name,
+                e.emit_to_string(source.wgsl)
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -38,7 +49,10 @@ fn every_module_has_its_entry_points() {
         let source = shaders::ALL.iter().find(|s| s.name == *name).expect(name);
         let module = naga::front::wgsl::parse_str(source.wgsl).unwrap();
         for e in *entries {
-            assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{name} lacks {e}");
+            assert!(
+                module.entry_points.iter().any(|ep| ep.name == *e),
+                "{name} lacks {e}"
+            );
         }
     }
 }

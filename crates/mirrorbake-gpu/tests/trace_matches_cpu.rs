@@ -60,10 +60,15 @@ fn wgsl_traversal_and_paths_match_the_cpu_tracer() {
     // Rays leaving random surface points in random directions above the triangle: spout,
     // handle and lid send many of them back into the object
     for _ in 0..3000 {
-        let t = ((rng.next() * mesh.triangle_count() as f32) as usize).min(mesh.triangle_count() - 1);
+        let t =
+            ((rng.next() * mesh.triangle_count() as f32) as usize).min(mesh.triangle_count() - 1);
         let [a, b, c] = mesh.triangles()[t].map(|i| mesh.positions()[i as usize]);
         let (u, v) = (rng.next(), rng.next());
-        let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+        let (u, v) = if u + v > 1.0 {
+            (1.0 - u, 1.0 - v)
+        } else {
+            (u, v)
+        };
         let p = a + (b - a) * u + (c - a) * v;
         let ng = mesh.face_normal(t);
         let d = rng.unit();
@@ -74,7 +79,8 @@ fn wgsl_traversal_and_paths_match_the_cpu_tracer() {
     let gpu_results = gpu.probe_trace(&rays, max_bounces).expect("trace probe");
     assert_eq!(gpu_results.len(), rays.len());
     // Surface rays that hit the object again: the self-reflections hybrid traces
-    let (mut hits, mut hit_mismatch, mut path_mismatch, mut rebounds) = (0usize, Vec::new(), Vec::new(), 0usize);
+    let (mut hits, mut hit_mismatch, mut path_mismatch, mut rebounds) =
+        (0usize, Vec::new(), Vec::new(), 0usize);
     for (i, (&(o, d), g)) in rays.iter().zip(&gpu_results).enumerate() {
         let cpu_hit = bvh.intersect(o, d, f32::INFINITY);
         match cpu_hit {
@@ -96,7 +102,9 @@ fn wgsl_traversal_and_paths_match_the_cpu_tracer() {
         let mut n = 0;
         let cpu_end = tracer.follow(o, d, max_bounces, &mut n);
         let same = match cpu_end {
-            PathEnd::Exit { k, dir } => g.k == k as u32 && Vec3::from(g.exit_dir).dot(dir) > 1.0 - 1e-4,
+            PathEnd::Exit { k, dir } => {
+                g.k == k as u32 && Vec3::from(g.exit_dir).dot(dir) > 1.0 - 1e-4
+            }
             PathEnd::Trapped => g.k == 0,
         };
         if !same {
@@ -109,9 +117,22 @@ fn wgsl_traversal_and_paths_match_the_cpu_tracer() {
         hit_mismatch.len(),
         path_mismatch.len()
     );
-    assert!(hits > 2000 && rebounds > 300, "the rays should exercise hits and bounces: {hits} hits, {rebounds} rebounds");
+    assert!(
+        hits > 2000 && rebounds > 300,
+        "the rays should exercise hits and bounces: {hits} hits, {rebounds} rebounds"
+    );
     // Edge grazes aside, the walk must find the CPU's triangle: at most 0.2 % may differ
     let allowed = rays.len() / 500;
-    assert!(hit_mismatch.len() <= allowed, "{} hit mismatches (> {allowed}), first: {:?}", hit_mismatch.len(), &hit_mismatch[..hit_mismatch.len().min(8)]);
-    assert!(path_mismatch.len() <= allowed, "{} path mismatches (> {allowed}), first: {:?}", path_mismatch.len(), &path_mismatch[..path_mismatch.len().min(8)]);
+    assert!(
+        hit_mismatch.len() <= allowed,
+        "{} hit mismatches (> {allowed}), first: {:?}",
+        hit_mismatch.len(),
+        &hit_mismatch[..hit_mismatch.len().min(8)]
+    );
+    assert!(
+        path_mismatch.len() <= allowed,
+        "{} path mismatches (> {allowed}), first: {:?}",
+        path_mismatch.len(),
+        &path_mismatch[..path_mismatch.len().min(8)]
+    );
 }

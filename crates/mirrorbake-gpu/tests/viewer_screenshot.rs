@@ -29,14 +29,25 @@ impl Drop for Xvfb {
 }
 
 fn start_xvfb() -> Option<(Xvfb, String)> {
-    let exe = ["/usr/bin/Xvfb", "/usr/local/bin/Xvfb"].into_iter().find(|p| Path::new(p).exists())?;
+    let exe = ["/usr/bin/Xvfb", "/usr/local/bin/Xvfb"]
+        .into_iter()
+        .find(|p| Path::new(p).exists())?;
     for n in 93..160 {
-        if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+        if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+            || Path::new(&format!("/tmp/.X{n}-lock")).exists()
+        {
             continue;
         }
         let display = format!(":{n}");
         let child = Command::new(exe)
-            .args([display.as_str(), "-screen", "0", "640x480x24", "-nolisten", "tcp"])
+            .args([
+                display.as_str(),
+                "-screen",
+                "0",
+                "640x480x24",
+                "-nolisten",
+                "tcp",
+            ])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -80,9 +91,16 @@ fn viewer_screenshot_matches_headless_render() {
         screenshot: Some((shot.clone(), 3)),
         title: "mirrorbake test".into(),
     };
-    match run_viewer(mesh.clone(), Some(table.clone()), vec![("test".into(), env.clone())], options) {
+    match run_viewer(
+        mesh.clone(),
+        Some(table.clone()),
+        vec![("test".into(), env.clone())],
+        options,
+    ) {
         Ok(()) => {}
-        Err(e @ (GpuError::NoAdapter { .. } | GpuError::AdapterNotFound { .. })) => return skip_or_fail(TEST, &e.to_string()),
+        Err(e @ (GpuError::NoAdapter { .. } | GpuError::AdapterNotFound { .. })) => {
+            return skip_or_fail(TEST, &e.to_string())
+        }
         Err(e) => panic!("{TEST}: {e}"),
     }
 
@@ -96,8 +114,12 @@ fn viewer_screenshot_matches_headless_render() {
     let mut headless_view = view;
     headless_view.width = w;
     headless_view.height = h;
-    let left = renderer.render(Mode::Envmap, &headless_view).expect("render envmap");
-    let mut headless = renderer.render(Mode::Hybrid, &headless_view).expect("render hybrid");
+    let left = renderer
+        .render(Mode::Envmap, &headless_view)
+        .expect("render envmap");
+    let mut headless = renderer
+        .render(Mode::Hybrid, &headless_view)
+        .expect("render hybrid");
     let half = (w / 2) as usize;
     for (i, p) in headless.pixels.iter_mut().enumerate() {
         if i % w as usize >= half {
@@ -108,13 +130,21 @@ fn viewer_screenshot_matches_headless_render() {
     let decode = |bytes: &[u8]| RgbImage {
         width: w,
         height: h,
-        pixels: bytes.chunks_exact(3).map(|c| mirrorbake_core::glam::Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) / 255.0).collect(),
+        pixels: bytes
+            .chunks_exact(3)
+            .map(|c| {
+                mirrorbake_core::glam::Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) / 255.0
+            })
+            .collect(),
     };
     let shot_img = decode(png.as_raw());
     let headless_img = decode(&headless.to_srgb8(view.exposure));
     let db = common::psnr_db(&shot_img, &headless_img, None, 0.0);
     let pass = db >= 30.0;
-    println!("{TEST}: {w}×{h}, PSNR {db:.1} dB on 8-bit sRGB: {}", if pass { "PASS" } else { "FAIL" });
+    println!(
+        "{TEST}: {w}×{h}, PSNR {db:.1} dB on 8-bit sRGB: {}",
+        if pass { "PASS" } else { "FAIL" }
+    );
     if !pass {
         common::write_failure_images(TEST, &shot_img, &headless_img);
     }

@@ -84,9 +84,19 @@ pub enum CompareError {
     #[error(
         "image sizes differ: test is {test_width}x{test_height}, reference is {reference_width}x{reference_height}"
     )]
-    SizeMismatch { test_width: u32, test_height: u32, reference_width: u32, reference_height: u32 },
+    SizeMismatch {
+        test_width: u32,
+        test_height: u32,
+        reference_width: u32,
+        reference_height: u32,
+    },
     #[error("mask has {mask_len} values but the images are {width}x{height} ({expected} pixels)")]
-    MaskSize { mask_len: usize, width: u32, height: u32, expected: usize },
+    MaskSize {
+        mask_len: usize,
+        width: u32,
+        height: u32,
+        expected: usize,
+    },
     #[error("images are empty ({width}x{height})")]
     Empty { width: u32, height: u32 },
 }
@@ -102,9 +112,13 @@ pub fn compare(
     exposure: f32,
 ) -> Result<Metrics, CompareError> {
     check_sizes(test, reference)?;
-    let weights = mask.map(|m| mask_weights(m, test.width, test.height)).transpose()?;
+    let weights = mask
+        .map(|m| mask_weights(m, test.width, test.height))
+        .transpose()?;
     let weight_sum = weights.as_ref().map(|w| w.iter().sum::<f64>());
-    let masked = weights.as_deref().filter(|_| weight_sum.is_some_and(|s| s > 0.0));
+    let masked = weights
+        .as_deref()
+        .filter(|_| weight_sum.is_some_and(|s| s > 0.0));
 
     // Tone-map both images to 8-bit sRGB
     let test8 = test.to_srgb8(exposure);
@@ -114,13 +128,23 @@ pub fn compare(
     let sq_err: Vec<f64> = test8
         .chunks_exact(3)
         .zip(ref8.chunks_exact(3))
-        .map(|(a, b)| (0..3).map(|c| (a[c] as f64 - b[c] as f64).powi(2)).sum::<f64>() / 3.0)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|c| (a[c] as f64 - b[c] as f64).powi(2))
+                .sum::<f64>()
+                / 3.0
+        })
         .collect();
     let psnr_db = psnr_from_mse(mean(&sq_err));
     let psnr_masked_db = masked.map(|w| psnr_from_mse(weighted_mean(&sq_err, w)));
 
     // SSIM on luma
-    let ssim = ssim_luma(&luma8(&test8), &luma8(&ref8), test.width as usize, test.height as usize);
+    let ssim = ssim_luma(
+        &luma8(&test8),
+        &luma8(&ref8),
+        test.width as usize,
+        test.height as usize,
+    );
 
     // FLIP error map, reference first
     let flip_map = flip_map8(&test8, &ref8, test.width, test.height);
@@ -135,7 +159,10 @@ pub fn compare(
             .zip(&reference.pixels)
             .map(|(a, b)| {
                 (0..3)
-                    .map(|c| (a[c] as f64 - b[c] as f64).abs() / ((b[c] as f64).abs() + REL_ERROR_EPSILON))
+                    .map(|c| {
+                        (a[c] as f64 - b[c] as f64).abs()
+                            / ((b[c] as f64).abs() + REL_ERROR_EPSILON)
+                    })
                     .sum::<f64>()
                     / 3.0
             })
@@ -156,15 +183,28 @@ pub fn compare(
 }
 
 /// The per-pixel LDR-FLIP error map (values in [0, 1], row-major) of the tone-mapped images.
-pub fn flip_error_map(test: &RgbImage, reference: &RgbImage, exposure: f32) -> Result<Vec<f32>, CompareError> {
+pub fn flip_error_map(
+    test: &RgbImage,
+    reference: &RgbImage,
+    exposure: f32,
+) -> Result<Vec<f32>, CompareError> {
     check_sizes(test, reference)?;
-    let map = flip_map8(&test.to_srgb8(exposure), &reference.to_srgb8(exposure), test.width, test.height);
+    let map = flip_map8(
+        &test.to_srgb8(exposure),
+        &reference.to_srgb8(exposure),
+        test.width,
+        test.height,
+    );
     Ok(map.into_iter().map(|v| v as f32).collect())
 }
 
 /// The FLIP error map coloured with the magma colour map: black where the images agree,
 /// through purple and orange to pale yellow at error 1. Same size as the images.
-pub fn flip_heatmap(test: &RgbImage, reference: &RgbImage, exposure: f32) -> Result<RgbImage8, CompareError> {
+pub fn flip_heatmap(
+    test: &RgbImage,
+    reference: &RgbImage,
+    exposure: f32,
+) -> Result<RgbImage8, CompareError> {
     let map = flip_error_map(test, reference, exposure)?;
     Ok(colorize(&map, test.width, test.height, 1.0))
 }
@@ -179,11 +219,19 @@ pub fn abs_error_heatmap(
     scale: f32,
 ) -> Result<RgbImage8, CompareError> {
     check_sizes(test, reference)?;
-    let scale = if scale.is_finite() && scale > 0.0 { scale } else { 1.0 };
+    let scale = if scale.is_finite() && scale > 0.0 {
+        scale
+    } else {
+        1.0
+    };
     let gain = exposure.exp2();
     let lum = |p: mirrorbake_core::glam::Vec3| 0.2126 * p.x + 0.7152 * p.y + 0.0722 * p.z;
-    let diff: Vec<f32> =
-        test.pixels.iter().zip(&reference.pixels).map(|(&a, &b)| (lum(a) - lum(b)).abs() * gain).collect();
+    let diff: Vec<f32> = test
+        .pixels
+        .iter()
+        .zip(&reference.pixels)
+        .map(|(&a, &b)| (lum(a) - lum(b)).abs() * gain)
+        .collect();
     Ok(colorize(&diff, test.width, test.height, scale))
 }
 
@@ -199,15 +247,29 @@ pub fn magma(t: f32) -> [u8; 3] {
 /// A horizontal colour bar of the magma map, error 0 at the left to 1 at the right, to print
 /// beside a heatmap.
 pub fn magma_colorbar(width: u32, height: u32) -> RgbImage8 {
-    let row: Vec<u8> =
-        (0..width).flat_map(|x| magma(if width > 1 { x as f32 / (width - 1) as f32 } else { 0.0 })).collect();
-    RgbImage8 { width, height, data: row.repeat(height as usize) }
+    let row: Vec<u8> = (0..width)
+        .flat_map(|x| {
+            magma(if width > 1 {
+                x as f32 / (width - 1) as f32
+            } else {
+                0.0
+            })
+        })
+        .collect();
+    RgbImage8 {
+        width,
+        height,
+        data: row.repeat(height as usize),
+    }
 }
 
 /// Coverage weights from a mask image as loaded (linear values, e.g. an EXR): the mean of its
 /// three channels per pixel, clamped to [0, 1].
 pub fn mask_from_image(mask: &RgbImage) -> Vec<f32> {
-    mask.pixels.iter().map(|p| ((p.x + p.y + p.z) / 3.0).clamp(0.0, 1.0)).collect()
+    mask.pixels
+        .iter()
+        .map(|p| ((p.x + p.y + p.z) / 3.0).clamp(0.0, 1.0))
+        .collect()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -222,7 +284,10 @@ fn check_sizes(test: &RgbImage, reference: &RgbImage) -> Result<(), CompareError
         });
     }
     if test.width == 0 || test.height == 0 {
-        return Err(CompareError::Empty { width: test.width, height: test.height });
+        return Err(CompareError::Empty {
+            width: test.width,
+            height: test.height,
+        });
     }
     Ok(())
 }
@@ -230,9 +295,23 @@ fn check_sizes(test: &RgbImage, reference: &RgbImage) -> Result<(), CompareError
 fn mask_weights(mask: &[f32], width: u32, height: u32) -> Result<Vec<f64>, CompareError> {
     let expected = width as usize * height as usize;
     if mask.len() != expected {
-        return Err(CompareError::MaskSize { mask_len: mask.len(), width, height, expected });
+        return Err(CompareError::MaskSize {
+            mask_len: mask.len(),
+            width,
+            height,
+            expected,
+        });
     }
-    Ok(mask.iter().map(|&w| if w.is_finite() { w.clamp(0.0, 1.0) as f64 } else { 0.0 }).collect())
+    Ok(mask
+        .iter()
+        .map(|&w| {
+            if w.is_finite() {
+                w.clamp(0.0, 1.0) as f64
+            } else {
+                0.0
+            }
+        })
+        .collect())
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -242,7 +321,11 @@ fn mean(v: &[f64]) -> f64 {
 /// Σ w·v / Σ w; the caller ensures Σ w > 0. Pixels of weight 0 are skipped, so a NaN there
 /// cannot leak in.
 fn weighted_mean(v: &[f64], w: &[f64]) -> f64 {
-    let (num, den) = v.iter().zip(w).filter(|(_, &w)| w > 0.0).fold((0.0, 0.0), |(n, d), (&v, &w)| (n + w * v, d + w));
+    let (num, den) = v
+        .iter()
+        .zip(w)
+        .filter(|(_, &w)| w > 0.0)
+        .fold((0.0, 0.0), |(n, d), (&v, &w)| (n + w * v, d + w));
     num / den
 }
 
@@ -257,11 +340,19 @@ fn psnr_from_mse(mse: f64) -> f64 {
 fn flip_map8(test8: &[u8], ref8: &[u8], width: u32, height: u32) -> Vec<f64> {
     let reference = nv_flip::FlipImageRgb8::with_data(width, height, ref8);
     let test = nv_flip::FlipImageRgb8::with_data(width, height, test8);
-    nv_flip::flip(reference, test, FLIP_PIXELS_PER_DEGREE).to_vec().into_iter().map(f64::from).collect()
+    nv_flip::flip(reference, test, FLIP_PIXELS_PER_DEGREE)
+        .to_vec()
+        .into_iter()
+        .map(f64::from)
+        .collect()
 }
 
 fn colorize(values: &[f32], width: u32, height: u32, scale: f32) -> RgbImage8 {
-    RgbImage8 { width, height, data: values.iter().flat_map(|&v| magma(v / scale)).collect() }
+    RgbImage8 {
+        width,
+        height,
+        data: values.iter().flat_map(|&v| magma(v / scale)).collect(),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -278,15 +369,18 @@ fn colorize(values: &[f32], width: u32, height: u32, scale: f32) -> RgbImage8 {
 
 /// Luma (ITU-R BT.601, as MATLAB's `rgb2gray`) of interleaved 8-bit RGB, on the 0–255 scale.
 fn luma8(rgb8: &[u8]) -> Vec<f64> {
-    rgb8.chunks_exact(3).map(|p| 0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64).collect()
+    rgb8.chunks_exact(3)
+        .map(|p| 0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64)
+        .collect()
 }
 
 fn ssim_luma(a: &[f64], b: &[f64], width: usize, height: usize) -> f64 {
     // Build the normalised 1D Gaussian
     let size = SSIM_WINDOW.min(width).min(height);
     let centre = (size as f64 - 1.0) / 2.0;
-    let mut kernel: Vec<f64> =
-        (0..size).map(|i| (-((i as f64 - centre).powi(2)) / (2.0 * SSIM_SIGMA * SSIM_SIGMA)).exp()).collect();
+    let mut kernel: Vec<f64> = (0..size)
+        .map(|i| (-((i as f64 - centre).powi(2)) / (2.0 * SSIM_SIGMA * SSIM_SIGMA)).exp())
+        .collect();
     let total: f64 = kernel.iter().sum();
     kernel.iter_mut().for_each(|k| *k /= total);
 

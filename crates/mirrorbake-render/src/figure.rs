@@ -38,13 +38,21 @@ impl RgbImage8 {
     /// An image filled with one colour.
     pub fn filled(width: u32, height: u32, color: [u8; 3]) -> RgbImage8 {
         let n = width as usize * height as usize;
-        RgbImage8 { width, height, data: color.iter().copied().cycle().take(3 * n).collect() }
+        RgbImage8 {
+            width,
+            height,
+            data: color.iter().copied().cycle().take(3 * n).collect(),
+        }
     }
 
     /// Tone-maps a linear image with the SPEC's 8-bit mapping: linear × 2^exposure, clamp to
     /// [0, 1], sRGB transfer function (see [`RgbImage::to_srgb8`]).
     pub fn from_linear(image: &RgbImage, exposure: f32) -> RgbImage8 {
-        RgbImage8 { width: image.width, height: image.height, data: image.to_srgb8(exposure) }
+        RgbImage8 {
+            width: image.width,
+            height: image.height,
+            data: image.to_srgb8(exposure),
+        }
     }
 
     /// The pixel at (x, y).
@@ -53,7 +61,12 @@ impl RgbImage8 {
     /// If (x, y) is outside the image.
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> [u8; 3] {
-        assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside {}x{}", self.width, self.height);
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside {}x{}",
+            self.width,
+            self.height
+        );
         let i = 3 * (y as usize * self.width as usize + x as usize);
         [self.data[i], self.data[i + 1], self.data[i + 2]]
     }
@@ -64,7 +77,12 @@ impl RgbImage8 {
     /// If (x, y) is outside the image.
     #[inline]
     pub fn set(&mut self, x: u32, y: u32, color: [u8; 3]) {
-        assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside {}x{}", self.width, self.height);
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside {}x{}",
+            self.width,
+            self.height
+        );
         let i = 3 * (y as usize * self.width as usize + x as usize);
         self.data[i..i + 3].copy_from_slice(&color);
     }
@@ -135,14 +153,28 @@ pub fn text_width(text: &str, scale: u32) -> u32 {
 
 /// Draws one line of `text` with its top-left corner at (x, y), each font pixel a
 /// `scale` × `scale` block, clipped to the image. Returns the width drawn.
-pub fn draw_text(image: &mut RgbImage8, x: i64, y: i64, text: &str, color: [u8; 3], scale: u32) -> u32 {
+pub fn draw_text(
+    image: &mut RgbImage8,
+    x: i64,
+    y: i64,
+    text: &str,
+    color: [u8; 3],
+    scale: u32,
+) -> u32 {
     draw_text_clipped(image, x, y, text, color, scale, (0, image.width as i64))
 }
 
 /// Draws `text` rotated 90° counter-clockwise (reading bottom to top, as a y-axis label), with
 /// the bottom-left corner of its first glyph at (x, y + width). `(x, y)` is the top-left of the
 /// text's bounding box, which is 8 · scale wide and `text_width(text, scale)` tall.
-pub fn draw_text_vertical(image: &mut RgbImage8, x: i64, y: i64, text: &str, color: [u8; 3], scale: u32) {
+pub fn draw_text_vertical(
+    image: &mut RgbImage8,
+    x: i64,
+    y: i64,
+    text: &str,
+    color: [u8; 3],
+    scale: u32,
+) {
     let s = scale.max(1) as i64;
     let g = GLYPH_SIZE as i64;
     let bottom = y + text_width(text, scale) as i64;
@@ -266,7 +298,10 @@ pub fn grid(rows: &[Vec<(&str, &RgbImage8)>], style: &FigureStyle) -> RgbImage8 
             col_w[c] = col_w[c].max(p.width);
         }
     }
-    let row_h: Vec<u32> = rows.iter().map(|row| row.iter().map(|(_, p)| p.height).max().unwrap_or(0) + strip).collect();
+    let row_h: Vec<u32> = rows
+        .iter()
+        .map(|row| row.iter().map(|(_, p)| p.height).max().unwrap_or(0) + strip)
+        .collect();
     let gaps = |n: usize| style.gap * n.saturating_sub(1) as u32;
     let width = col_w.iter().sum::<u32>() + gaps(columns);
     let height = row_h.iter().sum::<u32>() + gaps(rows.len());
@@ -284,7 +319,11 @@ pub fn grid(rows: &[Vec<(&str, &RgbImage8)>], style: &FigureStyle) -> RgbImage8 
             let px = x + ((cw - panel.width) / 2) as i64;
             out.blit(panel, px, panel_y);
             let tw = text_width(label, style.text_scale) as i64;
-            let tx = if tw <= panel.width as i64 { px + (panel.width as i64 - tw) / 2 } else { px };
+            let tx = if tw <= panel.width as i64 {
+                px + (panel.width as i64 - tw) / 2
+            } else {
+                px
+            };
             let clip = (px, px + panel.width as i64);
             draw_text_clipped(
                 &mut out,
@@ -312,11 +351,25 @@ pub fn grid(rows: &[Vec<(&str, &RgbImage8)>], style: &FigureStyle) -> RgbImage8 
 /// If the image has zero width or height (PNG cannot hold it), or `data` has the wrong length.
 pub fn to_png_bytes(image: &RgbImage8) -> Vec<u8> {
     use image::ImageEncoder as _;
-    assert!(image.width > 0 && image.height > 0, "a PNG cannot be {}x{}", image.width, image.height);
-    assert_eq!(image.data.len(), 3 * image.width as usize * image.height as usize, "RgbImage8 data length");
+    assert!(
+        image.width > 0 && image.height > 0,
+        "a PNG cannot be {}x{}",
+        image.width,
+        image.height
+    );
+    assert_eq!(
+        image.data.len(),
+        3 * image.width as usize * image.height as usize,
+        "RgbImage8 data length"
+    );
     let mut bytes = Vec::new();
     image::codecs::png::PngEncoder::new(&mut bytes)
-        .write_image(&image.data, image.width, image.height, image::ExtendedColorType::Rgb8)
+        .write_image(
+            &image.data,
+            image.width,
+            image.height,
+            image::ExtendedColorType::Rgb8,
+        )
         .expect("PNG encoding into memory cannot fail for a well-formed image");
     bytes
 }
@@ -324,7 +377,11 @@ pub fn to_png_bytes(image: &RgbImage8) -> Vec<u8> {
 /// Decodes a PNG (any bit depth or colour type) into 8-bit RGB, dropping alpha.
 pub fn from_png_bytes(bytes: &[u8]) -> Result<RgbImage8, image::ImageError> {
     let rgb = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)?.into_rgb8();
-    Ok(RgbImage8 { width: rgb.width(), height: rgb.height(), data: rgb.into_raw() })
+    Ok(RgbImage8 {
+        width: rgb.width(),
+        height: rgb.height(),
+        data: rgb.into_raw(),
+    })
 }
 
 /// The PNG of [`to_png_bytes`] in standard base64 (with padding), for embedding in HTML.

@@ -17,6 +17,8 @@ pub struct Counts {
     pub object_samples: u64,
     pub secondary_rays: u64,
     pub traced_samples: u64,
+    /// Hybrid audits: untraced samples that would have reflected on the object.
+    pub missed_samples: u64,
 }
 
 impl std::ops::AddAssign for Counts {
@@ -24,6 +26,7 @@ impl std::ops::AddAssign for Counts {
         self.object_samples += o.object_samples;
         self.secondary_rays += o.secondary_rays;
         self.traced_samples += o.traced_samples;
+        self.missed_samples += o.missed_samples;
     }
 }
 

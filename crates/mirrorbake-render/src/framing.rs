@@ -12,5 +12,10 @@ pub fn auto_camera(mesh: &Mesh, fov_y_deg: f32) -> Camera {
     let radius = ((hi - lo).length() * 0.5).max(1e-6);
     let distance = radius / (fov_y_deg.to_radians() * 0.5 * 0.8).sin().max(1e-3);
     let dir = Vec3::new(0.5, 0.35, 0.8).normalize();
-    Camera { origin: centre + distance * dir, target: centre, up: Vec3::Y, fov_y_deg }
+    Camera {
+        origin: centre + distance * dir,
+        target: centre,
+        up: Vec3::Y,
+        fov_y_deg,
+    }
 }

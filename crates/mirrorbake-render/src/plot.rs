@@ -43,7 +43,15 @@ pub struct PlotOptions {
 
 impl Default for PlotOptions {
     fn default() -> PlotOptions {
-        PlotOptions { width: 800, height: 500, log_x: false, log_y: false, lines: false, markers: true, text_scale: 2 }
+        PlotOptions {
+            width: 800,
+            height: 500,
+            log_x: false,
+            log_y: false,
+            lines: false,
+            markers: true,
+            text_scale: 2,
+        }
     }
 }
 
@@ -64,32 +72,77 @@ const GRID: [u8; 3] = [225, 225, 225];
 const FRAME: [u8; 3] = [150, 150, 150];
 
 /// A scatter plot of `series` at 800 × 500 ([`PlotOptions::default`]), x optionally logarithmic.
-pub fn scatter_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], log_x: bool) -> RgbImage8 {
-    plot(title, x_label, y_label, series, &PlotOptions { log_x, ..PlotOptions::default() })
+pub fn scatter_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    log_x: bool,
+) -> RgbImage8 {
+    plot(
+        title,
+        x_label,
+        y_label,
+        series,
+        &PlotOptions {
+            log_x,
+            ..PlotOptions::default()
+        },
+    )
 }
 
 /// Like [`scatter_plot`], with each series' points joined in order.
-pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series], log_x: bool) -> RgbImage8 {
-    plot(title, x_label, y_label, series, &PlotOptions { log_x, lines: true, ..PlotOptions::default() })
+pub fn line_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    log_x: bool,
+) -> RgbImage8 {
+    plot(
+        title,
+        x_label,
+        y_label,
+        series,
+        &PlotOptions {
+            log_x,
+            lines: true,
+            ..PlotOptions::default()
+        },
+    )
 }
 
 /// Draws the plot at exactly `options.width` × `options.height`. With no drawable point the
 /// axes span [0, 1] (or [1, 10] when logarithmic).
-pub fn plot(title: &str, x_label: &str, y_label: &str, series: &[Series], options: &PlotOptions) -> RgbImage8 {
+pub fn plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    options: &PlotOptions,
+) -> RgbImage8 {
     let mut img = RgbImage8::filled(options.width, options.height, WHITE);
     let s = options.text_scale.max(1);
     let line_h = (GLYPH_SIZE * s) as i64;
     let pad = 4 * s as i64;
 
     // Keep the drawable points, in axis space (log10 on log axes)
-    let to_axis = |v: f64, log: bool| if log { (v > 0.0).then(|| v.log10()) } else { Some(v) };
+    let to_axis = |v: f64, log: bool| {
+        if log {
+            (v > 0.0).then(|| v.log10())
+        } else {
+            Some(v)
+        }
+    };
     let pts: Vec<Vec<(f64, f64)>> = series
         .iter()
         .map(|se| {
             se.points
                 .iter()
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .filter_map(|&(x, y)| Some((to_axis(x, options.log_x)?, to_axis(y, options.log_y)?)))
+                .filter_map(|&(x, y)| {
+                    Some((to_axis(x, options.log_x)?, to_axis(y, options.log_y)?))
+                })
                 .collect()
         })
         .collect();
@@ -99,48 +152,136 @@ pub fn plot(title: &str, x_label: &str, y_label: &str, series: &[Series], option
     let y_axis = Axis::fit(ys, options.log_y);
 
     // Lay out the margins around the plot area
-    let y_tick_w = y_axis.ticks.iter().map(|t| text_width(&t.1, s)).max().unwrap_or(0) as i64;
+    let y_tick_w = y_axis
+        .ticks
+        .iter()
+        .map(|t| text_width(&t.1, s))
+        .max()
+        .unwrap_or(0) as i64;
     let left = pad + if y_label.is_empty() { 0 } else { line_h + pad } + y_tick_w + pad + 6;
     let top = pad + if title.is_empty() { 0 } else { line_h + pad } + 6;
     let bottom = 6 + pad + line_h + if x_label.is_empty() { 0 } else { pad + line_h } + pad;
-    let right = pad + text_width(&x_axis.ticks.last().map(|t| t.1.clone()).unwrap_or_default(), s) as i64 / 2;
+    let right = pad
+        + text_width(
+            &x_axis.ticks.last().map(|t| t.1.clone()).unwrap_or_default(),
+            s,
+        ) as i64
+            / 2;
     let (w, h) = (options.width as i64, options.height as i64);
-    let area = Rect { x0: left, y0: top, x1: (w - right).max(left + 1), y1: (h - bottom).max(top + 1) };
-    let px = |v: f64| area.x0 as f64 + (v - x_axis.lo) / (x_axis.hi - x_axis.lo) * (area.x1 - area.x0) as f64;
-    let py = |v: f64| area.y1 as f64 - (v - y_axis.lo) / (y_axis.hi - y_axis.lo) * (area.y1 - area.y0) as f64;
+    let area = Rect {
+        x0: left,
+        y0: top,
+        x1: (w - right).max(left + 1),
+        y1: (h - bottom).max(top + 1),
+    };
+    let px = |v: f64| {
+        area.x0 as f64 + (v - x_axis.lo) / (x_axis.hi - x_axis.lo) * (area.x1 - area.x0) as f64
+    };
+    let py = |v: f64| {
+        area.y1 as f64 - (v - y_axis.lo) / (y_axis.hi - y_axis.lo) * (area.y1 - area.y0) as f64
+    };
 
     // Draw grid lines, ticks and tick numbers
     for &(v, ref label, major) in &x_axis.ticks_all() {
         let x = px(v).round() as i64;
         if major {
             draw_line(&mut img, (x, area.y0), (x, area.y1), GRID, 1, None);
-            draw_text(&mut img, x - text_width(label, s) as i64 / 2, area.y1 + 6 + pad, label, INK, s);
+            draw_text(
+                &mut img,
+                x - text_width(label, s) as i64 / 2,
+                area.y1 + 6 + pad,
+                label,
+                INK,
+                s,
+            );
         }
-        draw_line(&mut img, (x, area.y1), (x, area.y1 + if major { 5 } else { 3 }), INK, 1, None);
+        draw_line(
+            &mut img,
+            (x, area.y1),
+            (x, area.y1 + if major { 5 } else { 3 }),
+            INK,
+            1,
+            None,
+        );
     }
     for &(v, ref label, major) in &y_axis.ticks_all() {
         let y = py(v).round() as i64;
         if major {
             draw_line(&mut img, (area.x0, y), (area.x1, y), GRID, 1, None);
             let tw = text_width(label, s) as i64;
-            draw_text(&mut img, area.x0 - 6 - pad - tw, y - line_h / 2, label, INK, s);
+            draw_text(
+                &mut img,
+                area.x0 - 6 - pad - tw,
+                y - line_h / 2,
+                label,
+                INK,
+                s,
+            );
         }
-        draw_line(&mut img, (area.x0 - if major { 5 } else { 3 }, y), (area.x0, y), INK, 1, None);
+        draw_line(
+            &mut img,
+            (area.x0 - if major { 5 } else { 3 }, y),
+            (area.x0, y),
+            INK,
+            1,
+            None,
+        );
     }
 
     // Draw the frame, the title and the axis labels
     draw_rect_outline(&mut img, &area, FRAME);
-    draw_line(&mut img, (area.x0, area.y0), (area.x0, area.y1), INK, 1, None);
-    draw_line(&mut img, (area.x0, area.y1), (area.x1, area.y1), INK, 1, None);
+    draw_line(
+        &mut img,
+        (area.x0, area.y0),
+        (area.x0, area.y1),
+        INK,
+        1,
+        None,
+    );
+    draw_line(
+        &mut img,
+        (area.x0, area.y1),
+        (area.x1, area.y1),
+        INK,
+        1,
+        None,
+    );
     let centre_x = (area.x0 + area.x1) / 2;
-    draw_text(&mut img, centre_x - text_width(title, s) as i64 / 2, pad, title, INK, s);
-    draw_text(&mut img, centre_x - text_width(x_label, s) as i64 / 2, h - pad - line_h, x_label, INK, s);
+    draw_text(
+        &mut img,
+        centre_x - text_width(title, s) as i64 / 2,
+        pad,
+        title,
+        INK,
+        s,
+    );
+    draw_text(
+        &mut img,
+        centre_x - text_width(x_label, s) as i64 / 2,
+        h - pad - line_h,
+        x_label,
+        INK,
+        s,
+    );
     let ylw = text_width(y_label, s) as i64;
-    draw_text_vertical(&mut img, pad, (area.y0 + area.y1) / 2 - ylw / 2, y_label, INK, s);
+    draw_text_vertical(
+        &mut img,
+        pad,
+        (area.y0 + area.y1) / 2 - ylw / 2,
+        y_label,
+        INK,
+        s,
+    );
 
     // Draw each series: lines first, then markers on top
-    let screen_points: Vec<Vec<(i64, i64)>> =
-        pts.iter().map(|p| p.iter().map(|&(x, y)| (px(x).round() as i64, py(y).round() as i64)).collect()).collect();
+    let screen_points: Vec<Vec<(i64, i64)>> = pts
+        .iter()
+        .map(|p| {
+            p.iter()
+                .map(|&(x, y)| (px(x).round() as i64, py(y).round() as i64))
+                .collect()
+        })
+        .collect();
     for (i, screen) in screen_points.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         if options.lines {
@@ -156,23 +297,61 @@ pub fn plot(title: &str, x_label: &str, y_label: &str, series: &[Series], option
     }
 
     // Draw the legend in the corner of the plot area that hides the fewest points
-    let named: Vec<(usize, &Series)> = series.iter().enumerate().filter(|(_, se)| !se.label.is_empty()).collect();
+    let named: Vec<(usize, &Series)> = series
+        .iter()
+        .enumerate()
+        .filter(|(_, se)| !se.label.is_empty())
+        .collect();
     if !named.is_empty() {
         let swatch = 3 * line_h / 2;
-        let lw = named.iter().map(|(_, se)| text_width(&se.label, s)).max().unwrap_or(0) as i64 + swatch + 3 * pad;
+        let lw = named
+            .iter()
+            .map(|(_, se)| text_width(&se.label, s))
+            .max()
+            .unwrap_or(0) as i64
+            + swatch
+            + 3 * pad;
         let lh = named.len() as i64 * (line_h + pad) + pad;
         let (lx, ly) = legend_corner(&area, lw, lh, pad, &screen_points);
         img.fill_rect(lx, ly, lw as u32, lh as u32, WHITE);
-        draw_rect_outline(&mut img, &Rect { x0: lx, y0: ly, x1: lx + lw, y1: ly + lh }, FRAME);
+        draw_rect_outline(
+            &mut img,
+            &Rect {
+                x0: lx,
+                y0: ly,
+                x1: lx + lw,
+                y1: ly + lh,
+            },
+            FRAME,
+        );
         for (row, &(i, se)) in named.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             let y = ly + pad + row as i64 * (line_h + pad);
             let cy = y + line_h / 2;
             if options.lines {
-                draw_line(&mut img, (lx + pad, cy), (lx + pad + swatch, cy), color, 2, None);
+                draw_line(
+                    &mut img,
+                    (lx + pad, cy),
+                    (lx + pad + swatch, cy),
+                    color,
+                    2,
+                    None,
+                );
             }
-            let full = Rect { x0: 0, y0: 0, x1: w, y1: h };
-            draw_marker(&mut img, (lx + pad + swatch / 2, cy), i, color, 3 + s as i64, &full);
+            let full = Rect {
+                x0: 0,
+                y0: 0,
+                x1: w,
+                y1: h,
+            };
+            draw_marker(
+                &mut img,
+                (lx + pad + swatch / 2, cy),
+                i,
+                color,
+                3 + s as i64,
+                &full,
+            );
             draw_text(&mut img, lx + 2 * pad + swatch, y, &se.label, INK, s);
         }
     }
@@ -189,15 +368,27 @@ fn legend_corner(area: &Rect, w: i64, h: i64, pad: i64, points: &[Vec<(i64, i64)
         (area.x1 - w - pad, area.y1 - h - pad),
         (area.x0 + pad, area.y1 - h - pad),
     ];
-    let mids = points.iter().flat_map(|p| p.windows(2).map(|s| ((s[0].0 + s[1].0) / 2, (s[0].1 + s[1].1) / 2)));
+    let mids = points.iter().flat_map(|p| {
+        p.windows(2)
+            .map(|s| ((s[0].0 + s[1].0) / 2, (s[0].1 + s[1].1) / 2))
+    });
     let all: Vec<(i64, i64)> = points.iter().flatten().copied().chain(mids).collect();
     let margin = 6;
     let hidden = |&(x, y): &(i64, i64)| {
         all.iter()
-            .filter(|p| p.0 >= x - margin && p.0 <= x + w + margin && p.1 >= y - margin && p.1 <= y + h + margin)
+            .filter(|p| {
+                p.0 >= x - margin
+                    && p.0 <= x + w + margin
+                    && p.1 >= y - margin
+                    && p.1 <= y + h + margin
+            })
             .count()
     };
-    corners.iter().copied().min_by_key(hidden).unwrap_or(corners[0])
+    corners
+        .iter()
+        .copied()
+        .min_by_key(hidden)
+        .unwrap_or(corners[0])
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -216,7 +407,9 @@ struct Axis {
 
 impl Axis {
     fn fit(values: impl Iterator<Item = f64>, log: bool) -> Axis {
-        let (mut lo, mut hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (mut lo, mut hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
         }
@@ -246,7 +439,12 @@ impl Axis {
                 (v, format_tick(v, decimals, step))
             })
             .collect();
-        Axis { lo, hi, ticks, minor: Vec::new() }
+        Axis {
+            lo,
+            hi,
+            ticks,
+            minor: Vec::new(),
+        }
     }
 
     /// Logarithmic: whole decades, a label at every decade (every other one past 8 decades).
@@ -269,21 +467,36 @@ impl Axis {
                 minor.extend((2..10).map(|m| k as f64 + (m as f64).log10()));
             }
         }
-        Axis { lo: d0, hi: d1, ticks, minor }
+        Axis {
+            lo: d0,
+            hi: d1,
+            ticks,
+            minor,
+        }
     }
 
     /// Major and minor ticks as (value, label, is_major).
     fn ticks_all(&self) -> Vec<(f64, String, bool)> {
         let major = self.ticks.iter().map(|(v, l)| (*v, l.clone(), true));
-        major.chain(self.minor.iter().map(|&v| (v, String::new(), false))).collect()
+        major
+            .chain(self.minor.iter().map(|&v| (v, String::new(), false)))
+            .collect()
     }
 }
 
 /// The smallest of 1, 2, 5 × 10^k not below `raw`.
 fn nice_step(raw: f64) -> f64 {
-    let raw = if raw.is_finite() && raw > 0.0 { raw } else { 1.0 };
+    let raw = if raw.is_finite() && raw > 0.0 {
+        raw
+    } else {
+        1.0
+    };
     let p = 10f64.powf(raw.log10().floor());
-    [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * p).find(|&s| s >= raw * (1.0 - 1e-9)).unwrap_or(10.0 * p)
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|&s| s >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * p)
 }
 
 fn format_tick(v: f64, decimals: usize, step: f64) -> String {
@@ -328,7 +541,14 @@ fn draw_rect_outline(img: &mut RgbImage8, r: &Rect, color: [u8; 3]) {
 }
 
 /// Bresenham line, `thickness` × `thickness` pen, optionally clipped to a rectangle.
-fn draw_line(img: &mut RgbImage8, a: (i64, i64), b: (i64, i64), color: [u8; 3], thickness: i64, clip: Option<&Rect>) {
+fn draw_line(
+    img: &mut RgbImage8,
+    a: (i64, i64),
+    b: (i64, i64),
+    color: [u8; 3],
+    thickness: i64,
+    clip: Option<&Rect>,
+) {
     let (mut x, mut y) = a;
     let (dx, dy) = ((b.0 - x).abs(), -(b.1 - y).abs());
     let (sx, sy) = (if x < b.0 { 1 } else { -1 }, if y < b.1 { 1 } else { -1 });
@@ -365,7 +585,14 @@ fn draw_line(img: &mut RgbImage8, a: (i64, i64), b: (i64, i64), color: [u8; 3], 
 
 /// A filled marker of radius `r`, its shape chosen by the series index: disc, square,
 /// triangle, diamond, then repeating.
-fn draw_marker(img: &mut RgbImage8, c: (i64, i64), series: usize, color: [u8; 3], r: i64, clip: &Rect) {
+fn draw_marker(
+    img: &mut RgbImage8,
+    c: (i64, i64),
+    series: usize,
+    color: [u8; 3],
+    r: i64,
+    clip: &Rect,
+) {
     for dy in -r..=r {
         for dx in -r..=r {
             let inside = match series % 4 {

@@ -11,6 +11,7 @@ use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::table::{BakedMesh, Table, TableError};
 use mirrorbake_core::view::View;
+use mirrorbake_core::visibility::DirectionMasks;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -47,6 +48,10 @@ pub struct RenderStats {
     pub secondary_rays: u64,
     /// Object samples that were ray traced (hybrid: the flagged share; raytrace: all).
     pub traced_samples: u64,
+    /// Hybrid with [`Scene::audit_misses`]: untraced samples whose traced path has k ≥ 2 (or is
+    /// trapped): what the flag missed. `None` when not audited.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub missed_samples: Option<u64>,
 }
 
 impl RenderStats {
@@ -76,6 +81,12 @@ pub enum VertexInterp {
     Direction,
 }
 
+/// What the table-flag hybrid is handed for masks it does not read.
+static EMPTY_MASKS: DirectionMasks = DirectionMasks {
+    index: Vec::new(),
+    words: Vec::new(),
+};
+
 /// Progress callback: (rows done, rows in all).
 pub type RowProgress = Arc<dyn Fn(u32, u32) + Send + Sync>;
 
@@ -85,10 +96,14 @@ pub struct Scene {
     baked: Option<BakedMesh>,
     env: EnvMap,
     pub vertex_interp: VertexInterp,
-    /// Hybrid: how many neighbouring sample cells the self-reflection flag also checks (0 = only
-    /// the cell around the view direction, the default: with the paper's 257 samples, 1 traced
-    /// 45 % more pixels for < 0.2 dB on the study scenes).
-    pub hybrid_dilation: u32,
+    /// Hybrid's direction masks, computed from the mesh on the first hybrid render (or given,
+    /// from an exported GLB: [`Scene::set_direction_masks`]).
+    masks: std::sync::OnceLock<DirectionMasks>,
+    /// Hybrid: also trace every sample the flag leaves untraced and count those that would
+    /// have reflected on the object ([`RenderStats::missed_samples`]); the image is unchanged.
+    pub audit_misses: bool,
+    /// Hybrid's flag: round one's table flag (the default), or the conservative masks.
+    pub hybrid_flag: modes::hybrid::HybridFlag,
     pub progress: Option<RowProgress>,
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
@@ -107,10 +122,30 @@ impl Scene {
     }
 
     /// As [`Scene::new`]; `table_name` names the table in a mismatch error.
-    pub fn with_table_name(mesh: Mesh, table: Option<Table>, env: EnvMap, table_name: &str) -> Result<Scene, RenderError> {
+    pub fn with_table_name(
+        mesh: Mesh,
+        table: Option<Table>,
+        env: EnvMap,
+        table_name: &str,
+    ) -> Result<Scene, RenderError> {
         let bvh = Bvh::build(&mesh);
-        let baked = table.map(|t| BakedMesh::new(mesh.clone(), t, table_name)).transpose()?;
-        Ok(Scene { mesh, bvh, baked, env, vertex_interp: VertexInterp::default(), hybrid_dilation: 0, progress: None, threads: None, table_name: table_name.to_string(), first_hits: None })
+        let baked = table
+            .map(|t| BakedMesh::new(mesh.clone(), t, table_name))
+            .transpose()?;
+        Ok(Scene {
+            mesh,
+            bvh,
+            baked,
+            env,
+            vertex_interp: VertexInterp::default(),
+            masks: std::sync::OnceLock::new(),
+            audit_misses: false,
+            hybrid_flag: Default::default(),
+            progress: None,
+            threads: None,
+            table_name: table_name.to_string(),
+            first_hits: None,
+        })
     }
 
     pub fn mesh(&self) -> &Mesh {
@@ -133,12 +168,39 @@ impl Scene {
     /// tables (the experiment of [`modes::table_chain`]).
     pub fn enable_chained_tables(&mut self) {
         if let Some(b) = &self.baked {
-            self.first_hits = Some(mirrorbake_bake::first_hit::first_hits(&self.tracer(), &b.table.header.params));
+            self.first_hits = Some(mirrorbake_bake::first_hit::first_hits(
+                &self.tracer(),
+                &b.table.header.params,
+            ));
         }
     }
+    /// Hybrid's direction masks (`mirrorbake_core::visibility`), computed on first use.
+    pub fn direction_masks(&self) -> &DirectionMasks {
+        self.masks.get_or_init(|| {
+            mirrorbake_bake::visibility::direction_masks(&self.mesh, &self.bvh, self.offset_scale())
+        })
+    }
+
+    /// Uses `masks` (read from a file) instead of computing them.
+    ///
+    /// # Errors
+    /// A message when they do not fit this mesh or are already set.
+    pub fn set_direction_masks(&mut self, masks: DirectionMasks) -> Result<(), String> {
+        masks.validate(self.mesh.triangles().len())?;
+        self.masks
+            .set(masks)
+            .map_err(|_| "the direction masks are already set".to_string())
+    }
+
+    fn offset_scale(&self) -> f32 {
+        self.baked
+            .as_ref()
+            .map(|b| b.table.header.params.offset_scale)
+            .unwrap_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE)
+    }
+
     pub fn tracer(&self) -> Tracer<'_> {
-        let scale = self.baked.as_ref().map(|b| b.table.header.params.offset_scale).unwrap_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE);
-        Tracer::with_offset_scale(&self.mesh, &self.bvh, scale)
+        Tracer::with_offset_scale(&self.mesh, &self.bvh, self.offset_scale())
     }
 
     /// Renders `view` in `mode`.
@@ -155,31 +217,66 @@ impl Scene {
         if view.max_bounces == 0 {
             return Err(RenderError::ZeroBounces);
         }
-        let baked = if mode.needs_table() {
+        // hybrid with the conservative flag reads no table
+        let table_flag =
+            mode == Mode::Hybrid && self.hybrid_flag != modes::hybrid::HybridFlag::Conservative;
+        let baked = if (mode.needs_table() && mode != Mode::Hybrid) || table_flag {
             let b = self.baked.as_ref().ok_or(RenderError::NoTable(mode))?;
-            if b.table.is_flag_only() && mode != Mode::Hybrid {
+            if b.table.is_flag_only() && !table_flag {
                 return Err(RenderError::FlagOnly(mode));
             }
             if b.table.header.params.max_bounces != view.max_bounces {
-                return Err(RenderError::BounceMismatch { name: self.table_name.clone(), table: b.table.header.params.max_bounces, view: view.max_bounces });
+                return Err(RenderError::BounceMismatch {
+                    name: self.table_name.clone(),
+                    table: b.table.header.params.max_bounces,
+                    view: view.max_bounces,
+                });
             }
             Some(b)
         } else {
             None
         };
         let env = self.env.clone().with_rotation_deg(view.env_rotate_deg);
-        let shading = Shading { tracer: self.tracer(), env: &env, baked, max_bounces: view.max_bounces };
+        let shading = Shading {
+            tracer: self.tracer(),
+            env: &env,
+            baked,
+            max_bounces: view.max_bounces,
+        };
         let shader: Box<dyn PixelShader + '_> = match mode {
             Mode::Envmap => Box::new(modes::envmap::Envmap { s: &shading }),
             Mode::Raytrace => Box::new(modes::raytrace::Raytrace { s: &shading }),
             Mode::TablePixel => match &self.first_hits {
-                Some(first_hit) => Box::new(modes::table_chain::TableChain { s: &shading, first_hit }),
+                Some(first_hit) => Box::new(modes::table_chain::TableChain {
+                    s: &shading,
+                    first_hit,
+                }),
                 None => Box::new(modes::table_pixel::TablePixel { s: &shading }),
             },
-            Mode::TableVertex => Box::new(modes::table_vertex::TableVertex::prepare(&shading, rays.origin, self.vertex_interp)),
-            Mode::Hybrid => Box::new(modes::hybrid::Hybrid { s: &shading, dilation: self.hybrid_dilation }),
+            Mode::TableVertex => Box::new(modes::table_vertex::TableVertex::prepare(
+                &shading,
+                rays.origin,
+                self.vertex_interp,
+            )),
+            Mode::Hybrid => Box::new(modes::hybrid::Hybrid {
+                s: &shading,
+                masks: if table_flag {
+                    &EMPTY_MASKS
+                } else {
+                    self.direction_masks()
+                },
+                flag: self.hybrid_flag,
+                audit: self.audit_misses,
+            }),
         };
-        let (image, mask, counts) = render_film(&shading, shader.as_ref(), &rays, view, self.threads, self.progress.as_ref());
+        let (image, mask, counts) = render_film(
+            &shading,
+            shader.as_ref(),
+            &rays,
+            view,
+            self.threads,
+            self.progress.as_ref(),
+        );
         let stats = RenderStats {
             mode: mode.name().to_string(),
             width: view.width,
@@ -189,6 +286,7 @@ impl Scene {
             object_samples: counts.object_samples,
             secondary_rays: counts.secondary_rays,
             traced_samples: counts.traced_samples,
+            missed_samples: self.audit_misses.then_some(counts.missed_samples),
         };
         Ok(RenderOutput { image, mask, stats })
     }

@@ -57,8 +57,15 @@ fn exact_pairs(mesh: &Mesh, max_bounces: u8, count: usize) -> Vec<Pair> {
             // Uniform on the hemisphere: cos θ uniform in [0, 1).
             let (z, phi) = (rng.f32(), rng.f32() * std::f32::consts::TAU);
             let s = (1.0 - z * z).max(0.0).sqrt();
-            let wo = Frame::from_normal(n).to_world(Vec3::new(s * phi.cos(), s * phi.sin(), z)).normalize();
-            let exact = tracer.follow(p + tracer.offset * n, reflect(-wo, n), max_bounces, &mut rays);
+            let wo = Frame::from_normal(n)
+                .to_world(Vec3::new(s * phi.cos(), s * phi.sin(), z))
+                .normalize();
+            let exact = tracer.follow(
+                p + tracer.offset * n,
+                reflect(-wo, n),
+                max_bounces,
+                &mut rays,
+            );
             Pair { vertex, wo, exact }
         })
         .collect()
@@ -68,10 +75,16 @@ fn exact_pairs(mesh: &Mesh, max_bounces: u8, count: usize) -> Vec<Pair> {
 /// that leaves the object, an exit direction within `TOLERANCE_DEG`.
 fn dominant_agrees(baked: &BakedMesh, pair: &Pair) -> bool {
     let lookup = baked.lookup(pair.vertex, pair.wo);
-    let g = lookup.groups().iter().max_by(|a, b| a.weight.total_cmp(&b.weight)).expect("a lookup has at least one group");
+    let g = lookup
+        .groups()
+        .iter()
+        .max_by(|a, b| a.weight.total_cmp(&b.weight))
+        .expect("a lookup has at least one group");
     match pair.exact {
         PathEnd::Trapped => g.k == TRAPPED,
-        PathEnd::Exit { k, dir } => g.k == k && g.dir_world.angle_between(dir).to_degrees() <= TOLERANCE_DEG,
+        PathEnd::Exit { k, dir } => {
+            g.k == k && g.dir_world.angle_between(dir).to_degrees() <= TOLERANCE_DEG
+        }
     }
 }
 
@@ -86,20 +99,35 @@ fn lookup_approaches_the_exact_path_as_the_sample_count_rises() {
     let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
     let k_max = BakeParams::paper().max_bounces;
     let pairs = exact_pairs(&mesh, k_max, PAIRS);
-    let reflecting: Vec<&Pair> = pairs.iter().filter(|p| !matches!(p.exact, PathEnd::Exit { k: 1, .. })).collect();
+    let reflecting: Vec<&Pair> = pairs
+        .iter()
+        .filter(|p| !matches!(p.exact, PathEnd::Exit { k: 1, .. }))
+        .collect();
     // The teapot self-reflects on a few percent of its (vertex, direction) pairs; too few here
     // would make the self-reflecting share a coin toss.
-    assert!(reflecting.len() >= 200, "only {} of {PAIRS} pairs self-reflect", reflecting.len());
+    assert!(
+        reflecting.len() >= 200,
+        "only {} of {PAIRS} pairs self-reflect",
+        reflecting.len()
+    );
 
     let mut scores = Vec::new();
     for (azimuths, rings) in [(8, 8), (16, 16), (32, 32)] {
-        let params = BakeParams { layout: SampleLayout::LatLong { azimuths, rings }, ..BakeParams::paper() };
+        let params = BakeParams {
+            layout: SampleLayout::LatLong { azimuths, rings },
+            ..BakeParams::paper()
+        };
         let start = Instant::now();
         let out = bake(&mesh, &params, &BakeOptions::default()).unwrap();
         let bake_secs = start.elapsed().as_secs_f64();
         let baked = BakedMesh::new(mesh.clone(), out.table, "teapot").unwrap();
-        let all = pairs.iter().filter(|p| dominant_agrees(&baked, p)).count() as f64 / pairs.len() as f64;
-        let self_reflecting = reflecting.iter().filter(|p| dominant_agrees(&baked, p)).count() as f64 / reflecting.len() as f64;
+        let all =
+            pairs.iter().filter(|p| dominant_agrees(&baked, p)).count() as f64 / pairs.len() as f64;
+        let self_reflecting = reflecting
+            .iter()
+            .filter(|p| dominant_agrees(&baked, p))
+            .count() as f64
+            / reflecting.len() as f64;
         let samples = params.layout.count();
         println!(
             "S = {samples:4}: {:.2} % of {} pairs and {:.2} % of the {} self-reflecting ones agree within {TOLERANCE_DEG}° (bake {bake_secs:.1} s)",
@@ -108,10 +136,21 @@ fn lookup_approaches_the_exact_path_as_the_sample_count_rises() {
             100.0 * self_reflecting,
             reflecting.len()
         );
-        scores.push(Score { samples, all, self_reflecting });
+        scores.push(Score {
+            samples,
+            all,
+            self_reflecting,
+        });
     }
     for w in scores.windows(2) {
-        assert!(w[1].all > w[0].all, "all pairs: S = {} gives {:.4}, not more than S = {}'s {:.4}", w[1].samples, w[1].all, w[0].samples, w[0].all);
+        assert!(
+            w[1].all > w[0].all,
+            "all pairs: S = {} gives {:.4}, not more than S = {}'s {:.4}",
+            w[1].samples,
+            w[1].all,
+            w[0].samples,
+            w[0].all
+        );
         assert!(
             w[1].self_reflecting > w[0].self_reflecting,
             "self-reflecting pairs: S = {} gives {:.4}, not more than S = {}'s {:.4}",
@@ -126,7 +165,13 @@ fn lookup_approaches_the_exact_path_as_the_sample_count_rises() {
 #[test]
 fn lookup_at_a_sample_direction_reproduces_the_traced_path() {
     let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
-    let params = BakeParams { layout: SampleLayout::LatLong { azimuths: 8, rings: 8 }, ..BakeParams::paper() };
+    let params = BakeParams {
+        layout: SampleLayout::LatLong {
+            azimuths: 8,
+            rings: 8,
+        },
+        ..BakeParams::paper()
+    };
     let out = bake(&mesh, &params, &BakeOptions::default()).unwrap();
     let baked = BakedMesh::new(mesh.clone(), out.table, "teapot").unwrap();
     let bvh = Bvh::build(&mesh);
@@ -142,10 +187,23 @@ fn lookup_at_a_sample_direction_reproduces_the_traced_path() {
         let s = 1 + 8 + (rng.next_u64() % (8 * 6)) as u32;
         let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
         let wo = baked.frame(v).to_world(params.layout.direction(s));
-        let exact = tracer.follow(p + tracer.offset * n, reflect(-wo, n), params.max_bounces, &mut rays);
+        let exact = tracer.follow(
+            p + tracer.offset * n,
+            reflect(-wo, n),
+            params.max_bounces,
+            &mut rays,
+        );
         let lookup = baked.lookup(v, wo);
-        let g = lookup.groups().iter().max_by(|a, b| a.weight.total_cmp(&b.weight)).unwrap();
-        assert!(g.weight > 0.999, "vertex {v}, sample {s}: the lookup spreads over {:?}", lookup.groups());
+        let g = lookup
+            .groups()
+            .iter()
+            .max_by(|a, b| a.weight.total_cmp(&b.weight))
+            .unwrap();
+        assert!(
+            g.weight > 0.999,
+            "vertex {v}, sample {s}: the lookup spreads over {:?}",
+            lookup.groups()
+        );
         match exact {
             PathEnd::Trapped => assert_eq!(g.k, TRAPPED, "vertex {v}, sample {s}"),
             PathEnd::Exit { k, dir } => {
@@ -158,5 +216,8 @@ fn lookup_at_a_sample_direction_reproduces_the_traced_path() {
         checked += 1;
     }
     println!("{checked} sample directions checked, {reflecting} of them self-reflecting");
-    assert!(reflecting > 20, "too few self-reflecting samples ({reflecting}) for the check to mean anything");
+    assert!(
+        reflecting > 20,
+        "too few self-reflecting samples ({reflecting}) for the check to mean anything"
+    );
 }

@@ -32,17 +32,30 @@ use std::sync::OnceLock;
 /// silhouette edge) but fails any change to what a mode computes. The table modes sit at the same
 /// floor as the others because the table is baked in the test, so a bake change shows up here too.
 const TOLERANCE_DB: [(Mode, f64); 5] = [
-    (Mode::Envmap, 40.0),      // set by: exact match on the blessing machine; floor from the brief
+    (Mode::Envmap, 40.0), // set by: exact match on the blessing machine; floor from the brief
     (Mode::TableVertex, 40.0), // set by: exact match on the blessing machine; floor from the brief
-    (Mode::TablePixel, 40.0),  // set by: exact match on the blessing machine; floor from the brief
-    (Mode::Raytrace, 40.0),    // set by: exact match on the blessing machine; floor from the brief
-    (Mode::Hybrid, 40.0),      // set by: exact match on the blessing machine; floor from the brief
+    (Mode::TablePixel, 40.0), // set by: exact match on the blessing machine; floor from the brief
+    (Mode::Raytrace, 40.0), // set by: exact match on the blessing machine; floor from the brief
+    (Mode::Hybrid, 40.0), // set by: exact match on the blessing machine; floor from the brief
 ];
 
 /// The demo camera (`mirrorbake demo`, crates/mirrorbake-cli/src/cmd/demo.rs).
 fn demo_view() -> View {
-    let camera = Camera { origin: Vec3::new(1.6, 1.5, 3.3), target: Vec3::new(0.15, 0.1, 0.0), up: Vec3::Y, fov_y_deg: 35.0 };
-    View { camera, width: 128, height: 128, spp: 4, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 }
+    let camera = Camera {
+        origin: Vec3::new(1.6, 1.5, 3.3),
+        target: Vec3::new(0.15, 0.1, 0.0),
+        up: Vec3::Y,
+        fov_y_deg: 35.0,
+    };
+    View {
+        camera,
+        width: 128,
+        height: 128,
+        spp: 4,
+        max_bounces: 8,
+        exposure: 0.0,
+        env_rotate_deg: 0.0,
+    }
 }
 
 fn golden_dir() -> PathBuf {
@@ -64,14 +77,22 @@ fn render_all() -> &'static HashMap<Mode, RenderOutput> {
 fn render_modes() -> HashMap<Mode, RenderOutput> {
     let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
     let env = mirrorbake_assets::load_env("city").unwrap();
-    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default()).unwrap().table;
+    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())
+        .unwrap()
+        .table;
     let scene = Scene::new(mesh, Some(table), env).unwrap();
     let view = demo_view();
-    Mode::ALL.into_iter().map(|m| (m, scene.render(m, &view).unwrap())).collect()
+    Mode::ALL
+        .into_iter()
+        .map(|m| (m, scene.render(m, &view).unwrap()))
+        .collect()
 }
 
 fn masked_psnr(test: &RgbImage, reference: &RgbImage, mask: &[f32]) -> f64 {
-    compare(test, reference, Some(mask), 0.0).unwrap().psnr_masked_db.expect("the demo view sees the teapot")
+    compare(test, reference, Some(mask), 0.0)
+        .unwrap()
+        .psnr_masked_db
+        .expect("the demo view sees the teapot")
 }
 
 fn print_metrics(name: &str, m: &Metrics, min_db: f64, pass: bool) {
@@ -120,7 +141,11 @@ fn every_mode_matches_its_golden_image() {
             failures.push(format!("{}: {psnr:.2} dB < {min_db} dB", mode.name()));
         }
     }
-    assert!(failures.is_empty(), "golden images differ: {}", failures.join("; "));
+    assert!(
+        failures.is_empty(),
+        "golden images differ: {}",
+        failures.join("; ")
+    );
 }
 
 #[test]
@@ -130,13 +155,27 @@ fn modes_rank_against_raytrace_as_the_method_says() {
     let mask = &truth.mask;
     // Every mode sees the same object: the coverage masks are equal.
     for (mode, out) in renders.iter() {
-        assert_eq!(&out.mask, mask, "{mode}'s coverage mask differs from raytrace's");
+        assert_eq!(
+            &out.mask, mask,
+            "{mode}'s coverage mask differs from raytrace's"
+        );
     }
     let psnr = |m: Mode| masked_psnr(&renders[&m].image, &truth.image, mask);
-    let (envmap, vertex, pixel, hybrid) = (psnr(Mode::Envmap), psnr(Mode::TableVertex), psnr(Mode::TablePixel), psnr(Mode::Hybrid));
+    let (envmap, vertex, pixel, hybrid) = (
+        psnr(Mode::Envmap),
+        psnr(Mode::TableVertex),
+        psnr(Mode::TablePixel),
+        psnr(Mode::Hybrid),
+    );
     println!("masked PSNR vs raytrace: envmap {envmap:.2} dB, table-vertex {vertex:.2} dB, table-pixel {pixel:.2} dB, hybrid {hybrid:.2} dB");
-    assert!(pixel > envmap, "table-pixel ({pixel:.2} dB) is not closer to raytrace than envmap ({envmap:.2} dB)");
+    assert!(
+        pixel > envmap,
+        "table-pixel ({pixel:.2} dB) is not closer to raytrace than envmap ({envmap:.2} dB)"
+    );
     // "Much closer": hybrid traces every flagged sample, so it differs from raytrace only where
     // the table misses self-reflection; 10 dB is a tenth of table-pixel's squared error.
-    assert!(hybrid > pixel + 10.0, "hybrid ({hybrid:.2} dB) is not much closer to raytrace than table-pixel ({pixel:.2} dB)");
+    assert!(
+        hybrid > pixel + 10.0,
+        "hybrid ({hybrid:.2} dB) is not much closer to raytrace than table-pixel ({pixel:.2} dB)"
+    );
 }

@@ -30,12 +30,20 @@ struct Grid {
     normal: Vec3,
 }
 
-fn push_grid(grid: &Grid, positions: &mut Vec<Vec3>, normals: &mut Vec<Vec3>, triangles: &mut Vec<[u32; 3]>) {
+fn push_grid(
+    grid: &Grid,
+    positions: &mut Vec<Vec3>,
+    normals: &mut Vec<Vec3>,
+    triangles: &mut Vec<[u32; 3]>,
+) {
     let base = positions.len() as u32;
     let n = grid.cells;
     for j in 0..=n {
         for i in 0..=n {
-            let (a, b) = (i as f32 / n as f32 * grid.side, j as f32 / n as f32 * grid.side);
+            let (a, b) = (
+                i as f32 / n as f32 * grid.side,
+                j as f32 / n as f32 * grid.side,
+            );
             positions.push(grid.origin + grid.u * a + grid.v * b);
             normals.push(grid.normal);
         }
@@ -70,8 +78,22 @@ pub fn mirrors() -> Mesh {
     build(
         "mirrors",
         &[
-            Grid { origin: origin(0.0), u: Vec3::X, v: Vec3::Z, side: 10.0, cells: 2, normal: Vec3::Y },
-            Grid { origin: origin(1.0), u: Vec3::X, v: Vec3::Z, side: 10.0, cells: 2, normal: Vec3::NEG_Y },
+            Grid {
+                origin: origin(0.0),
+                u: Vec3::X,
+                v: Vec3::Z,
+                side: 10.0,
+                cells: 2,
+                normal: Vec3::Y,
+            },
+            Grid {
+                origin: origin(1.0),
+                u: Vec3::X,
+                v: Vec3::Z,
+                side: 10.0,
+                cells: 2,
+                normal: Vec3::NEG_Y,
+            },
         ],
     )
 }
@@ -79,6 +101,20 @@ pub fn mirrors() -> Mesh {
 /// A corner reflector: squares of side 4 on the x = 0, y = 0 and z = 0 planes, normals into the
 /// positive octant.
 pub fn corner() -> Mesh {
-    let grid = |u: Vec3, v: Vec3, normal: Vec3| Grid { origin: Vec3::ZERO, u, v, side: 4.0, cells: 4, normal };
-    build("corner", &[grid(Vec3::Y, Vec3::Z, Vec3::X), grid(Vec3::X, Vec3::Z, Vec3::Y), grid(Vec3::X, Vec3::Y, Vec3::Z)])
+    let grid = |u: Vec3, v: Vec3, normal: Vec3| Grid {
+        origin: Vec3::ZERO,
+        u,
+        v,
+        side: 4.0,
+        cells: 4,
+        normal,
+    };
+    build(
+        "corner",
+        &[
+            grid(Vec3::Y, Vec3::Z, Vec3::X),
+            grid(Vec3::X, Vec3::Z, Vec3::Y),
+            grid(Vec3::X, Vec3::Y, Vec3::Z),
+        ],
+    )
 }

@@ -97,7 +97,11 @@ pub fn teapot_with_segments(segments: usize) -> Mesh {
     // Weld coincident vertices (patch edges, poles)
     let (lo, hi) = bounds(&points);
     let diagonal = (hi - lo).length();
-    let mut remap = weld(&points, &(0..points.len()).collect::<Vec<_>>(), WELD_REL * diagonal);
+    let mut remap = weld(
+        &points,
+        &(0..points.len()).collect::<Vec<_>>(),
+        WELD_REL * diagonal,
+    );
     let resolve = |remap: &[usize], t: &[usize; 3]| t.map(|i| remap[i]);
 
     // Snap the lid's rim onto the body's rim: boundary vertices only
@@ -124,7 +128,10 @@ pub fn teapot_with_segments(segments: usize) -> Mesh {
                 new_index.insert((v, part), positions.len() as u32);
                 positions.push(points[v]);
                 owner_part.push(part);
-            } else if owner != part && !new_index.contains_key(&(v, part)) && !pending_duplicates.contains(&(v, part)) {
+            } else if owner != part
+                && !new_index.contains_key(&(v, part))
+                && !pending_duplicates.contains(&(v, part))
+            {
                 pending_duplicates.push((v, part));
             }
         }
@@ -143,20 +150,29 @@ pub fn teapot_with_segments(segments: usize) -> Mesh {
     let (lo, hi) = bounds(&positions);
     let centre = (lo + hi) * 0.5;
     let scale = 2.0 / (hi - lo).max_element();
-    let positions: Vec<Vec3> = positions.iter().map(|p| ((*p - centre) * scale).as_vec3()).collect();
+    let positions: Vec<Vec3> = positions
+        .iter()
+        .map(|p| ((*p - centre) * scale).as_vec3())
+        .collect();
 
     // Zero-area pole triangles are dropped by Mesh::new; the pole vertex keeps the ring's normal
-    Mesh::new("teapot", positions, None, out_triangles).expect("the built-in teapot is a valid mesh")
+    Mesh::new("teapot", positions, None, out_triangles)
+        .expect("the built-in teapot is a valid mesh")
 }
 
 /// The built-in teapot (20 segments per patch edge). Built once per process, then cloned.
 pub fn teapot() -> Mesh {
     static TEAPOT: OnceLock<Mesh> = OnceLock::new();
-    TEAPOT.get_or_init(|| teapot_with_segments(TEAPOT_SEGMENTS)).clone()
+    TEAPOT
+        .get_or_init(|| teapot_with_segments(TEAPOT_SEGMENTS))
+        .clone()
 }
 
 fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
-    points.iter().fold((DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+    points.iter().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
 }
 
 /// Greedy welding of `candidates` (indices into `points`, in order) within `tolerance`: each one
@@ -178,7 +194,8 @@ fn weld(points: &[DVec3], candidates: &[usize], tolerance: f64) -> Vec<usize> {
             for dy in -1..=1 {
                 for dz in -1..=1 {
                     if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
-                        if let Some(&j) = list.iter().find(|&&j| points[j].distance(p) <= tolerance) {
+                        if let Some(&j) = list.iter().find(|&&j| points[j].distance(p) <= tolerance)
+                        {
                             found = Some(j);
                             break 'search;
                         }
@@ -205,7 +222,11 @@ fn boundary_vertices(triangles: &[[usize; 3]]) -> Vec<usize> {
             *edges.entry((a.min(b), a.max(b))).or_default() += 1;
         }
     }
-    let mut vertices: Vec<usize> = edges.iter().filter(|(_, &n)| n == 1).flat_map(|(&(a, b), _)| [a, b]).collect();
+    let mut vertices: Vec<usize> = edges
+        .iter()
+        .filter(|(_, &n)| n == 1)
+        .flat_map(|(&(a, b), _)| [a, b])
+        .collect();
     vertices.sort_unstable();
     vertices.dedup();
     vertices

@@ -14,7 +14,10 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let file = path.display().to_string();
     let bytes = read_bytes(path)?;
     let gltf = parse(&bytes).map_err(|r| AssetError::parse(&file, r))?;
-    let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let base = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let ::gltf::Gltf { document, blob } = gltf;
     check_buffer_uris(&document).map_err(|r| AssetError::parse(&file, r))?;
     let buffers = ::gltf::import_buffers(&document, Some(base), blob)
@@ -22,7 +25,10 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
 
     // Collect (mesh, world transform) pairs from the scene graph
     let mut instances: Vec<(::gltf::Mesh, Mat4)> = Vec::new();
-    match document.default_scene().or_else(|| document.scenes().next()) {
+    match document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+    {
         Some(scene) => {
             for node in scene.nodes() {
                 collect(&node, Mat4::IDENTITY, &mut instances, 0);
@@ -39,27 +45,54 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
             if primitive.mode() != ::gltf::mesh::Mode::Triangles {
                 continue;
             }
-            let what = format!("mesh {} ({:?}) primitive {}: ", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
-            check_primitive(&primitive).map_err(|r| AssetError::parse(&file, format!("{what}{r}")))?;
+            let what = format!(
+                "mesh {} ({:?}) primitive {}: ",
+                mesh.index(),
+                mesh.name().unwrap_or(""),
+                primitive.index()
+            );
+            check_primitive(&primitive)
+                .map_err(|r| AssetError::parse(&file, format!("{what}{r}")))?;
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             // An untransformed node keeps its numbers bit for bit (even −0.0), so that a mesh
             // exported to GLB reads back with the same fingerprint; Mesh::new normalises normals
             let identity = world == Mat4::IDENTITY;
             let positions: Vec<Vec3> = reader
                 .read_positions()
-                .ok_or_else(|| AssetError::parse(&file, format!("{what}has no POSITION attribute")))?
-                .map(|p| if identity { Vec3::from_array(p) } else { world.transform_point3(Vec3::from_array(p)) })
+                .ok_or_else(|| {
+                    AssetError::parse(&file, format!("{what}has no POSITION attribute"))
+                })?
+                .map(|p| {
+                    if identity {
+                        Vec3::from_array(p)
+                    } else {
+                        world.transform_point3(Vec3::from_array(p))
+                    }
+                })
                 .collect();
-            let normals = reader
-                .read_normals()
-                .map(|n| n.map(|n| if identity { Vec3::from_array(n) } else { normal_matrix * Vec3::from_array(n) }).collect::<Vec<_>>());
+            let normals = reader.read_normals().map(|n| {
+                n.map(|n| {
+                    if identity {
+                        Vec3::from_array(n)
+                    } else {
+                        normal_matrix * Vec3::from_array(n)
+                    }
+                })
+                .collect::<Vec<_>>()
+            });
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
             };
             let triangles = indices
                 .chunks_exact(3)
-                .map(|t| if mirrored { [t[0], t[2], t[1]] } else { [t[0], t[1], t[2]] })
+                .map(|t| {
+                    if mirrored {
+                        [t[0], t[2], t[1]]
+                    } else {
+                        [t[0], t[1], t[2]]
+                    }
+                })
                 .collect();
             builder.add(&file, &what, positions, normals, triangles)?;
         }
@@ -68,7 +101,12 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
 }
 
 /// Depth-first walk accumulating node transforms (depth-limited against malformed cycles).
-fn collect<'a>(node: &::gltf::Node<'a>, parent: Mat4, out: &mut Vec<(::gltf::Mesh<'a>, Mat4)>, depth: usize) {
+fn collect<'a>(
+    node: &::gltf::Node<'a>,
+    parent: Mat4,
+    out: &mut Vec<(::gltf::Mesh<'a>, Mat4)>,
+    depth: usize,
+) {
     if depth > 256 {
         return;
     }
@@ -94,16 +132,29 @@ fn collect<'a>(node: &::gltf::Node<'a>, parent: Mat4, out: &mut Vec<(::gltf::Mes
 pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), String> {
     use ::gltf::accessor::{DataType, Dimensions};
     let mut read = Vec::new();
-    for (semantic, name) in [(::gltf::Semantic::Positions, "POSITION"), (::gltf::Semantic::Normals, "NORMAL")] {
+    for (semantic, name) in [
+        (::gltf::Semantic::Positions, "POSITION"),
+        (::gltf::Semantic::Normals, "NORMAL"),
+    ] {
         if let Some(a) = primitive.get(&semantic) {
-            if a.dimensions() != Dimensions::Vec3 || a.data_type() != DataType::F32 || a.normalized() {
-                return Err(format!("{name} accessor {} is {:?} of {:?}, but glTF requires VEC3 of FLOAT", a.index(), a.dimensions(), a.data_type()));
+            if a.dimensions() != Dimensions::Vec3
+                || a.data_type() != DataType::F32
+                || a.normalized()
+            {
+                return Err(format!(
+                    "{name} accessor {} is {:?} of {:?}, but glTF requires VEC3 of FLOAT",
+                    a.index(),
+                    a.dimensions(),
+                    a.data_type()
+                ));
             }
             read.push((name, a));
         }
     }
     if let Some(a) = primitive.indices() {
-        if a.dimensions() != Dimensions::Scalar || !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32) {
+        if a.dimensions() != Dimensions::Scalar
+            || !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+        {
             return Err(format!("index accessor {} is {:?} of {:?}, but glTF requires SCALAR of an unsigned integer type", a.index(), a.dimensions(), a.data_type()));
         }
         read.push(("index", a));
@@ -118,9 +169,19 @@ pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), Strin
         if stride < size {
             return Err(format!("{name} accessor {}: buffer view {} has a stride of {stride} bytes, less than an element's {size}", a.index(), view.index()));
         }
-        let end = stride.checked_mul(a.count() - 1).and_then(|n| n.checked_add(a.offset())).and_then(|n| n.checked_add(size));
+        let end = stride
+            .checked_mul(a.count() - 1)
+            .and_then(|n| n.checked_add(a.offset()))
+            .and_then(|n| n.checked_add(size));
         if end.is_none_or(|end| end > view.length()) {
-            return Err(format!("{name} accessor {}: {} elements at offset {} run past buffer view {} ({} bytes)", a.index(), a.count(), a.offset(), view.index(), view.length()));
+            return Err(format!(
+                "{name} accessor {}: {} elements at offset {} run past buffer view {} ({} bytes)",
+                a.index(),
+                a.count(),
+                a.offset(),
+                view.index(),
+                view.length()
+            ));
         }
     }
     Ok(())
@@ -136,13 +197,17 @@ pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), Strin
 pub(crate) fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
     let invalid = |e: &dyn std::fmt::Display| format!("not a valid glTF file: {e}");
     let json: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
-        let length = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        let length = bytes
+            .get(8..12)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
         match length {
             Some(n) if n >= 12 => {}
             Some(n) => return Err(format!("not a valid glTF file: the GLB header says {n} bytes, less than the 12-byte header")),
             None => return Err("not a valid glTF file: the GLB header is truncated".to_string()),
         }
-        ::gltf::binary::Glb::from_slice(bytes).map_err(|e| invalid(&e))?.json
+        ::gltf::binary::Glb::from_slice(bytes)
+            .map_err(|e| invalid(&e))?
+            .json
     } else {
         std::borrow::Cow::Borrowed(bytes)
     };
@@ -150,10 +215,22 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
     let accessors = root.accessors.len();
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, primitive) in mesh.primitives.iter().enumerate() {
-            let targets = primitive.targets.iter().flatten().flat_map(|t| [t.positions, t.normals, t.tangents]).flatten();
-            let named = primitive.attributes.values().copied().chain(primitive.indices).chain(targets);
+            let targets = primitive
+                .targets
+                .iter()
+                .flatten()
+                .flat_map(|t| [t.positions, t.normals, t.tangents])
+                .flatten();
+            let named = primitive
+                .attributes
+                .values()
+                .copied()
+                .chain(primitive.indices)
+                .chain(targets);
             if let Some(bad) = named.map(|i| i.value()).find(|&i| i >= accessors) {
-                return Err(format!("mesh {m} primitive {p} refers to accessor {bad}, but there are {accessors}"));
+                return Err(format!(
+                    "mesh {m} primitive {p} refers to accessor {bad}, but there are {accessors}"
+                ));
             }
         }
     }
@@ -165,7 +242,9 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
 /// `fuzz/regressions/`). The same decoding, checked.
 fn check_buffer_uris(document: &::gltf::Document) -> Result<(), String> {
     for buffer in document.buffers() {
-        let ::gltf::buffer::Source::Uri(uri) = buffer.source() else { continue };
+        let ::gltf::buffer::Source::Uri(uri) = buffer.source() else {
+            continue;
+        };
         if uri.contains(':') {
             continue; // data:, file: and other schemes are not percent-decoded
         }
@@ -174,7 +253,11 @@ fn check_buffer_uris(document: &::gltf::Document) -> Result<(), String> {
         let mut i = 0;
         while i < bytes.len() {
             let hex = |b: u8| (b as char).to_digit(16);
-            match (bytes[i], bytes.get(i + 1).copied().and_then(hex), bytes.get(i + 2).copied().and_then(hex)) {
+            match (
+                bytes[i],
+                bytes.get(i + 1).copied().and_then(hex),
+                bytes.get(i + 2).copied().and_then(hex),
+            ) {
                 (b'%', Some(hi), Some(lo)) => {
                     decoded.push((hi * 16 + lo) as u8);
                     i += 3;
@@ -186,7 +269,10 @@ fn check_buffer_uris(document: &::gltf::Document) -> Result<(), String> {
             }
         }
         if std::str::from_utf8(&decoded).is_err() {
-            return Err(format!("buffer {}: its uri {uri:?} is not UTF-8 once percent-decoded", buffer.index()));
+            return Err(format!(
+                "buffer {}: its uri {uri:?} is not UTF-8 once percent-decoded",
+                buffer.index()
+            ));
         }
     }
     Ok(())

@@ -37,7 +37,10 @@ pub fn load_mesh(spec: &str) -> Result<Mesh, AssetError> {
     let path = Path::new(spec);
     let ext = extension(path);
     if ext.is_empty() && !path.exists() {
-        return Err(AssetError::NotFound { name: spec.to_string(), known: BUILTIN_MESHES.join(", ") });
+        return Err(AssetError::NotFound {
+            name: spec.to_string(),
+            known: BUILTIN_MESHES.join(", "),
+        });
     }
     let mesh = match ext.as_str() {
         "obj" => obj::load(path),
@@ -51,7 +54,8 @@ pub fn load_mesh(spec: &str) -> Result<Mesh, AssetError> {
         }),
     }?;
     // The readers allocate only for data the file holds; the limits cap what it may hold
-    mirrorbake_core::limits::check_mesh(mesh.vertex_count() as u64, mesh.triangle_count() as u64).map_err(|r| AssetError::parse(spec, r))?;
+    mirrorbake_core::limits::check_mesh(mesh.vertex_count() as u64, mesh.triangle_count() as u64)
+        .map_err(|r| AssetError::parse(spec, r))?;
     Ok(mesh)
 }
 
@@ -83,7 +87,10 @@ impl MeshBuilder {
             if let Some(&i) = tri.iter().find(|&&i| i as usize >= positions.len()) {
                 return Err(AssetError::parse(
                     file,
-                    format!("{what}triangle {t} refers to vertex {i}, but there are only {} vertices", positions.len()),
+                    format!(
+                        "{what}triangle {t} refers to vertex {i}, but there are only {} vertices",
+                        positions.len()
+                    ),
                 ));
             }
         }
@@ -104,7 +111,12 @@ impl MeshBuilder {
             triangles.extend(t.iter().map(|tri| tri.map(|i| i + base)));
             positions.extend(p);
         }
-        Ok(Mesh::new(file, positions, any_normals.then_some(normals), triangles)?)
+        Ok(Mesh::new(
+            file,
+            positions,
+            any_normals.then_some(normals),
+            triangles,
+        )?)
     }
 }
 

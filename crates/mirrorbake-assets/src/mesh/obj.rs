@@ -18,17 +18,34 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     if let Some(reason) = find_bad_face(&bytes) {
         return Err(AssetError::parse(&file, reason));
     }
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
     // Materials are not needed: answer every mtllib with an empty set
-    let (models, _materials) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Ok(Default::default()))
-        .map_err(|e| AssetError::parse(&file, format!("not a valid OBJ file: {e}")))?;
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Ok(Default::default()))
+            .map_err(|e| AssetError::parse(&file, format!("not a valid OBJ file: {e}")))?;
     let mut builder = MeshBuilder::default();
     for model in models {
         let m = model.mesh;
         let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
-        let normals = (!m.normals.is_empty()).then(|| m.normals.chunks_exact(3).map(Vec3::from_slice).collect());
-        let triangles = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-        builder.add(&file, &format!("object {:?}: ", model.name), positions, normals, triangles)?;
+        let normals = (!m.normals.is_empty())
+            .then(|| m.normals.chunks_exact(3).map(Vec3::from_slice).collect());
+        let triangles = m
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        builder.add(
+            &file,
+            &format!("object {:?}: ", model.name),
+            positions,
+            normals,
+            triangles,
+        )?;
     }
     builder.finish(&file)
 }
@@ -52,9 +69,17 @@ fn find_bad_face(bytes: &[u8]) -> Option<String> {
                         }
                         // Not a number: tobj reports it
                         let Ok(i) = part.parse::<i64>() else { continue };
-                        let resolved = if i < 0 { counts[k].saturating_add(i).saturating_add(1) } else { i };
+                        let resolved = if i < 0 {
+                            counts[k].saturating_add(i).saturating_add(1)
+                        } else {
+                            i
+                        };
                         if resolved < 1 || resolved > counts[k] {
-                            let plural = if KINDS[k] == "vertex" { "vertices".to_string() } else { format!("{}s", KINDS[k]) };
+                            let plural = if KINDS[k] == "vertex" {
+                                "vertices".to_string()
+                            } else {
+                                format!("{}s", KINDS[k])
+                            };
                             return Some(format!("line {}: face refers to {} {i}, but there are only {} {plural} so far", n + 1, KINDS[k], counts[k]));
                         }
                     }

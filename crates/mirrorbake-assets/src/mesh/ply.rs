@@ -29,7 +29,9 @@ impl PropertyAccess for PlyVertex {
         Self::default()
     }
     fn set_property(&mut self, key: &str, property: Property) -> PropertyAccessResult {
-        let Some(i) = VERTEX_KEYS.iter().position(|&k| k == key) else { return PropertyAccessResult::Ignored };
+        let Some(i) = VERTEX_KEYS.iter().position(|&k| k == key) else {
+            return PropertyAccessResult::Ignored;
+        };
         match property.to_f32_lossy() {
             Some(v) => {
                 self.values[i] = v;
@@ -76,19 +78,31 @@ impl PropertyAccess for Skipped {
 pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let file = path.display().to_string();
     let bytes = read_bytes(path)?;
-    let invalid = |e: ply_rs_bw::parser::ParseError| AssetError::parse(&file, format!("not a valid PLY file: {e}"));
+    let invalid = |e: ply_rs_bw::parser::ParseError| {
+        AssetError::parse(&file, format!("not a valid PLY file: {e}"))
+    };
     let mut reader = Reader::new(bytes.as_slice());
-    let header = Parser::<Skipped>::new().read_header(&mut reader).map_err(invalid)?;
+    let header = Parser::<Skipped>::new()
+        .read_header(&mut reader)
+        .map_err(invalid)?;
     let (mut vertices, mut faces, mut saw_vertex) = (Vec::new(), Vec::new(), false);
     for element in header.elements.values() {
         match element.name.as_str() {
             "vertex" => {
-                vertices = Parser::<PlyVertex>::new().read_payload_for_element(&mut reader, element, &header).map_err(invalid)?;
+                vertices = Parser::<PlyVertex>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(invalid)?;
                 saw_vertex = true;
             }
-            "face" => faces = Parser::<PlyFace>::new().read_payload_for_element(&mut reader, element, &header).map_err(invalid)?,
+            "face" => {
+                faces = Parser::<PlyFace>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(invalid)?
+            }
             _ => {
-                Parser::<Skipped>::new().read_payload_for_element(&mut reader, element, &header).map_err(invalid)?;
+                Parser::<Skipped>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(invalid)?;
             }
         }
     }
@@ -102,10 +116,16 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let mut has_normals = true;
     for (index, v) in vertices.iter().enumerate() {
         if let Some(key) = v.list {
-            return Err(AssetError::parse(&file, format!("vertex {index}: property {key} is a list, not a number")));
+            return Err(AssetError::parse(
+                &file,
+                format!("vertex {index}: property {key} is a list, not a number"),
+            ));
         }
         if let Some(c) = (0..3).find(|&c| v.set & (1 << c) == 0) {
-            return Err(AssetError::parse(&file, format!("vertex {index} has no property {}", VERTEX_KEYS[c])));
+            return Err(AssetError::parse(
+                &file,
+                format!("vertex {index} has no property {}", VERTEX_KEYS[c]),
+            ));
         }
         positions.push(Vec3::new(v.values[0], v.values[1], v.values[2]));
         if v.set & 0b111000 == 0b111000 {
@@ -120,15 +140,23 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let mut triangles = Vec::with_capacity(faces.len());
     for (f, face) in faces.iter().enumerate() {
         if face.not_integers {
-            return Err(AssetError::parse(&file, format!("face {f}: vertex_indices is not an integer list")));
+            return Err(AssetError::parse(
+                &file,
+                format!("face {f}: vertex_indices is not an integer list"),
+            ));
         }
-        let indices = face.indices.as_ref().ok_or_else(|| AssetError::parse(&file, format!("face {f} has no vertex_indices list")))?;
+        let indices = face.indices.as_ref().ok_or_else(|| {
+            AssetError::parse(&file, format!("face {f} has no vertex_indices list"))
+        })?;
         let mut polygon = Vec::with_capacity(indices.len());
         for &i in indices {
             if i < 0 || i as usize >= positions.len() {
                 return Err(AssetError::parse(
                     &file,
-                    format!("face {f} refers to vertex {i}, but there are only {} vertices", positions.len()),
+                    format!(
+                        "face {f} refers to vertex {i}, but there are only {} vertices",
+                        positions.len()
+                    ),
                 ));
             }
             polygon.push(i as u32);

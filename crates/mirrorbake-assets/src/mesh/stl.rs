@@ -19,12 +19,19 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     for (f, face) in stl.faces.iter().enumerate() {
         let [a, b, c] = face.vertices;
         if [a, b, c].iter().any(|&i| i >= positions.len()) {
-            return Err(AssetError::parse(&file, format!("facet {f} refers to a vertex that does not exist")));
+            return Err(AssetError::parse(
+                &file,
+                format!("facet {f} refers to a vertex that does not exist"),
+            ));
         }
         let facet = Vec3::from_array(face.normal.0);
         let winding = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
         let tri = [a as u32, b as u32, c as u32];
-        triangles.push(if facet.is_finite() && winding.dot(facet) < 0.0 { [tri[0], tri[2], tri[1]] } else { tri });
+        triangles.push(if facet.is_finite() && winding.dot(facet) < 0.0 {
+            [tri[0], tri[2], tri[1]]
+        } else {
+            tri
+        });
     }
     Ok(Mesh::new(file, positions, None, triangles)?)
 }

@@ -51,16 +51,28 @@ pub struct Args {
 
 /// The encoding of a `--preset` name.
 pub fn preset_encoding(preset: &str) -> Result<Encoding> {
-    Encoding::preset(preset).map_err(anyhow::Error::msg).context("--preset")
+    Encoding::preset(preset)
+        .map_err(anyhow::Error::msg)
+        .context("--preset")
 }
 
 /// `A..B` → A..B.
 pub fn parse_range(s: &str) -> Result<Range<usize>, String> {
-    let (a, b) = s.split_once("..").ok_or_else(|| format!("'{s}': expected FIRST..END, e.g. 0..6400"))?;
-    let a: usize = a.trim().parse().map_err(|_| format!("'{s}': '{a}' is not a vertex index"))?;
-    let b: usize = b.trim().parse().map_err(|_| format!("'{s}': '{b}' is not a vertex index"))?;
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("'{s}': expected FIRST..END, e.g. 0..6400"))?;
+    let a: usize = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': '{a}' is not a vertex index"))?;
+    let b: usize = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': '{b}' is not a vertex index"))?;
     if a >= b {
-        return Err(format!("'{s}': the range is empty (END must be greater than FIRST)"));
+        return Err(format!(
+            "'{s}': the range is empty (END must be greater than FIRST)"
+        ));
     }
     Ok(a..b)
 }
@@ -68,16 +80,22 @@ pub fn parse_range(s: &str) -> Result<Range<usize>, String> {
 pub fn run(a: Args) -> Result<()> {
     let mut encoding = preset_encoding(&a.preset)?;
     if let Some(spec) = &a.encoding {
-        encoding = Encoding::parse(spec).map_err(anyhow::Error::msg).context("--encoding")?;
+        encoding = Encoding::parse(spec)
+            .map_err(anyhow::Error::msg)
+            .context("--encoding")?;
     }
     let mesh = inputs::load_mesh(&a.mesh)?;
     let params = inputs::bake_params(&a.samples, a.max_bounces)?;
     let output = a.output.unwrap_or_else(|| {
-        let stem = std::path::Path::new(&a.mesh).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "table".into());
+        let stem = std::path::Path::new(&a.mesh)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "table".into());
         PathBuf::from(format!("{stem}.mbt"))
     });
     // Refuse an output we cannot write before the bake, not after it
-    mirrorbake_core::output::preflight(&output).with_context(|| format!("writing {}", output.display()))?;
+    mirrorbake_core::output::preflight(&output)
+        .with_context(|| format!("writing {}", output.display()))?;
     // Bake (all vertices, or a shard), and store with the chosen encoding
     let (bytes, mut report, encode_secs) = match a.vertices {
         None => {
@@ -94,7 +112,8 @@ pub fn run(a: Args) -> Result<()> {
             (bytes, out.report, encode_start.elapsed().as_secs_f64())
         }
     };
-    mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("writing {}", output.display()))?;
+    mirrorbake_core::table::format::write_atomic(&output, &bytes)
+        .with_context(|| format!("writing {}", output.display()))?;
     report.table_bytes = bytes.len() as u64;
     let text = if a.json {
         let mut v = serde_json::to_value(&report)?;
@@ -102,7 +121,11 @@ pub fn run(a: Args) -> Result<()> {
         v["encode_secs"] = serde_json::json!(encode_secs);
         v.to_string()
     } else {
-        format!("{report}\nencoding       {encoding} ({:.3} s to encode)\nwrote          {}", encode_secs, output.display())
+        format!(
+            "{report}\nencoding       {encoding} ({:.3} s to encode)\nwrote          {}",
+            encode_secs,
+            output.display()
+        )
     };
     super::report(&output, &text);
     Ok(())

@@ -68,8 +68,18 @@ pub enum What {
 
 pub fn run(a: Args) -> Result<()> {
     match a.what {
-        What::Bake { mesh, repeat, threads } => bench_bake(mesh, repeat.max(1), threads),
-        What::Render { mesh, env, size, repeat, scene } => bench_render(&mesh, env.as_deref(), size, repeat.max(1), scene),
+        What::Bake {
+            mesh,
+            repeat,
+            threads,
+        } => bench_bake(mesh, repeat.max(1), threads),
+        What::Render {
+            mesh,
+            env,
+            size,
+            repeat,
+            scene,
+        } => bench_render(&mesh, env.as_deref(), size, repeat.max(1), scene),
         What::Gpu { mesh, env, frames } => bench_gpu(&mesh, env.as_deref(), frames.max(3)),
     }
 }
@@ -82,11 +92,15 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Result<()> {
     let meshes = if meshes.is_empty() {
         let mut m = vec!["teapot".to_string()];
-        let bunny = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/mesh/bunny.obj");
+        let bunny =
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/mesh/bunny.obj");
         if bunny.exists() {
             m.push(bunny.display().to_string());
         } else {
-            eprintln!("note: {} not found; benchmarking the teapot only", bunny.display());
+            eprintln!(
+                "note: {} not found; benchmarking the teapot only",
+                bunny.display()
+            );
         }
         m
     } else {
@@ -100,13 +114,28 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Res
         let mut rays = 0;
         let mut used_threads = 0;
         for _ in 0..repeat {
-            let out = bake(&mesh, &BakeParams::paper(), &BakeOptions { threads, ..Default::default() })?;
+            let out = bake(
+                &mesh,
+                &BakeParams::paper(),
+                &BakeOptions {
+                    threads,
+                    ..Default::default()
+                },
+            )?;
             secs.push(out.report.bake_secs);
             rate.push(out.report.rays_per_sec);
             rays = out.report.rays_traced;
             used_threads = out.report.threads;
         }
-        println!("| {} | {} | {} | {:.3} | {:.2} M | {} |", spec, mesh.vertex_count(), rays, median(secs), median(rate) / 1e6, used_threads);
+        println!(
+            "| {} | {} | {} | {:.3} | {:.2} M | {} |",
+            spec,
+            mesh.vertex_count(),
+            rays,
+            median(secs),
+            median(rate) / 1e6,
+            used_threads
+        );
     }
     // The whole command, as a user runs it
     let exe = std::env::current_exe().context("locating the mirrorbake binary")?;
@@ -116,7 +145,8 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Res
     for _ in 0..repeat {
         let start = Instant::now();
         let mut cmd = std::process::Command::new(&exe);
-        cmd.args(["bake", "teapot", "--preset", "paper", "-o"]).arg(dir.join("teapot.mbt"));
+        cmd.args(["bake", "teapot", "--preset", "paper", "-o"])
+            .arg(dir.join("teapot.mbt"));
         if let Some(t) = threads {
             cmd.args(["--threads", &t.to_string()]);
         }
@@ -129,8 +159,19 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Res
     Ok(())
 }
 
-fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, scene_file: Option<PathBuf>) -> Result<()> {
-    let view_args = super::render::ViewArgs { scene: scene_file, size: Some(size), spp: Some(1), ..Default::default() };
+fn bench_render(
+    mesh: &str,
+    env: Option<&str>,
+    size: (u32, u32),
+    repeat: usize,
+    scene_file: Option<PathBuf>,
+) -> Result<()> {
+    let view_args = super::render::ViewArgs {
+        scene: scene_file,
+        size: Some(size),
+        spp: Some(1),
+        ..Default::default()
+    };
     let file = view_args.scene_file()?;
     let mesh = inputs::load_mesh(file.mesh.as_deref().unwrap_or(mesh))?;
     let env = inputs::load_env(file.env.as_deref().or(env))?;
@@ -138,9 +179,23 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
     if view_args.scene.is_none() && mesh.source() == "teapot" {
         view.camera = super::demo::demo_camera();
     }
-    let table = bake(&mesh, &BakeParams { max_bounces: view.max_bounces, ..BakeParams::paper() }, &BakeOptions::default())?.table;
+    let table = bake(
+        &mesh,
+        &BakeParams {
+            max_bounces: view.max_bounces,
+            ..BakeParams::paper()
+        },
+        &BakeOptions::default(),
+    )?
+    .table;
     let scene = Scene::new(mesh, Some(table), env)?;
-    let modes = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace];
+    let modes = [
+        Mode::Envmap,
+        Mode::TableVertex,
+        Mode::TablePixel,
+        Mode::Hybrid,
+        Mode::Raytrace,
+    ];
     // Interleave modes within each repetition so load changes hit all of them alike
     let mut times: Vec<Vec<f64>> = vec![vec![]; modes.len()];
     let mut traced = vec![0.0; modes.len()];
@@ -152,11 +207,26 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
         }
     }
     let medians: Vec<f64> = times.into_iter().map(median).collect();
-    println!("{} {}×{} at 1 spp, median of {repeat}:\n", scene.mesh().source(), size.0, size.1);
-    let raytrace = modes.iter().position(|&m| m == Mode::Raytrace).map_or(f64::NAN, |i| medians[i]);
+    println!(
+        "{} {}×{} at 1 spp, median of {repeat}:\n",
+        scene.mesh().source(),
+        size.0,
+        size.1
+    );
+    let raytrace = modes
+        .iter()
+        .position(|&m| m == Mode::Raytrace)
+        .map_or(f64::NAN, |i| medians[i]);
     println!("| mode | ms | × envmap | × raytrace | traced share |\n|---|---|---|---|---|");
     for (i, m) in modes.iter().enumerate() {
-        println!("| {} | {:.1} | {:.2} | {:.2} | {:.1} % |", m.name(), medians[i], medians[i] / medians[0], medians[i] / raytrace, 100.0 * traced[i]);
+        println!(
+            "| {} | {:.1} | {:.2} | {:.2} | {:.1} % |",
+            m.name(),
+            medians[i],
+            medians[i] / medians[0],
+            medians[i] / raytrace,
+            100.0 * traced[i]
+        );
     }
     Ok(())
 }
@@ -166,13 +236,32 @@ fn bench_gpu(mesh: &str, env: Option<&str>, frames: usize) -> Result<()> {
     let env = inputs::load_env(env)?;
     let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())?.table;
     println!("adapter: {}", mirrorbake_gpu::adapter_info()?);
-    let rows = mirrorbake_gpu::bench(&mesh, Some(&table), &env, &[(512, 512), (1920, 1080)], frames)?;
+    let rows = mirrorbake_gpu::bench(
+        &mesh,
+        Some(&table),
+        &env,
+        &[(512, 512), (1920, 1080)],
+        frames,
+    )?;
     println!("{} on the GPU, median of {frames} frames:\n", mesh.source());
     println!("| mode | size | ms per frame | × envmap | × raytrace | traced share |\n|---|---|---|---|---|---|");
     for r in &rows {
-        let raytrace = rows.iter().find(|q| q.mode == Mode::Raytrace && (q.width, q.height) == (r.width, r.height)).map_or(f64::NAN, |q| q.median_ms);
-        let traced = r.traced_share.map_or(String::new(), |s| format!("{:.1} %", 100.0 * s));
-        println!("| {} | {}×{} | {:.3} | {:.2} | {:.2} | {traced} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap, r.median_ms / raytrace);
+        let raytrace = rows
+            .iter()
+            .find(|q| q.mode == Mode::Raytrace && (q.width, q.height) == (r.width, r.height))
+            .map_or(f64::NAN, |q| q.median_ms);
+        let traced = r
+            .traced_share
+            .map_or(String::new(), |s| format!("{:.1} %", 100.0 * s));
+        println!(
+            "| {} | {}×{} | {:.3} | {:.2} | {:.2} | {traced} |",
+            r.mode.name(),
+            r.width,
+            r.height,
+            r.median_ms,
+            r.ratio_to_envmap,
+            r.median_ms / raytrace
+        );
     }
     Ok(())
 }

@@ -27,7 +27,8 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     if let Some(path) = &a.heatmap {
-        mirrorbake_core::output::preflight(path).with_context(|| format!("{}: cannot write", path.display()))?;
+        mirrorbake_core::output::preflight(path)
+            .with_context(|| format!("{}: cannot write", path.display()))?;
     }
     let test = mirrorbake_assets::read_image(&a.test)?;
     let reference = mirrorbake_assets::read_image(&a.reference)?;
@@ -35,14 +36,25 @@ pub fn run(a: Args) -> Result<()> {
         Some(p) => {
             let (w, h, m) = mirrorbake_assets::read_mask(p)?;
             if (w, h) != (reference.width, reference.height) {
-                anyhow::bail!("{}: mask is {w}x{h} but {} is {}x{}", p.display(), a.reference.display(), reference.width, reference.height);
+                anyhow::bail!(
+                    "{}: mask is {w}x{h} but {} is {}x{}",
+                    p.display(),
+                    a.reference.display(),
+                    reference.width,
+                    reference.height
+                );
             }
             Some(m)
         }
         None => None,
     };
-    let metrics = compare(&test, &reference, mask.as_deref(), a.exposure)
-        .with_context(|| format!("comparing {} with {}", a.test.display(), a.reference.display()))?;
+    let metrics = compare(&test, &reference, mask.as_deref(), a.exposure).with_context(|| {
+        format!(
+            "comparing {} with {}",
+            a.test.display(),
+            a.reference.display()
+        )
+    })?;
     if let Some(path) = &a.heatmap {
         let map = flip_heatmap(&test, &reference, a.exposure)?;
         mirrorbake_assets::write_png_rgb8(path, map.width, map.height, &map.data)?;

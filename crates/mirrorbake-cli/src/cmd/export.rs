@@ -39,28 +39,60 @@ pub fn run(a: Args) -> Result<()> {
         Some(p) => Some(preset_encoding(p)?.contents),
     };
     let mesh = inputs::load_mesh(&a.mesh)?;
-    let stem = std::path::Path::new(&a.mesh).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "mesh".into());
-    let output = a.output.clone().unwrap_or_else(|| PathBuf::from(format!("{stem}.glb")));
+    let stem = std::path::Path::new(&a.mesh)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "mesh".into());
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{stem}.glb")));
     // Refuse an output we cannot write before the bake, not after it
-    let is_glb = output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() == Some("glb");
-    let target = mirrorbake_core::output::preflight(&output).with_context(|| format!("{}: cannot write", output.display()))?;
+    let is_glb = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+        == Some("glb");
+    let target = mirrorbake_core::output::preflight(&output)
+        .with_context(|| format!("{}: cannot write", output.display()))?;
     if !is_glb && !target.is_stream() {
         anyhow::bail!("{}: the output must be a .glb file (or a stream: - for standard output, a device, a FIFO)", output.display());
     }
     let mut table = match &a.table {
         Some(path) => inputs::read_table(path)?,
-        None => inputs::bake_with_progress(&mesh, &inputs::bake_params(&a.samples, a.max_bounces)?, a.threads)?.table,
+        None => {
+            inputs::bake_with_progress(
+                &mesh,
+                &inputs::bake_params(&a.samples, a.max_bounces)?,
+                a.threads,
+            )?
+            .table
+        }
     };
     if contents == Some(Contents::FlagOnly) && !table.is_flag_only() {
         table = table.to_flag_only();
     } else if contents == Some(Contents::Full) && table.is_flag_only() {
         anyhow::bail!("--preset compact: {} is a flag-only table, which has no exit directions; bake with --preset compact", a.table.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     }
-    let table_name = a.table.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "the table".into());
-    let bytes = mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &table, &stem).map_err(anyhow::Error::msg).with_context(|| format!("exporting {} with {table_name}", mesh.source()))?;
-    mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("{}: cannot write", output.display()))?;
+    let table_name = a
+        .table
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "the table".into());
+    let bytes = mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &table, &stem)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("exporting {} with {table_name}", mesh.source()))?;
+    mirrorbake_core::table::format::write_atomic(&output, &bytes)
+        .with_context(|| format!("{}: cannot write", output.display()))?;
     let layout = mirrorbake_assets::baked_glb::TextureLayout::of(&table);
-    let table_bytes = 4 * (layout.mask.len() + if table.is_flag_only() { 0 } else { layout.word_offsets.len() + layout.entries.len() });
+    let table_bytes = 4
+        * (layout.mask.len()
+            + if table.is_flag_only() {
+                0
+            } else {
+                layout.word_offsets.len() + layout.entries.len()
+            });
     let report = format!(
         "mesh           {} ({} vertices, {} triangles)\ntable          {} ({} samples per vertex, K = {})\nbytes          {} in all: table {}, mesh and JSON {}\nwrote          {}",
         mesh.source(),

@@ -29,7 +29,10 @@ pub fn run(a: Args) -> Result<()> {
     let enc = h.encoding();
     let total: u64 = parts.iter().map(|p| p.stored_bytes).sum();
     println!("table          {}", a.table.display());
-    println!("format         version {}, encoding {} (word {:#x})", h.version, enc, h.encoding);
+    println!(
+        "format         version {}, encoding {} (word {:#x})",
+        h.version, enc, h.encoding
+    );
     println!(
         "contents       {}",
         match enc.contents {
@@ -40,39 +43,76 @@ pub fn run(a: Args) -> Result<()> {
     match &shard {
         Some((range, mesh_vertices)) => {
             println!("shard          vertices {}..{} of {mesh_vertices} (join the shards with `mirrorbake merge`)", range.start, range.end);
-            println!("mesh           fingerprint {:016x}, {mesh_vertices} vertices, {} triangles", h.mesh_fingerprint, h.triangle_count);
+            println!(
+                "mesh           fingerprint {:016x}, {mesh_vertices} vertices, {} triangles",
+                h.mesh_fingerprint, h.triangle_count
+            );
         }
-        None => println!("mesh           fingerprint {:016x}, {} vertices, {} triangles", h.mesh_fingerprint, h.vertex_count, h.triangle_count),
+        None => println!(
+            "mesh           fingerprint {:016x}, {} vertices, {} triangles",
+            h.mesh_fingerprint, h.vertex_count, h.triangle_count
+        ),
     }
-    println!("samples        {} ({} per vertex)", h.params.layout, h.params.layout.count());
+    println!(
+        "samples        {} ({} per vertex)",
+        h.params.layout,
+        h.params.layout.count()
+    );
     println!("max bounces    K = {}", h.params.max_bounces);
-    println!("exit grid      {} × {} + 2 = {} directions (max error {:.2}°)", h.params.quantizer.azimuths, h.params.quantizer.rings, h.params.quantizer.count(), h.params.quantizer.max_error_rad().to_degrees());
-    println!("offset scale   {:e} × bounding-box diagonal", h.params.offset_scale);
+    println!(
+        "exit grid      {} × {} + 2 = {} directions (max error {:.2}°)",
+        h.params.quantizer.azimuths,
+        h.params.quantizer.rings,
+        h.params.quantizer.count(),
+        h.params.quantizer.max_error_rad().to_degrees()
+    );
+    println!(
+        "offset scale   {:e} × bounding-box diagonal",
+        h.params.offset_scale
+    );
     println!("rays traced    {}", h.rays_traced);
     println!("bytes          {total} ({:.3} MB)", total as f64 / 1e6);
     for p in &parts {
         if p.raw_bytes == p.stored_bytes {
             println!("  {:<12} {:>10}", p.name, p.stored_bytes);
         } else {
-            println!("  {:<12} {:>10}  (raw {}, {:.1} %)", p.name, p.stored_bytes, p.raw_bytes, 100.0 * p.stored_bytes as f64 / p.raw_bytes.max(1) as f64);
+            println!(
+                "  {:<12} {:>10}  (raw {}, {:.1} %)",
+                p.name,
+                p.stored_bytes,
+                p.raw_bytes,
+                100.0 * p.stored_bytes as f64 / p.raw_bytes.max(1) as f64
+            );
         }
     }
     let samples = table.k.len().max(1) as f64;
     if table.is_flag_only() {
         let flagged = table.k.iter().filter(|&&k| k != 1).count();
-        println!("k ≠ 1          {flagged:>10}  {:6.2} %", 100.0 * flagged as f64 / samples);
+        println!(
+            "k ≠ 1          {flagged:>10}  {:6.2} %",
+            100.0 * flagged as f64 / samples
+        );
     } else {
         let hist = table.k_histogram();
         for (k, &count) in hist.iter().enumerate().skip(1) {
-            println!("k = {k:<3}        {count:>10}  {:6.2} %", 100.0 * count as f64 / samples);
+            println!(
+                "k = {k:<3}        {count:>10}  {:6.2} %",
+                100.0 * count as f64 / samples
+            );
         }
-        println!("trapped        {:>10}  {:6.2} %", hist[0], 100.0 * hist[0] as f64 / samples);
+        println!(
+            "trapped        {:>10}  {:6.2} %",
+            hist[0],
+            100.0 * hist[0] as f64 / samples
+        );
     }
     if let Some(spec) = a.mesh {
         let mesh = mirrorbake_assets::load_mesh(&spec)?;
         match &shard {
             Some((_, mesh_vertices)) => {
-                if h.mesh_fingerprint != mesh.fingerprint() || *mesh_vertices as usize != mesh.vertex_count() {
+                if h.mesh_fingerprint != mesh.fingerprint()
+                    || *mesh_vertices as usize != mesh.vertex_count()
+                {
                     anyhow::bail!("shard {name} was baked from another mesh (fingerprint {:016x}, {mesh_vertices} vertices) than {spec} (fingerprint {:016x}, {} vertices)", h.mesh_fingerprint, mesh.fingerprint(), mesh.vertex_count());
                 }
             }

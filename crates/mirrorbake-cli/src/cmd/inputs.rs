@@ -14,33 +14,58 @@ pub fn load_mesh(spec: &str) -> Result<Mesh> {
 }
 
 pub fn load_env(spec: Option<&str>) -> Result<mirrorbake_core::env::EnvMap> {
-    Ok(mirrorbake_assets::load_env(spec.unwrap_or(mirrorbake_assets::DEFAULT_ENV))?)
+    Ok(mirrorbake_assets::load_env(
+        spec.unwrap_or(mirrorbake_assets::DEFAULT_ENV),
+    )?)
 }
 
 pub fn bake_params(samples: &str, max_bounces: u32) -> Result<BakeParams> {
-    let layout = SampleLayout::parse(samples).map_err(anyhow::Error::msg).context("--samples")?;
+    let layout = SampleLayout::parse(samples)
+        .map_err(anyhow::Error::msg)
+        .context("--samples")?;
     if max_bounces == 0 || max_bounces > 255 {
         anyhow::bail!("--max-bounces {max_bounces}: K must lie in 1..=255");
     }
-    Ok(BakeParams { layout, max_bounces: max_bounces as u8, ..BakeParams::paper() })
+    Ok(BakeParams {
+        layout,
+        max_bounces: max_bounces as u8,
+        ..BakeParams::paper()
+    })
 }
 
 /// Bakes with a progress bar on a terminal; Ctrl-C cancels it.
-pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>) -> Result<BakeOutput> {
+pub fn bake_with_progress(
+    mesh: &Mesh,
+    params: &BakeParams,
+    threads: Option<usize>,
+) -> Result<BakeOutput> {
     let pb = progress::bar(mesh.vertex_count() as u64, "baking");
     let pb2 = pb.clone();
     // Ctrl-C stops the bake within one vertex's work (src/interrupt.rs)
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()) };
+    let options = BakeOptions {
+        threads,
+        progress: Some(Arc::new(move |done, _| pb2.set_position(done))),
+        cancel: Some(crate::interrupt::flag()),
+    };
     let out = bake(mesh, params, &options);
     pb.finish_and_clear();
     out.with_context(|| format!("baking {}", mesh.source()))
 }
 
 /// Bakes the vertices `range` only (a shard), with a progress bar on a terminal.
-pub fn bake_shard_with_progress(mesh: &Mesh, params: &BakeParams, range: std::ops::Range<usize>, threads: Option<usize>) -> Result<ShardOutput> {
+pub fn bake_shard_with_progress(
+    mesh: &Mesh,
+    params: &BakeParams,
+    range: std::ops::Range<usize>,
+    threads: Option<usize>,
+) -> Result<ShardOutput> {
     let pb = progress::bar(range.len() as u64, "baking");
     let pb2 = pb.clone();
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()) };
+    let options = BakeOptions {
+        threads,
+        progress: Some(Arc::new(move |done, _| pb2.set_position(done))),
+        cancel: Some(crate::interrupt::flag()),
+    };
     let out = bake_shard(mesh, params, range.clone(), &options);
     pb.finish_and_clear();
     out.with_context(|| format!("baking vertices {range:?} of {}", mesh.source()))
@@ -48,7 +73,10 @@ pub fn bake_shard_with_progress(mesh: &Mesh, params: &BakeParams, range: std::op
 
 /// The table at `path`: a table file, or the one a GLB from `mirrorbake export` carries.
 pub fn read_table(path: &Path) -> Result<Table> {
-    let is_glb = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let is_glb = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     if is_glb {
         let name = path.display().to_string();
         let bytes = std::fs::read(path).with_context(|| format!("{name}: cannot read"))?;
@@ -61,7 +89,10 @@ pub fn read_table(path: &Path) -> Result<Table> {
 /// render of it needs no `--table`.
 pub fn embedded_table(mesh_spec: &str) -> Option<std::path::PathBuf> {
     let path = Path::new(mesh_spec);
-    let is_glb = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let is_glb = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     if !is_glb {
         return None;
     }
@@ -70,17 +101,32 @@ pub fn embedded_table(mesh_spec: &str) -> Option<std::path::PathBuf> {
     let json_len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
     let json = bytes.get(20..20usize.checked_add(json_len)?)?;
     let name = mirrorbake_assets::baked_glb::EXTENSION.as_bytes();
-    json.windows(name.len()).any(|w| w == name).then(|| path.to_path_buf())
+    json.windows(name.len())
+        .any(|w| w == name)
+        .then(|| path.to_path_buf())
 }
 
 /// The table at `path`, or one baked now with the bake's defaults when `path` is `None`.
-pub fn table_for(mesh: &Mesh, path: Option<&Path>, max_bounces: u8, threads: Option<usize>) -> Result<(Table, String)> {
+pub fn table_for(
+    mesh: &Mesh,
+    path: Option<&Path>,
+    max_bounces: u8,
+    threads: Option<usize>,
+) -> Result<(Table, String)> {
     match path {
         Some(p) => Ok((read_table(p)?, p.display().to_string())),
         None => {
-            let params = BakeParams { max_bounces, ..BakeParams::paper() };
+            let params = BakeParams {
+                max_bounces,
+                ..BakeParams::paper()
+            };
             let out = bake_with_progress(mesh, &params, threads)?;
-            eprintln!("baked {} in {:.2} s ({} samples per vertex, K = {max_bounces})", mesh.source(), out.report.bake_secs, params.layout.count());
+            eprintln!(
+                "baked {} in {:.2} s ({} samples per vertex, K = {max_bounces})",
+                mesh.source(),
+                out.report.bake_secs,
+                params.layout.count()
+            );
             Ok((out.table, format!("table baked for {}", mesh.source())))
         }
     }

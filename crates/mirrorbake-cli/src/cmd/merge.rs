@@ -20,17 +20,37 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let encoding = a.encoding.as_deref().map(Encoding::parse).transpose().map_err(anyhow::Error::msg).context("--encoding")?;
+    let encoding = a
+        .encoding
+        .as_deref()
+        .map(Encoding::parse)
+        .transpose()
+        .map_err(anyhow::Error::msg)
+        .context("--encoding")?;
     let names: Vec<String> = a.shards.iter().map(|p| p.display().to_string()).collect();
-    let shards = a.shards.iter().map(|p| Shard::read(p)).collect::<Result<Vec<_>, _>>()?;
+    let shards = a
+        .shards
+        .iter()
+        .map(|p| Shard::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let named: Vec<(&str, &Shard)> = names.iter().map(String::as_str).zip(&shards).collect();
     let mut table = merge(&named)?;
     if let Some(enc) = encoding {
         table = table.with_encoding(enc);
     }
     let bytes = table.to_bytes();
-    mirrorbake_core::table::format::write_atomic(&a.output, &bytes).with_context(|| format!("writing {}", a.output.display()))?;
-    println!("merged         {} shards, {} vertices, {} rays traced", shards.len(), table.vertex_count(), table.header.rays_traced);
-    println!("wrote          {} ({} bytes)", a.output.display(), bytes.len());
+    mirrorbake_core::table::format::write_atomic(&a.output, &bytes)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    println!(
+        "merged         {} shards, {} vertices, {} rays traced",
+        shards.len(),
+        table.vertex_count(),
+        table.header.rays_traced
+    );
+    println!(
+        "wrote          {} ({} bytes)",
+        a.output.display(),
+        bytes.len()
+    );
     Ok(())
 }

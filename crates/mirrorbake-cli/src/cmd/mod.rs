@@ -17,7 +17,8 @@ use std::path::Path;
 
 /// Writes a text file with [`mirrorbake_core::output::write_output`] (atomic for files).
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    mirrorbake_core::output::write_output(path, text.as_bytes()).with_context(|| format!("{}: cannot write", path.display()))
+    mirrorbake_core::output::write_output(path, text.as_bytes())
+        .with_context(|| format!("{}: cannot write", path.display()))
 }
 
 /// Prints a command's report: to standard output, or to standard error when the command's

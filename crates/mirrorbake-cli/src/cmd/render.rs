@@ -10,6 +10,7 @@ use mirrorbake_core::camera::Camera;
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::view::View;
+use mirrorbake_render::modes::hybrid::HybridFlag;
 use mirrorbake_render::{Scene, VertexInterp};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -45,12 +46,18 @@ pub struct Args {
     /// table-vertex: interpolate the per-vertex exit direction where the corners agree on one bounce count (direction), or the per-vertex radiance (radiance).
     #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
     pub vertex_interp: String,
-    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter or for hybrid with --hybrid-dilation > 0.
+    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter, for --hybrid-flag conservative and for --hybrid-dilation > 0.
     #[arg(long)]
     pub gpu: bool,
-    /// hybrid: also flag self-reflection found this many sample cells around the view direction.
+    /// hybrid: what decides which samples are traced. `table`: the table's k ≠ 1 samples around the view direction (fast; can miss self-reflections between samples and vertices). `conservative`: per-triangle direction masks computed from the mesh (never misses; needs no table; computing the masks takes seconds on a 25 k-triangle mesh).
+    #[arg(long, default_value = "table", value_parser = ["table", "conservative"])]
+    pub hybrid_flag: String,
+    /// hybrid with --hybrid-flag table: also flag self-reflection found this many sample cells around the view direction.
     #[arg(long, default_value_t = 0)]
     pub hybrid_dilation: u32,
+    /// hybrid (CPU): also trace the samples the flag leaves untraced and report how many would have reflected on the object ("missed"; 0 by construction). The image is unchanged.
+    #[arg(long)]
+    pub audit_misses: bool,
 }
 
 /// Camera and image flags, shared by the commands that render.
@@ -137,7 +144,10 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     }
     let mut v = [0.0f32; 3];
     for (i, p) in parts.iter().enumerate() {
-        v[i] = p.trim().parse().map_err(|_| format!("'{s}': '{p}' is not a number"))?;
+        v[i] = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': '{p}' is not a number"))?;
         if !v[i].is_finite() {
             return Err(format!("'{s}': '{p}' is not finite"));
         }
@@ -146,9 +156,17 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 512x512"))?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("'{s}': width '{w}' is not a whole number"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("'{s}': height '{h}' is not a whole number"))?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 512x512"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': width '{w}' is not a whole number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': height '{h}' is not a whole number"))?;
     if w == 0 || h == 0 {
         return Err(format!("'{s}': the image must be at least 1x1"));
     }
@@ -160,12 +178,17 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
 
 impl SceneFile {
     pub fn read(path: &Path) -> Result<SceneFile> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the scene file", path.display()))?;
-        let is_toml = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read the scene file", path.display()))?;
+        let is_toml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
         if is_toml {
-            toml::from_str(&text).with_context(|| format!("{}: not a valid TOML scene", path.display()))
+            toml::from_str(&text)
+                .with_context(|| format!("{}: not a valid TOML scene", path.display()))
         } else {
-            serde_json::from_str(&text).with_context(|| format!("{}: not a valid JSON scene", path.display()))
+            serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a valid JSON scene", path.display()))
         }
     }
 }
@@ -180,17 +203,32 @@ impl ViewArgs {
 
     /// The view: flags over the scene file over automatic framing of `mesh`.
     pub fn resolve(&self, file: &SceneFile, mesh: &mirrorbake_core::mesh::Mesh) -> Result<View> {
-        let fov = self.fov.or(file.camera.as_ref().map(|c| c.vfov)).or(file.fov).unwrap_or(35.0);
+        let fov = self
+            .fov
+            .or(file.camera.as_ref().map(|c| c.vfov))
+            .or(file.fov)
+            .unwrap_or(35.0);
         let auto = mirrorbake_render::auto_camera(mesh, fov);
         let from_file = |a: Option<[f32; 3]>, c: Option<[f32; 3]>| a.or(c).map(Vec3::from);
         let cam = file.camera.as_ref();
         let camera = Camera {
-            origin: self.origin.or(from_file(file.origin, cam.map(|c| c.origin))).unwrap_or(auto.origin),
-            target: self.target.or(from_file(file.target, cam.map(|c| c.target))).unwrap_or(auto.target),
-            up: self.up.or(from_file(file.up, cam.map(|c| c.up))).unwrap_or(Vec3::Y),
+            origin: self
+                .origin
+                .or(from_file(file.origin, cam.map(|c| c.origin)))
+                .unwrap_or(auto.origin),
+            target: self
+                .target
+                .or(from_file(file.target, cam.map(|c| c.target)))
+                .unwrap_or(auto.target),
+            up: self
+                .up
+                .or(from_file(file.up, cam.map(|c| c.up)))
+                .unwrap_or(Vec3::Y),
             fov_y_deg: fov,
         };
-        let (width, height) = self.size.unwrap_or((file.width.unwrap_or(512), file.height.unwrap_or(512)));
+        let (width, height) = self
+            .size
+            .unwrap_or((file.width.unwrap_or(512), file.height.unwrap_or(512)));
         if width == 0 || height == 0 {
             bail!("image size {width}x{height}: the image must be at least 1x1");
         }
@@ -217,25 +255,50 @@ impl ViewArgs {
 
 pub fn run(a: Args) -> Result<()> {
     let file = a.view.scene_file()?;
-    let mode: Mode = a.mode.as_deref().or(file.mode.as_deref()).unwrap_or("table-pixel").parse().map_err(anyhow::Error::msg)?;
+    let mode: Mode = a
+        .mode
+        .as_deref()
+        .or(file.mode.as_deref())
+        .unwrap_or("table-pixel")
+        .parse()
+        .map_err(anyhow::Error::msg)?;
     // Fail before the work on an output we cannot write (a folder, an unknown extension)
     mirrorbake_assets::image_io::output_image_format(&a.output)?;
     for path in std::iter::once(&a.output).chain(a.mask.as_ref()) {
-        mirrorbake_core::output::preflight(path).with_context(|| format!("{}: cannot write", path.display()))?;
+        mirrorbake_core::output::preflight(path)
+            .with_context(|| format!("{}: cannot write", path.display()))?;
     }
     let to_stdout = mirrorbake_core::output::is_stdout(&a.output);
-    let mesh_spec = a.mesh.as_deref().or(file.mesh.as_deref()).unwrap_or("teapot");
+    let mesh_spec = a
+        .mesh
+        .as_deref()
+        .or(file.mesh.as_deref())
+        .unwrap_or("teapot");
     let mesh = inputs::load_mesh(mesh_spec)?;
     let env = inputs::load_env(a.env.as_deref().or(file.env.as_deref()))?;
     let view = a.view.resolve(&file, &mesh)?;
-    let table_path = a.table.clone().or(file.table.clone()).or_else(|| inputs::embedded_table(mesh_spec));
-    let table = if mode.needs_table() { Some(inputs::table_for(&mesh, table_path.as_deref(), view.max_bounces, a.threads)?) } else { None };
+    let table_path = a
+        .table
+        .clone()
+        .or(file.table.clone())
+        .or_else(|| inputs::embedded_table(mesh_spec));
+    let conservative = mode == Mode::Hybrid && a.hybrid_flag == "conservative";
+    let table = if mode.needs_table() && !conservative {
+        Some(inputs::table_for(
+            &mesh,
+            table_path.as_deref(),
+            view.max_bounces,
+            a.threads,
+        )?)
+    } else {
+        None
+    };
     let (table, table_name) = match table {
         Some((t, n)) => (Some(t), n),
         None => (None, String::new()),
     };
-    if a.gpu && mode == Mode::Hybrid && a.hybrid_dilation > 0 {
-        eprintln!("note: the GPU's hybrid flags with --hybrid-dilation 0 only; rendering on the CPU instead");
+    if a.gpu && mode == Mode::Hybrid && (a.audit_misses || conservative || a.hybrid_dilation > 0) {
+        eprintln!("note: the GPU's hybrid uses the table flag at dilation 0 without --audit-misses; rendering on the CPU instead");
     } else if a.gpu {
         match render_gpu(&mesh, table.as_ref(), &env, mode, &view) {
             Ok((image, counts)) => {
@@ -243,7 +306,13 @@ pub fn run(a: Args) -> Result<()> {
                 if let Some(mask) = &a.mask {
                     // Coverage comes from the CPU's primary visibility, the same camera rays.
                     let scene = Scene::new(mesh, None, env)?;
-                    let out = scene.render(Mode::Envmap, &View { spp: view.spp, ..view })?;
+                    let out = scene.render(
+                        Mode::Envmap,
+                        &View {
+                            spp: view.spp,
+                            ..view
+                        },
+                    )?;
                     mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
                 }
                 if mirrorbake_gpu::hybrid::traces(mode) {
@@ -257,7 +326,13 @@ pub fn run(a: Args) -> Result<()> {
                         a.output.display()
                     );
                 } else {
-                    eprintln!("{mode} {}x{} at {} spp on the GPU -> {}", view.width, view.height, view.spp, a.output.display());
+                    eprintln!(
+                        "{mode} {}x{} at {} spp on the GPU -> {}",
+                        view.width,
+                        view.height,
+                        view.spp,
+                        a.output.display()
+                    );
                 }
                 return Ok(());
             }
@@ -266,8 +341,19 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut scene = Scene::with_table_name(mesh, table, env, &table_name)?;
     scene.threads = a.threads;
-    scene.vertex_interp = if a.vertex_interp == "radiance" { VertexInterp::Radiance } else { VertexInterp::Direction };
-    scene.hybrid_dilation = a.hybrid_dilation;
+    scene.vertex_interp = if a.vertex_interp == "radiance" {
+        VertexInterp::Radiance
+    } else {
+        VertexInterp::Direction
+    };
+    scene.audit_misses = a.audit_misses && mode == Mode::Hybrid;
+    scene.hybrid_flag = if conservative {
+        HybridFlag::Conservative
+    } else {
+        HybridFlag::TableSamples {
+            dilation: a.hybrid_dilation,
+        }
+    };
     let pb = progress::bar(view.height as u64, mode.name());
     let pb2 = pb.clone();
     scene.progress = Some(Arc::new(move |done, _| pb2.set_position(done as u64)));
@@ -286,7 +372,26 @@ pub fn run(a: Args) -> Result<()> {
             println!("{line}");
         }
     } else {
-        eprintln!("{} {}x{} at {} spp in {:.1} ms -> {}", mode, view.width, view.height, view.spp, out.stats.render_ms, a.output.display());
+        let traced = match (mode, out.stats.missed_samples) {
+            (Mode::Hybrid, Some(missed)) => format!(
+                ", traced {:.1} % of the object's samples, missed {missed}",
+                100.0 * out.stats.traced_share()
+            ),
+            (Mode::Hybrid, None) => format!(
+                ", traced {:.1} % of the object's samples",
+                100.0 * out.stats.traced_share()
+            ),
+            _ => String::new(),
+        };
+        eprintln!(
+            "{} {}x{} at {} spp in {:.1} ms{traced} -> {}",
+            mode,
+            view.width,
+            view.height,
+            view.spp,
+            out.stats.render_ms,
+            a.output.display()
+        );
     }
     Ok(())
 }
@@ -298,7 +403,13 @@ fn render_gpu(
     env: &mirrorbake_core::env::EnvMap,
     mode: Mode,
     view: &View,
-) -> Result<(mirrorbake_core::image::RgbImage, mirrorbake_gpu::TraceCounts), mirrorbake_gpu::GpuError> {
+) -> Result<
+    (
+        mirrorbake_core::image::RgbImage,
+        mirrorbake_gpu::TraceCounts,
+    ),
+    mirrorbake_gpu::GpuError,
+> {
     let renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
     renderer.render_counted(mode, view)
 }

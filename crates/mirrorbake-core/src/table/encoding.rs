@@ -56,12 +56,27 @@ pub struct Encoding {
 
 impl Encoding {
     /// Dense, lat-long16, uncompressed, full: the paper's layout (also what v1 files hold). Bits 0.
-    pub const DENSE: Encoding = Encoding { storage: Storage::Dense, exits: ExitEncoding::LatLong16, compression: Compression::None, contents: Contents::Full };
+    pub const DENSE: Encoding = Encoding {
+        storage: Storage::Dense,
+        exits: ExitEncoding::LatLong16,
+        compression: Compression::None,
+        contents: Contents::Full,
+    };
     /// The compact default, chosen from the measurements in `docs/table-format.md`: sparse,
     /// lat-long16 (no loss against the paper's table), zstd.
-    pub const COMPACT: Encoding = Encoding { storage: Storage::Sparse, exits: ExitEncoding::LatLong16, compression: Compression::Zstd, contents: Contents::Full };
+    pub const COMPACT: Encoding = Encoding {
+        storage: Storage::Sparse,
+        exits: ExitEncoding::LatLong16,
+        compression: Compression::Zstd,
+        contents: Contents::Full,
+    };
     /// The flag-only table for `hybrid`: the bit mask, zstd.
-    pub const FLAGS: Encoding = Encoding { storage: Storage::Dense, exits: ExitEncoding::LatLong16, compression: Compression::Zstd, contents: Contents::FlagOnly };
+    pub const FLAGS: Encoding = Encoding {
+        storage: Storage::Dense,
+        exits: ExitEncoding::LatLong16,
+        compression: Compression::Zstd,
+        contents: Contents::FlagOnly,
+    };
 
     /// The encoding of a `mirrorbake bake --preset` (`docs/table-format.md`, "Presets"):
     /// `paper` ([`Encoding::DENSE`]), `compact` ([`Encoding::COMPACT`]) or `flags`
@@ -74,7 +89,9 @@ impl Encoding {
             "paper" => Ok(Encoding::DENSE),
             "compact" => Ok(Encoding::COMPACT),
             "flags" => Ok(Encoding::FLAGS),
-            other => Err(format!("preset '{other}': expected paper, compact or flags")),
+            other => Err(format!(
+                "preset '{other}': expected paper, compact or flags"
+            )),
         }
     }
 
@@ -107,27 +124,48 @@ impl Encoding {
         let storage = match bits & 3 {
             0 => Storage::Dense,
             1 => Storage::Sparse,
-            x => return Err(format!("{bits:#x}: storage {x} is unknown (0 = dense, 1 = sparse)")),
+            x => {
+                return Err(format!(
+                    "{bits:#x}: storage {x} is unknown (0 = dense, 1 = sparse)"
+                ))
+            }
         };
         let exits = match bits >> 2 & 3 {
             0 => ExitEncoding::LatLong16,
             1 => ExitEncoding::Octahedral16,
-            x => return Err(format!("{bits:#x}: exit encoding {x} is unknown (0 = latlong16, 1 = oct16)")),
+            x => {
+                return Err(format!(
+                    "{bits:#x}: exit encoding {x} is unknown (0 = latlong16, 1 = oct16)"
+                ))
+            }
         };
         let compression = match bits >> 4 & 3 {
             0 => Compression::None,
             1 => Compression::Zstd,
-            x => return Err(format!("{bits:#x}: compression {x} is unknown (0 = none, 1 = zstd)")),
+            x => {
+                return Err(format!(
+                    "{bits:#x}: compression {x} is unknown (0 = none, 1 = zstd)"
+                ))
+            }
         };
         let contents = match bits >> 6 & 3 {
             0 => Contents::Full,
             1 => Contents::FlagOnly,
-            x => return Err(format!("{bits:#x}: contents {x} is unknown (0 = full, 1 = flag-only)")),
+            x => {
+                return Err(format!(
+                    "{bits:#x}: contents {x} is unknown (0 = full, 1 = flag-only)"
+                ))
+            }
         };
         if bits >> 8 != 0 {
             return Err(format!("{bits:#x}: bits 8–31 are reserved and must be 0"));
         }
-        let e = Encoding { storage, exits, compression, contents };
+        let e = Encoding {
+            storage,
+            exits,
+            compression,
+            contents,
+        };
         e.validate()?;
         Ok(e)
     }
@@ -135,8 +173,12 @@ impl Encoding {
     /// # Errors
     /// A flag-only table is a dense bit mask with no exits: it must say dense and latlong16.
     pub fn validate(&self) -> Result<(), String> {
-        if self.contents == Contents::FlagOnly && (self.storage != Storage::Dense || self.exits != ExitEncoding::LatLong16) {
-            return Err(format!("{self}: a flag-only table is a dense bit mask with no exits (use dense+latlong16)"));
+        if self.contents == Contents::FlagOnly
+            && (self.storage != Storage::Dense || self.exits != ExitEncoding::LatLong16)
+        {
+            return Err(format!(
+                "{self}: a flag-only table is a dense bit mask with no exits (use dense+latlong16)"
+            ));
         }
         Ok(())
     }
@@ -209,7 +251,12 @@ mod tests {
             for exits in [ExitEncoding::LatLong16, ExitEncoding::Octahedral16] {
                 for compression in [Compression::None, Compression::Zstd] {
                     for contents in [Contents::Full, Contents::FlagOnly] {
-                        let e = Encoding { storage, exits, compression, contents };
+                        let e = Encoding {
+                            storage,
+                            exits,
+                            compression,
+                            contents,
+                        };
                         if e.validate().is_err() {
                             assert!(Encoding::from_bits(e.to_bits()).is_err());
                             continue;
@@ -221,7 +268,9 @@ mod tests {
             }
         }
         assert_eq!(Encoding::DENSE.to_bits(), 0);
-        assert!(Encoding::from_bits(1 << 9).unwrap_err().contains("reserved"));
+        assert!(Encoding::from_bits(1 << 9)
+            .unwrap_err()
+            .contains("reserved"));
         assert!(Encoding::from_bits(3).unwrap_err().contains("storage"));
         assert!(Encoding::parse("sparse+lz4").unwrap_err().contains("lz4"));
     }

@@ -64,27 +64,63 @@ impl TableHeader {
 #[derive(Debug, thiserror::Error)]
 pub enum TableError {
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: not a mirrorbake table (magic bytes {found:?}, expected \"MIRRBAKE\")")]
     BadMagic { path: String, found: [u8; 8] },
     #[error("{path}: table format version {found} is not supported (this build reads versions 1 and {FORMAT_VERSION})")]
     Version { path: String, found: u32 },
     #[error("{path}: truncated: {len} bytes, but {expected} are needed")]
-    Truncated { path: String, len: u64, expected: u64 },
+    Truncated {
+        path: String,
+        len: u64,
+        expected: u64,
+    },
     #[error("{path}: checksum mismatch (stored {stored:08x}, computed {computed:08x}): the file is corrupt")]
-    Checksum { path: String, stored: u32, computed: u32 },
+    Checksum {
+        path: String,
+        stored: u32,
+        computed: u32,
+    },
     #[error("{path}: bad header field {field}: {reason}")]
-    BadField { path: String, field: &'static str, reason: String },
+    BadField {
+        path: String,
+        field: &'static str,
+        reason: String,
+    },
     #[error("{path}: bad {section} section: {reason}")]
-    BadSection { path: String, section: &'static str, reason: String },
+    BadSection {
+        path: String,
+        section: &'static str,
+        reason: String,
+    },
     #[error("{path}: vertex {vertex} sample {sample}: {reason}")]
-    BadSample { path: String, vertex: usize, sample: usize, reason: String },
+    BadSample {
+        path: String,
+        vertex: usize,
+        sample: usize,
+        reason: String,
+    },
     #[error("{path}: a shard (vertices {first}..{end} of {mesh_vertices}), not a whole table: join all the shards first (`mirrorbake merge SHARD... -o TABLE`, or `Table.merge` in Python)")]
-    Shard { path: String, first: u32, end: u32, mesh_vertices: u32 },
+    Shard {
+        path: String,
+        first: u32,
+        end: u32,
+        mesh_vertices: u32,
+    },
     #[error("{path}: a whole table, not a shard (`mirrorbake merge` joins the shards of `mirrorbake bake --vertices A..B`)")]
     NotShard { path: String },
     #[error("table {path} was baked from another mesh (fingerprint {table:016x}, {table_vertices} vertices) than {mesh} (fingerprint {mesh_fp:016x}, {mesh_vertices} vertices)")]
-    MeshMismatch { path: String, mesh: String, table: u64, mesh_fp: u64, table_vertices: u32, mesh_vertices: usize },
+    MeshMismatch {
+        path: String,
+        mesh: String,
+        table: u64,
+        mesh_fp: u64,
+        table_vertices: u32,
+        mesh_vertices: usize,
+    },
 }
 
 /// One part of an encoded table file, for size breakdowns (`mirrorbake info`).
@@ -128,7 +164,13 @@ fn section_raw_len(name: &str, storage: Storage, v: u64, s: u64, f: u64, e: u64)
 
 /// The common 96-byte header. v2 adds the flagged (k ≠ 1) and exit (k ≥ 2) sample counts at
 /// offsets 80 and 88, where v1 has zeros.
-fn header_bytes(h: &TableHeader, version: u32, encoding: u32, payload_len: u64, counts: (u64, u64)) -> Vec<u8> {
+fn header_bytes(
+    h: &TableHeader,
+    version: u32,
+    encoding: u32,
+    payload_len: u64,
+    counts: (u64, u64),
+) -> Vec<u8> {
     let mut out = Vec::with_capacity(HEADER_BYTES);
     let SampleLayout::LatLong { azimuths, rings } = h.params.layout;
     out.extend_from_slice(&MAGIC);
@@ -174,17 +216,28 @@ fn zstd_compress(_raw: &[u8]) -> Option<Vec<u8>> {
 #[cfg(feature = "zstd")]
 fn zstd_decompress(stored: &[u8], raw_len: u64) -> Result<Vec<u8>, String> {
     use std::io::Read;
-    let mut dec = zstd::stream::read::Decoder::with_buffer(stored).map_err(|e| format!("zstd: {e}"))?;
+    let mut dec =
+        zstd::stream::read::Decoder::with_buffer(stored).map_err(|e| format!("zstd: {e}"))?;
     let mut out = Vec::new();
-    (&mut dec).take(raw_len + 1).read_to_end(&mut out).map_err(|e| format!("zstd: {e}"))?;
+    (&mut dec)
+        .take(raw_len + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| format!("zstd: {e}"))?;
     if out.len() as u64 != raw_len {
-        return Err(format!("zstd data decompresses to {}{} bytes, but the directory says {raw_len}", out.len(), if out.len() as u64 > raw_len { "+" } else { "" }));
+        return Err(format!(
+            "zstd data decompresses to {}{} bytes, but the directory says {raw_len}",
+            out.len(),
+            if out.len() as u64 > raw_len { "+" } else { "" }
+        ));
     }
     Ok(out)
 }
 #[cfg(not(feature = "zstd"))]
 fn zstd_decompress(_stored: &[u8], _raw_len: u64) -> Result<Vec<u8>, String> {
-    Err("zstd-compressed, but this build has no zstd support (feature `zstd` of mirrorbake-core)".into())
+    Err(
+        "zstd-compressed, but this build has no zstd support (feature `zstd` of mirrorbake-core)"
+            .into(),
+    )
 }
 
 impl Table {
@@ -200,8 +253,16 @@ impl Table {
         let mut header = self.header;
         header.version = FORMAT_VERSION;
         header.encoding = Encoding::FLAGS.to_bits();
-        let k = self.k.iter().map(|&k| if k == 1 { 1 } else { FLAGGED }).collect();
-        Table { header, k, exit: vec![0; self.exit.len()] }
+        let k = self
+            .k
+            .iter()
+            .map(|&k| if k == 1 { 1 } else { FLAGGED })
+            .collect();
+        Table {
+            header,
+            k,
+            exit: vec![0; self.exit.len()],
+        }
     }
 
     /// Serialises the table the way its header says: version 1 (dense) when
@@ -221,7 +282,13 @@ impl Table {
         let n = self.k.len();
         let pad = n % 2;
         let payload_len = n + pad + 2 * n;
-        let mut out = header_bytes(h, FORMAT_VERSION_V1, ENCODING_DENSE, payload_len as u64, (0, 0));
+        let mut out = header_bytes(
+            h,
+            FORMAT_VERSION_V1,
+            ENCODING_DENSE,
+            payload_len as u64,
+            (0, 0),
+        );
         out.reserve(payload_len + CHECKSUM_BYTES);
         // Payload
         out.extend_from_slice(&self.k);
@@ -249,10 +316,17 @@ impl Table {
 
     /// Version 2 with `enc`; `shard` = (first vertex, the mesh's vertex count) writes a shard
     /// file: [`SHARD_FLAG`] in the encoding word and the `shard` section first.
-    pub(crate) fn encode_v2(&self, enc: Encoding, shard: Option<(u32, u32)>) -> (Vec<u8>, Vec<Part>) {
+    pub(crate) fn encode_v2(
+        &self,
+        enc: Encoding,
+        shard: Option<(u32, u32)>,
+    ) -> (Vec<u8>, Vec<Part>) {
         let mut enc = enc;
         if self.is_flag_only() || enc.contents == Contents::FlagOnly {
-            enc = Encoding { compression: enc.compression, ..Encoding::FLAGS };
+            enc = Encoding {
+                compression: enc.compression,
+                ..Encoding::FLAGS
+            };
         }
         let s = self.sample_count();
         let v_count = self.vertex_count();
@@ -261,7 +335,11 @@ impl Table {
         let mask_row = s.div_ceil(8);
         let build_mask = || {
             let mut mask = vec![0u8; v_count * mask_row];
-            for (v, row) in mask.chunks_exact_mut(mask_row.max(1)).enumerate().take(v_count) {
+            for (v, row) in mask
+                .chunks_exact_mut(mask_row.max(1))
+                .enumerate()
+                .take(v_count)
+            {
                 for (i, &k) in self.k[v * s..(v + 1) * s].iter().enumerate() {
                     if k != 1 {
                         row[i / 8] |= 1 << (i % 8);
@@ -288,7 +366,11 @@ impl Table {
             out
         };
         let flagged = self.k.iter().filter(|&&k| k != 1).count() as u64;
-        let exits = if enc.contents == Contents::FlagOnly { 0 } else { self.k.iter().filter(|&&k| k >= 2).count() as u64 };
+        let exits = if enc.contents == Contents::FlagOnly {
+            0
+        } else {
+            self.k.iter().filter(|&&k| k >= 2).count() as u64
+        };
         let mut sections: Vec<(&'static str, Vec<u8>)> = match (enc.contents, enc.storage) {
             (Contents::FlagOnly, _) => vec![("mask", build_mask())],
             (Contents::Full, Storage::Dense) => {
@@ -307,12 +389,23 @@ impl Table {
                 let mut acc = 0u32;
                 offsets.extend_from_slice(&acc.to_le_bytes());
                 for v in 0..v_count {
-                    acc += self.k[v * s..(v + 1) * s].iter().filter(|&&k| k != 1).count() as u32;
+                    acc += self.k[v * s..(v + 1) * s]
+                        .iter()
+                        .filter(|&&k| k != 1)
+                        .count() as u32;
                     offsets.extend_from_slice(&acc.to_le_bytes());
                 }
                 let k: Vec<u8> = self.k.iter().copied().filter(|&k| k != 1).collect();
-                let ex = planes(&mut (0..self.k.len()).filter(|&i| self.k[i] >= 2), exits as usize);
-                vec![("offsets", offsets), ("mask", build_mask()), ("k", k), ("exits", ex)]
+                let ex = planes(
+                    &mut (0..self.k.len()).filter(|&i| self.k[i] >= 2),
+                    exits as usize,
+                );
+                vec![
+                    ("offsets", offsets),
+                    ("mask", build_mask()),
+                    ("k", k),
+                    ("exits", ex),
+                ]
             }
         };
         if let Some((first, mesh_vertices)) = shard {
@@ -340,7 +433,13 @@ impl Table {
         let dir_len = DIR_ENTRY_BYTES * sections.len();
         let payload_len = dir_len + stored.iter().map(Vec::len).sum::<usize>();
         let word = enc.to_bits() | if shard.is_some() { SHARD_FLAG } else { 0 };
-        let mut out = header_bytes(&self.header, FORMAT_VERSION, word, payload_len as u64, (flagged, exits));
+        let mut out = header_bytes(
+            &self.header,
+            FORMAT_VERSION,
+            word,
+            payload_len as u64,
+            (flagged, exits),
+        );
         out.reserve(payload_len + CHECKSUM_BYTES);
         for ((_, raw), st) in sections.iter().zip(&stored) {
             out.extend_from_slice(&(st.len() as u64).to_le_bytes());
@@ -351,12 +450,28 @@ impl Table {
         }
         let crc = crc32fast::hash(&out);
         out.extend_from_slice(&crc.to_le_bytes());
-        let mut parts = vec![Part { name: "header", raw_bytes: HEADER_BYTES as u64, stored_bytes: HEADER_BYTES as u64 }];
-        parts.push(Part { name: "directory", raw_bytes: dir_len as u64, stored_bytes: dir_len as u64 });
+        let mut parts = vec![Part {
+            name: "header",
+            raw_bytes: HEADER_BYTES as u64,
+            stored_bytes: HEADER_BYTES as u64,
+        }];
+        parts.push(Part {
+            name: "directory",
+            raw_bytes: dir_len as u64,
+            stored_bytes: dir_len as u64,
+        });
         for ((name, raw), st) in sections.iter().zip(&stored) {
-            parts.push(Part { name, raw_bytes: raw.len() as u64, stored_bytes: st.len() as u64 });
+            parts.push(Part {
+                name,
+                raw_bytes: raw.len() as u64,
+                stored_bytes: st.len() as u64,
+            });
         }
-        parts.push(Part { name: "checksum", raw_bytes: 4, stored_bytes: 4 });
+        parts.push(Part {
+            name: "checksum",
+            raw_bytes: 4,
+            stored_bytes: 4,
+        });
         (out, parts)
     }
 
@@ -373,9 +488,25 @@ impl Table {
         }
         let flagged = self.k.iter().filter(|&&k| k != 1).count() as u64;
         let exits = self.k.iter().filter(|&&k| k >= 2).count() as u64;
-        let enc = if self.is_flag_only() { Encoding::FLAGS } else { enc };
+        let enc = if self.is_flag_only() {
+            Encoding::FLAGS
+        } else {
+            enc
+        };
         let names = section_names(enc, false);
-        let raw: u64 = names.iter().map(|name| section_raw_len(name, enc.storage, self.vertex_count() as u64, self.sample_count() as u64, flagged, exits)).sum();
+        let raw: u64 = names
+            .iter()
+            .map(|name| {
+                section_raw_len(
+                    name,
+                    enc.storage,
+                    self.vertex_count() as u64,
+                    self.sample_count() as u64,
+                    flagged,
+                    exits,
+                )
+            })
+            .sum();
         HEADER_BYTES + DIR_ENTRY_BYTES * names.len() + raw as usize + CHECKSUM_BYTES
     }
 
@@ -392,10 +523,18 @@ impl Table {
     ///
     /// # Errors
     /// See [`Table::from_bytes`]; a shard file is [`TableError::Shard`].
-    pub fn from_bytes_with_parts(path: &str, bytes: &[u8]) -> Result<(Table, Vec<Part>), TableError> {
+    pub fn from_bytes_with_parts(
+        path: &str,
+        bytes: &[u8],
+    ) -> Result<(Table, Vec<Part>), TableError> {
         match Table::decode(path, bytes)? {
             (table, None, parts) => Ok((table, parts)),
-            (table, Some((first, mesh_vertices)), _) => Err(TableError::Shard { path: path.to_string(), first, end: first + table.header.vertex_count, mesh_vertices }),
+            (table, Some((first, mesh_vertices)), _) => Err(TableError::Shard {
+                path: path.to_string(),
+                first,
+                end: first + table.header.vertex_count,
+                mesh_vertices,
+            }),
         }
     }
 
@@ -406,44 +545,79 @@ impl Table {
         let len = bytes.len() as u64;
         // Magic, version, length, checksum
         if bytes.len() < 8 + 4 {
-            return Err(TableError::Truncated { path: path_s(), len, expected: (HEADER_BYTES + CHECKSUM_BYTES) as u64 });
+            return Err(TableError::Truncated {
+                path: path_s(),
+                len,
+                expected: (HEADER_BYTES + CHECKSUM_BYTES) as u64,
+            });
         }
         let mut magic = [0u8; 8];
         magic.copy_from_slice(&bytes[..8]);
         if magic != MAGIC {
-            return Err(TableError::BadMagic { path: path_s(), found: magic });
+            return Err(TableError::BadMagic {
+                path: path_s(),
+                found: magic,
+            });
         }
         let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
         let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
         let version = u32_at(8);
         if version != FORMAT_VERSION_V1 && version != FORMAT_VERSION {
-            return Err(TableError::Version { path: path_s(), found: version });
+            return Err(TableError::Version {
+                path: path_s(),
+                found: version,
+            });
         }
         if bytes.len() < HEADER_BYTES + CHECKSUM_BYTES {
-            return Err(TableError::Truncated { path: path_s(), len, expected: (HEADER_BYTES + CHECKSUM_BYTES) as u64 });
+            return Err(TableError::Truncated {
+                path: path_s(),
+                len,
+                expected: (HEADER_BYTES + CHECKSUM_BYTES) as u64,
+            });
         }
         let payload_len = u64_at(64);
-        let expected = (HEADER_BYTES as u64).saturating_add(payload_len).saturating_add(CHECKSUM_BYTES as u64);
+        let expected = (HEADER_BYTES as u64)
+            .saturating_add(payload_len)
+            .saturating_add(CHECKSUM_BYTES as u64);
         if len < expected {
-            return Err(TableError::Truncated { path: path_s(), len, expected });
+            return Err(TableError::Truncated {
+                path: path_s(),
+                len,
+                expected,
+            });
         }
         if len > expected {
-            return Err(TableError::BadField { path: path_s(), field: "payload_bytes", reason: format!("{} bytes follow the checksum", len - expected) });
+            return Err(TableError::BadField {
+                path: path_s(),
+                field: "payload_bytes",
+                reason: format!("{} bytes follow the checksum", len - expected),
+            });
         }
         let body = &bytes[..bytes.len() - CHECKSUM_BYTES];
         let stored = u32::from_le_bytes(bytes[bytes.len() - CHECKSUM_BYTES..].try_into().unwrap());
         let computed = crc32fast::hash(body);
         if stored != computed {
-            return Err(TableError::Checksum { path: path_s(), stored, computed });
+            return Err(TableError::Checksum {
+                path: path_s(),
+                stored,
+                computed,
+            });
         }
         // Fields
-        let bad = |field: &'static str, reason: String| TableError::BadField { path: path_s(), field, reason };
+        let bad = |field: &'static str, reason: String| TableError::BadField {
+            path: path_s(),
+            field,
+            reason,
+        };
         let word = u32_at(12);
         let is_shard = version != FORMAT_VERSION_V1 && word & SHARD_FLAG != 0;
         let encoding_bits = if is_shard { word & !SHARD_FLAG } else { word };
         let enc = if version == FORMAT_VERSION_V1 {
             if encoding_bits != ENCODING_DENSE {
-                return Err(bad("encoding", format!("{encoding_bits} is not a known version-1 encoding (0 = dense)")));
+                return Err(bad(
+                    "encoding",
+                    format!("{encoding_bits} is not a known version-1 encoding (0 = dense)"),
+                ));
             }
             Encoding::DENSE
         } else {
@@ -453,46 +627,112 @@ impl Table {
         let vertex_count = u32_at(24);
         let triangle_count = u32_at(28);
         if u32_at(32) != LAYOUT_LATLONG {
-            return Err(bad("sample_layout", format!("{} is not a known layout (0 = lat-long)", u32_at(32))));
+            return Err(bad(
+                "sample_layout",
+                format!("{} is not a known layout (0 = lat-long)", u32_at(32)),
+            ));
         }
-        let layout = SampleLayout::LatLong { azimuths: u32_at(36), rings: u32_at(40) };
+        let layout = SampleLayout::LatLong {
+            azimuths: u32_at(36),
+            rings: u32_at(40),
+        };
         layout.validate().map_err(|r| bad("sample_layout", r))?;
         if u32_at(44) as usize != layout.count() {
-            return Err(bad("sample_count", format!("{} does not match the layout's {}", u32_at(44), layout.count())));
+            return Err(bad(
+                "sample_count",
+                format!(
+                    "{} does not match the layout's {}",
+                    u32_at(44),
+                    layout.count()
+                ),
+            ));
         }
         let max_bounces = u32_at(48);
         if !(1..=255).contains(&max_bounces) {
-            return Err(bad("max_bounces", format!("{max_bounces} is outside 1..=255")));
+            return Err(bad(
+                "max_bounces",
+                format!("{max_bounces} is outside 1..=255"),
+            ));
         }
-        let quantizer = ExitQuantizer { azimuths: u32_at(52), rings: u32_at(56) };
-        if quantizer.azimuths == 0 || quantizer.rings == 0 || quantizer.azimuths as u64 * quantizer.rings as u64 + 2 > 65_536 {
-            return Err(bad("exit_grid", format!("{} × {} + 2 directions do not fit 16 bits", quantizer.azimuths, quantizer.rings)));
+        let quantizer = ExitQuantizer {
+            azimuths: u32_at(52),
+            rings: u32_at(56),
+        };
+        if quantizer.azimuths == 0
+            || quantizer.rings == 0
+            || quantizer.azimuths as u64 * quantizer.rings as u64 + 2 > 65_536
+        {
+            return Err(bad(
+                "exit_grid",
+                format!(
+                    "{} × {} + 2 directions do not fit 16 bits",
+                    quantizer.azimuths, quantizer.rings
+                ),
+            ));
         }
         let offset_scale = f32::from_le_bytes(bytes[60..64].try_into().unwrap());
         if !(offset_scale.is_finite() && offset_scale > 0.0) {
-            return Err(bad("offset_scale", format!("{offset_scale} must be positive")));
+            return Err(bad(
+                "offset_scale",
+                format!("{offset_scale} must be positive"),
+            ));
         }
         let rays_traced = u64_at(72);
         let s = layout.count();
         let n64 = vertex_count as u64 * s as u64;
         if n64 > u32::MAX as u64 {
-            return Err(bad("vertex_count", format!("{vertex_count} vertices × {s} samples exceed 2^32 samples")));
+            return Err(bad(
+                "vertex_count",
+                format!("{vertex_count} vertices × {s} samples exceed 2^32 samples"),
+            ));
         }
-        crate::limits::check_table(n64).map_err(|r| bad("vertex_count", format!("{vertex_count} vertices × {s} samples: {r}")))?;
+        crate::limits::check_table(n64).map_err(|r| {
+            bad(
+                "vertex_count",
+                format!("{vertex_count} vertices × {s} samples: {r}"),
+            )
+        })?;
         let n = n64 as usize;
-        let params = BakeParams { layout, max_bounces: max_bounces as u8, quantizer, offset_scale };
-        let header = TableHeader { version, encoding: encoding_bits, mesh_fingerprint, vertex_count, triangle_count, params, rays_traced };
+        let params = BakeParams {
+            layout,
+            max_bounces: max_bounces as u8,
+            quantizer,
+            offset_scale,
+        };
+        let header = TableHeader {
+            version,
+            encoding: encoding_bits,
+            mesh_fingerprint,
+            vertex_count,
+            triangle_count,
+            params,
+            rays_traced,
+        };
         let payload = &bytes[HEADER_BYTES..HEADER_BYTES + payload_len as usize];
-        let ctx = Ctx { path, s, max_bounces: max_bounces as u8, quantizer };
+        let ctx = Ctx {
+            path,
+            s,
+            max_bounces: max_bounces as u8,
+            quantizer,
+        };
 
         // Version 1: the dense payload
         if version == FORMAT_VERSION_V1 {
             let pad = n % 2;
             if payload_len != (n + pad + 2 * n) as u64 {
-                return Err(bad("payload_bytes", format!("{payload_len} bytes, but {vertex_count} vertices × {s} samples need {}", 3 * n + pad)));
+                return Err(bad(
+                    "payload_bytes",
+                    format!(
+                        "{payload_len} bytes, but {vertex_count} vertices × {s} samples need {}",
+                        3 * n + pad
+                    ),
+                ));
             }
             let k = payload[..n].to_vec();
-            let exit: Vec<u16> = payload[n + pad..].chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
+            let exit: Vec<u16> = payload[n + pad..]
+                .chunks_exact(2)
+                .map(|c| u16::from_le_bytes([c[0], c[1]]))
+                .collect();
             for (i, (&ki, &ei)) in k.iter().zip(&exit).enumerate() {
                 ctx.check_k(i, ki, true)?;
                 if ki >= 2 && ei as u32 >= quantizer.count() {
@@ -500,10 +740,26 @@ impl Table {
                 }
             }
             let parts = vec![
-                Part { name: "header", raw_bytes: HEADER_BYTES as u64, stored_bytes: HEADER_BYTES as u64 },
-                Part { name: "k", raw_bytes: (n + pad) as u64, stored_bytes: (n + pad) as u64 },
-                Part { name: "exits", raw_bytes: 2 * n as u64, stored_bytes: 2 * n as u64 },
-                Part { name: "checksum", raw_bytes: 4, stored_bytes: 4 },
+                Part {
+                    name: "header",
+                    raw_bytes: HEADER_BYTES as u64,
+                    stored_bytes: HEADER_BYTES as u64,
+                },
+                Part {
+                    name: "k",
+                    raw_bytes: (n + pad) as u64,
+                    stored_bytes: (n + pad) as u64,
+                },
+                Part {
+                    name: "exits",
+                    raw_bytes: 2 * n as u64,
+                    stored_bytes: 2 * n as u64,
+                },
+                Part {
+                    name: "checksum",
+                    raw_bytes: 4,
+                    stored_bytes: 4,
+                },
             ];
             return Ok((Table { header, k, exit }, None, parts));
         }
@@ -512,19 +768,39 @@ impl Table {
         let flagged = u64_at(80);
         let exits = u64_at(88);
         if flagged > n64 {
-            return Err(bad("flagged_samples", format!("{flagged} exceeds {vertex_count} vertices × {s} samples")));
+            return Err(bad(
+                "flagged_samples",
+                format!("{flagged} exceeds {vertex_count} vertices × {s} samples"),
+            ));
         }
         if exits > flagged || (enc.contents == Contents::FlagOnly && exits != 0) {
-            return Err(bad("exit_samples", format!("{exits} with {flagged} flagged samples ({})", enc.contents_name())));
+            return Err(bad(
+                "exit_samples",
+                format!(
+                    "{exits} with {flagged} flagged samples ({})",
+                    enc.contents_name()
+                ),
+            ));
         }
         let names = section_names(enc, is_shard);
         let dir_len = DIR_ENTRY_BYTES * names.len();
         if (payload.len()) < dir_len {
-            return Err(bad("payload_bytes", format!("{payload_len} bytes cannot hold the {dir_len}-byte section directory")));
+            return Err(bad(
+                "payload_bytes",
+                format!("{payload_len} bytes cannot hold the {dir_len}-byte section directory"),
+            ));
         }
         let mut parts = vec![
-            Part { name: "header", raw_bytes: HEADER_BYTES as u64, stored_bytes: HEADER_BYTES as u64 },
-            Part { name: "directory", raw_bytes: dir_len as u64, stored_bytes: dir_len as u64 },
+            Part {
+                name: "header",
+                raw_bytes: HEADER_BYTES as u64,
+                stored_bytes: HEADER_BYTES as u64,
+            },
+            Part {
+                name: "directory",
+                raw_bytes: dir_len as u64,
+                stored_bytes: dir_len as u64,
+            },
         ];
         let mut at = dir_len as u64;
         let mut raw_sections: Vec<Vec<u8>> = Vec::with_capacity(names.len());
@@ -532,8 +808,19 @@ impl Table {
             let e = &payload[DIR_ENTRY_BYTES * i..DIR_ENTRY_BYTES * (i + 1)];
             let stored_len = u64::from_le_bytes(e[..8].try_into().unwrap());
             let raw_len = u64::from_le_bytes(e[8..].try_into().unwrap());
-            let sec = |reason: String| TableError::BadSection { path: path_s(), section: name, reason };
-            let want = section_raw_len(name, enc.storage, vertex_count as u64, s as u64, flagged, exits);
+            let sec = |reason: String| TableError::BadSection {
+                path: path_s(),
+                section: name,
+                reason,
+            };
+            let want = section_raw_len(
+                name,
+                enc.storage,
+                vertex_count as u64,
+                s as u64,
+                flagged,
+                exits,
+            );
             if raw_len != want {
                 return Err(sec(format!("directory says {raw_len} raw bytes, but {vertex_count} vertices × {s} samples ({flagged} flagged, {exits} with exits) need {want}")));
             }
@@ -544,20 +831,33 @@ impl Table {
             let raw = match enc.compression {
                 Compression::None => {
                     if stored_len != raw_len {
-                        return Err(sec(format!("uncompressed, but {stored_len} stored bytes ≠ {raw_len} raw bytes")));
+                        return Err(sec(format!(
+                            "uncompressed, but {stored_len} stored bytes ≠ {raw_len} raw bytes"
+                        )));
                     }
                     data.to_vec()
                 }
                 Compression::Zstd => zstd_decompress(data, raw_len).map_err(sec)?,
             };
-            parts.push(Part { name, raw_bytes: raw_len, stored_bytes: stored_len });
+            parts.push(Part {
+                name,
+                raw_bytes: raw_len,
+                stored_bytes: stored_len,
+            });
             raw_sections.push(raw);
             at += stored_len;
         }
         if at != payload.len() as u64 {
-            return Err(bad("payload_bytes", format!("{payload_len} bytes, but the directory accounts for {at}")));
+            return Err(bad(
+                "payload_bytes",
+                format!("{payload_len} bytes, but the directory accounts for {at}"),
+            ));
         }
-        parts.push(Part { name: "checksum", raw_bytes: 4, stored_bytes: 4 });
+        parts.push(Part {
+            name: "checksum",
+            raw_bytes: 4,
+            stored_bytes: 4,
+        });
 
         // A shard's range: inside the mesh, and not empty
         let shard = if is_shard {
@@ -574,14 +874,21 @@ impl Table {
 
         // Decode the sections into the dense in-memory table
         let v_count = vertex_count as usize;
-        let sec_err = |section: &'static str, reason: String| TableError::BadSection { path: path_s(), section, reason };
+        let sec_err = |section: &'static str, reason: String| TableError::BadSection {
+            path: path_s(),
+            section,
+            reason,
+        };
         let (k, exit) = match (enc.contents, enc.storage) {
             (Contents::FlagOnly, _) => {
                 let mask = &raw_sections[0];
                 let k = ctx.unpack_mask(mask, v_count)?;
                 let set = k.iter().filter(|&&k| k != 1).count() as u64;
                 if set != flagged {
-                    return Err(bad("flagged_samples", format!("{flagged}, but the mask has {set} bits set")));
+                    return Err(bad(
+                        "flagged_samples",
+                        format!("{flagged}, but the mask has {set} bits set"),
+                    ));
                 }
                 (k, vec![0u16; n])
             }
@@ -603,13 +910,29 @@ impl Table {
                 (k.clone(), exit)
             }
             (Contents::Full, Storage::Sparse) => {
-                let (offsets, mask, ks, planes) = (&raw_sections[0], &raw_sections[1], &raw_sections[2], &raw_sections[3]);
-                let off = |v: usize| u32::from_le_bytes(offsets[4 * v..4 * v + 4].try_into().unwrap()) as u64;
+                let (offsets, mask, ks, planes) = (
+                    &raw_sections[0],
+                    &raw_sections[1],
+                    &raw_sections[2],
+                    &raw_sections[3],
+                );
+                let off = |v: usize| {
+                    u32::from_le_bytes(offsets[4 * v..4 * v + 4].try_into().unwrap()) as u64
+                };
                 if off(0) != 0 {
-                    return Err(sec_err("offsets", format!("vertex 0 starts at {}, not 0", off(0))));
+                    return Err(sec_err(
+                        "offsets",
+                        format!("vertex 0 starts at {}, not 0", off(0)),
+                    ));
                 }
                 if off(v_count) != flagged {
-                    return Err(sec_err("offsets", format!("the end offset is {}, but {flagged} samples are flagged", off(v_count))));
+                    return Err(sec_err(
+                        "offsets",
+                        format!(
+                            "the end offset is {}, but {flagged} samples are flagged",
+                            off(v_count)
+                        ),
+                    ));
                 }
                 let flags = ctx.unpack_mask(mask, v_count)?;
                 let mut k = vec![1u8; n];
@@ -631,15 +954,22 @@ impl Table {
                         k[i] = ki;
                         if ki >= 2 {
                             if e >= e_len {
-                                return Err(bad("exit_samples", format!("{exits}, but more samples than that have k ≥ 2")));
+                                return Err(bad(
+                                    "exit_samples",
+                                    format!("{exits}, but more samples than that have k ≥ 2"),
+                                ));
                             }
-                            exit[i] = ctx.decode_exit(i, [planes[e], planes[e_len + e]], enc.exits)?;
+                            exit[i] =
+                                ctx.decode_exit(i, [planes[e], planes[e_len + e]], enc.exits)?;
                             e += 1;
                         }
                     }
                 }
                 if e != e_len {
-                    return Err(bad("exit_samples", format!("{exits}, but {e} samples have k ≥ 2")));
+                    return Err(bad(
+                        "exit_samples",
+                        format!("{exits}, but {e} samples have k ≥ 2"),
+                    ));
                 }
                 (k, exit)
             }
@@ -653,7 +983,10 @@ impl Table {
     /// # Errors
     /// I/O errors, naming `path`.
     pub fn write(&self, path: &Path) -> Result<(), TableError> {
-        write_atomic(path, &self.to_bytes()).map_err(|source| TableError::Io { path: path.display().to_string(), source })
+        write_atomic(path, &self.to_bytes()).map_err(|source| TableError::Io {
+            path: path.display().to_string(),
+            source,
+        })
     }
 
     /// Reads and validates a table file.
@@ -670,7 +1003,10 @@ impl Table {
     /// See [`Table::from_bytes`]; I/O errors name `path`.
     pub fn read_with_parts(path: &Path) -> Result<(Table, Vec<Part>), TableError> {
         let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| TableError::Io { path: name.clone(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| TableError::Io {
+            path: name.clone(),
+            source,
+        })?;
         Table::from_bytes_with_parts(&name, &bytes)
     }
 }
@@ -689,7 +1025,11 @@ impl Encoding {
 pub(crate) type Decoded = (Table, Option<(u32, u32)>, Vec<Part>);
 
 fn sec_err_shard(path: &str, reason: String) -> TableError {
-    TableError::BadSection { path: path.to_string(), section: "shard", reason }
+    TableError::BadSection {
+        path: path.to_string(),
+        section: "shard",
+        reason,
+    }
 }
 
 /// What sample checks need to know, and how they name a sample in errors.
@@ -702,7 +1042,12 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn sample(&self, i: usize, reason: String) -> TableError {
-        TableError::BadSample { path: self.path.to_string(), vertex: i / self.s, sample: i % self.s, reason }
+        TableError::BadSample {
+            path: self.path.to_string(),
+            vertex: i / self.s,
+            sample: i % self.s,
+            reason,
+        }
     }
 
     /// k must be trapped or 1..=K; a sparse table stores no k = 1.
@@ -711,7 +1056,10 @@ impl Ctx<'_> {
             return Err(self.sample(i, format!("k = {k} exceeds K = {}", self.max_bounces)));
         }
         if k == 1 && !allow_one {
-            return Err(self.sample(i, "k = 1 is flagged, but flagged samples must have k ≠ 1".into()));
+            return Err(self.sample(
+                i,
+                "k = 1 is flagged, but flagged samples must have k ≠ 1".into(),
+            ));
         }
         Ok(())
     }
@@ -722,7 +1070,9 @@ impl Ctx<'_> {
             ExitEncoding::LatLong16 => {
                 let idx = u16::from_le_bytes(code);
                 if idx as u32 >= self.quantizer.count() {
-                    return Err(self.sample(i, format!("exit index {idx} ≥ {}", self.quantizer.count())));
+                    return Err(
+                        self.sample(i, format!("exit index {idx} ≥ {}", self.quantizer.count()))
+                    );
                 }
                 Ok(idx)
             }
@@ -738,7 +1088,11 @@ impl Ctx<'_> {
         for v in 0..v_count {
             let row = &mask[v * row_len..(v + 1) * row_len];
             if !s.is_multiple_of(8) && row[row_len - 1] >> (s % 8) != 0 {
-                return Err(TableError::BadSection { path: self.path.to_string(), section: "mask", reason: format!("vertex {v}: padding bits past sample {} are set", s - 1) });
+                return Err(TableError::BadSection {
+                    path: self.path.to_string(),
+                    section: "mask",
+                    reason: format!("vertex {v}: padding bits past sample {} are set", s - 1),
+                });
             }
             for si in 0..s {
                 if row[si / 8] >> (si % 8) & 1 == 1 {

@@ -39,7 +39,11 @@ impl Lookup {
     /// Radiance: Σ_g W_g L_env(d_g), trapped groups black.
     #[inline]
     pub fn radiance(&self, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
-        self.groups().iter().filter(|g| g.k != TRAPPED).map(|g| g.weight * env(g.dir_world)).sum()
+        self.groups()
+            .iter()
+            .filter(|g| g.k != TRAPPED)
+            .map(|g| g.weight * env(g.dir_world))
+            .sum()
     }
 }
 
@@ -63,7 +67,9 @@ impl BakedMesh {
     /// names the table in the message.
     pub fn new(mesh: Mesh, table: Table, table_path: &str) -> Result<BakedMesh, TableError> {
         let h = &table.header;
-        if h.mesh_fingerprint != mesh.fingerprint() || h.vertex_count as usize != mesh.vertex_count() {
+        if h.mesh_fingerprint != mesh.fingerprint()
+            || h.vertex_count as usize != mesh.vertex_count()
+        {
             return Err(TableError::MeshMismatch {
                 path: table_path.to_string(),
                 mesh: mesh.source().to_string(),
@@ -73,11 +79,23 @@ impl BakedMesh {
                 mesh_vertices: mesh.vertex_count(),
             });
         }
-        let frames = mesh.normals().iter().map(|&n| Frame::from_normal(n)).collect();
+        let frames = mesh
+            .normals()
+            .iter()
+            .map(|&n| Frame::from_normal(n))
+            .collect();
         let q = h.params.quantizer;
         let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
-        let never_self_reflects = (0..table.vertex_count()).map(|v| !table.may_self_reflect(v)).collect();
-        Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects })
+        let never_self_reflects = (0..table.vertex_count())
+            .map(|v| !table.may_self_reflect(v))
+            .collect();
+        Ok(BakedMesh {
+            mesh,
+            table,
+            frames,
+            exit_dirs,
+            never_self_reflects,
+        })
     }
 
     /// True when every sample of `vertex` has k = 1: its lookups are exact environment mapping.
@@ -100,11 +118,20 @@ impl BakedMesh {
     /// evaluation uses the pixel's own reflection, SPEC `table-pixel`).
     pub fn lookup_with_k1(&self, vertex: usize, wo_world: Vec3, k1_dir_world: Vec3) -> Lookup {
         let frame = &self.frames[vertex];
-        let corners = self.table.header.params.layout.cell(frame.to_local(wo_world));
+        let corners = self
+            .table
+            .header
+            .params
+            .layout
+            .cell(frame.to_local(wo_world));
         let k = self.table.k_of(vertex);
         let exit = self.table.exit_of(vertex);
         // Group the corners by k: d_g = normalize(Σ w_i d_i), W_g = Σ w_i
-        let mut groups = [Group { weight: 0.0, k: 0, dir_world: Vec3::ZERO }; 4];
+        let mut groups = [Group {
+            weight: 0.0,
+            k: 0,
+            dir_world: Vec3::ZERO,
+        }; 4];
         let mut len = 0usize;
         for (s, w) in corners {
             if w <= 0.0 {
@@ -122,7 +149,11 @@ impl BakedMesh {
                     g.dir_world += w * d;
                 }
                 None => {
-                    groups[len] = Group { weight: w, k: ks, dir_world: w * d };
+                    groups[len] = Group {
+                        weight: w,
+                        k: ks,
+                        dir_world: w * d,
+                    };
                     len += 1;
                 }
             }
@@ -137,13 +168,21 @@ impl BakedMesh {
                 g.dir_world = k1_dir_world;
             }
         }
-        Lookup { groups, len: len as u8 }
+        Lookup {
+            groups,
+            len: len as u8,
+        }
     }
 
     /// True when any of `vertex`'s corner samples for `wo_world` has k ≠ 1: self-reflection is
     /// possible there (the flag `hybrid` uses).
     pub fn may_self_reflect(&self, vertex: usize, wo_world: Vec3) -> bool {
-        let corners = self.table.header.params.layout.cell(self.frames[vertex].to_local(wo_world));
+        let corners = self
+            .table
+            .header
+            .params
+            .layout
+            .cell(self.frames[vertex].to_local(wo_world));
         let k = self.table.k_of(vertex);
         corners.iter().any(|&(s, w)| w > 0.0 && k[s as usize] != 1)
     }
@@ -157,7 +196,11 @@ impl BakedMesh {
         }
         let k = self.table.k_of(vertex);
         let mut any = false;
-        self.table.header.params.layout.for_each_near(self.frames[vertex].to_local(wo_world), dilation, |s| any |= k[s as usize] != 1);
+        self.table.header.params.layout.for_each_near(
+            self.frames[vertex].to_local(wo_world),
+            dilation,
+            |s| any |= k[s as usize] != 1,
+        );
         any
     }
 
@@ -165,7 +208,13 @@ impl BakedMesh {
     /// Every corner's k = 1 group points along the same exact `k1_dir_world`, so they are
     /// summed first and the environment is read once for all of them: where no corner
     /// self-reflects this costs one lookup, like `envmap`.
-    pub fn blend_radiance(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
+    pub fn blend_radiance(
+        &self,
+        corners: &[(usize, f32)],
+        wo_world: Vec3,
+        k1_dir_world: Vec3,
+        env: impl Fn(Vec3) -> Vec3,
+    ) -> Vec3 {
         let mut k1_weight = 0.0;
         let mut sum = Vec3::ZERO;
         for &(v, w) in corners {

@@ -10,7 +10,10 @@ pub mod octahedral;
 pub mod shard;
 
 pub use encoding::{Compression, Contents, Encoding, ExitEncoding, Storage};
-pub use format::{Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC, SHARD_FLAG};
+pub use format::{
+    Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC,
+    SHARD_FLAG,
+};
 pub use lookup::{BakedMesh, Group, Lookup};
 pub use shard::{merge, MergeError, Shard};
 
@@ -38,7 +41,12 @@ pub struct BakeParams {
 impl BakeParams {
     /// The paper's parameters: 257 lat-long samples, K = 8, 32,514 exit directions.
     pub fn paper() -> BakeParams {
-        BakeParams { layout: SampleLayout::PAPER, max_bounces: 8, quantizer: ExitQuantizer::PAPER, offset_scale: DEFAULT_OFFSET_SCALE }
+        BakeParams {
+            layout: SampleLayout::PAPER,
+            max_bounces: 8,
+            quantizer: ExitQuantizer::PAPER,
+            offset_scale: DEFAULT_OFFSET_SCALE,
+        }
     }
 
     /// The paper's parameters with a sample layout by name ([`SampleLayout::parse`]: `paper`,
@@ -51,7 +59,11 @@ impl BakeParams {
         if max_bounces == 0 || max_bounces > 255 {
             return Err(format!("max bounces {max_bounces}: K must lie in 1..=255"));
         }
-        Ok(BakeParams { layout, max_bounces: max_bounces as u8, ..BakeParams::paper() })
+        Ok(BakeParams {
+            layout,
+            max_bounces: max_bounces as u8,
+            ..BakeParams::paper()
+        })
     }
 }
 

@@ -20,7 +20,10 @@ pub const OCT16_MAX_ERROR_DEG: f32 = 0.64;
 fn to_oct(d: Vec3) -> Vec2 {
     let p = Vec2::new(d.x, d.y) / (d.x.abs() + d.y.abs() + d.z.abs()).max(f32::MIN_POSITIVE);
     if d.z < 0.0 {
-        let sign = Vec2::new(if p.x >= 0.0 { 1.0 } else { -1.0 }, if p.y >= 0.0 { 1.0 } else { -1.0 });
+        let sign = Vec2::new(
+            if p.x >= 0.0 { 1.0 } else { -1.0 },
+            if p.y >= 0.0 { 1.0 } else { -1.0 },
+        );
         (Vec2::ONE - Vec2::new(p.y.abs(), p.x.abs())) * sign
     } else {
         p
@@ -95,7 +98,14 @@ mod tests {
         }
         assert!(max_deg <= OCT16_MAX_ERROR_DEG, "max error {max_deg}°");
         // The poles and axes, where the fold is, are still accurate.
-        for d in [Vec3::X, Vec3::Y, Vec3::Z, Vec3::NEG_X, Vec3::NEG_Y, Vec3::NEG_Z] {
+        for d in [
+            Vec3::X,
+            Vec3::Y,
+            Vec3::Z,
+            Vec3::NEG_X,
+            Vec3::NEG_Y,
+            Vec3::NEG_Z,
+        ] {
             assert!(decode_oct16(encode_oct16(d)).dot(d) > 0.9999, "{d}");
         }
     }

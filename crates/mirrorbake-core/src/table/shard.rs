@@ -32,13 +32,34 @@ pub enum MergeError {
     #[error("no shards to merge")]
     NoShards,
     #[error("{a} and {b} are shards of different meshes (fingerprint {fa:016x}, {va} vertices; fingerprint {fb:016x}, {vb} vertices)")]
-    MeshMismatch { a: String, b: String, fa: u64, fb: u64, va: u32, vb: u32 },
+    MeshMismatch {
+        a: String,
+        b: String,
+        fa: u64,
+        fb: u64,
+        va: u32,
+        vb: u32,
+    },
     #[error("{a} and {b} were baked differently: {what} {va} against {vb}; bake every shard with the same options")]
-    Mismatch { a: String, b: String, what: &'static str, va: String, vb: String },
+    Mismatch {
+        a: String,
+        b: String,
+        what: &'static str,
+        va: String,
+        vb: String,
+    },
     #[error("{a} (vertices {ra:?}) and {b} (vertices {rb:?}) overlap")]
-    Overlap { a: String, ra: Range<u32>, b: String, rb: Range<u32> },
+    Overlap {
+        a: String,
+        ra: Range<u32>,
+        b: String,
+        rb: Range<u32>,
+    },
     #[error("no shard holds vertices {missing:?} of the mesh's {mesh_vertices}")]
-    Missing { missing: Range<u32>, mesh_vertices: u32 },
+    Missing {
+        missing: Range<u32>,
+        mesh_vertices: u32,
+    },
 }
 
 impl Shard {
@@ -55,7 +76,10 @@ impl Shard {
 
     /// As [`Shard::to_bytes`], with the size of each part.
     pub fn to_bytes_with_parts(&self) -> (Vec<u8>, Vec<Part>) {
-        self.table.encode_v2(self.table.header.encoding(), Some((self.first_vertex, self.mesh_vertex_count)))
+        self.table.encode_v2(
+            self.table.header.encoding(),
+            Some((self.first_vertex, self.mesh_vertex_count)),
+        )
     }
 
     /// Parses a shard file; `path` names it in errors.
@@ -71,10 +95,22 @@ impl Shard {
     ///
     /// # Errors
     /// See [`Shard::from_bytes`].
-    pub fn from_bytes_with_parts(path: &str, bytes: &[u8]) -> Result<(Shard, Vec<Part>), TableError> {
+    pub fn from_bytes_with_parts(
+        path: &str,
+        bytes: &[u8],
+    ) -> Result<(Shard, Vec<Part>), TableError> {
         match Table::decode(path, bytes)? {
-            (table, Some((first_vertex, mesh_vertex_count)), parts) => Ok((Shard { table, first_vertex, mesh_vertex_count }, parts)),
-            (_, None, _) => Err(TableError::NotShard { path: path.to_string() }),
+            (table, Some((first_vertex, mesh_vertex_count)), parts) => Ok((
+                Shard {
+                    table,
+                    first_vertex,
+                    mesh_vertex_count,
+                },
+                parts,
+            )),
+            (_, None, _) => Err(TableError::NotShard {
+                path: path.to_string(),
+            }),
         }
     }
 
@@ -84,7 +120,10 @@ impl Shard {
     /// See [`Shard::from_bytes`]; I/O errors name `path`.
     pub fn read(path: &Path) -> Result<Shard, TableError> {
         let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| TableError::Io { path: name.clone(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| TableError::Io {
+            path: name.clone(),
+            source,
+        })?;
         Shard::from_bytes(&name, &bytes)
     }
 
@@ -93,14 +132,20 @@ impl Shard {
     /// # Errors
     /// I/O errors, naming `path`.
     pub fn write(&self, path: &Path) -> Result<(), TableError> {
-        write_atomic(path, &self.to_bytes()).map_err(|source| TableError::Io { path: path.display().to_string(), source })
+        write_atomic(path, &self.to_bytes()).map_err(|source| TableError::Io {
+            path: path.display().to_string(),
+            source,
+        })
     }
 }
 
 /// Whether `bytes` look like a shard file (magic, version 2, [`SHARD_FLAG`]); nothing else is
 /// checked: use it to choose between [`Table::from_bytes`] and [`Shard::from_bytes`].
 pub fn is_shard_file(bytes: &[u8]) -> bool {
-    bytes.len() >= 16 && bytes[..8] == super::MAGIC && u32::from_le_bytes(bytes[8..12].try_into().unwrap()) == FORMAT_VERSION && u32::from_le_bytes(bytes[12..16].try_into().unwrap()) & SHARD_FLAG != 0
+    bytes.len() >= 16
+        && bytes[..8] == super::MAGIC
+        && u32::from_le_bytes(bytes[8..12].try_into().unwrap()) == FORMAT_VERSION
+        && u32::from_le_bytes(bytes[12..16].try_into().unwrap()) & SHARD_FLAG != 0
 }
 
 /// Joins shards, given in any order with the names errors use for them, into the whole table:
@@ -116,7 +161,10 @@ pub fn merge(shards: &[(&str, &Shard)]) -> Result<Table, MergeError> {
     // Same mesh, same bake
     for &(name, shard) in &shards[1..] {
         let h = &shard.table.header;
-        if h.mesh_fingerprint != h0.mesh_fingerprint || shard.mesh_vertex_count != first.mesh_vertex_count || h.triangle_count != h0.triangle_count {
+        if h.mesh_fingerprint != h0.mesh_fingerprint
+            || shard.mesh_vertex_count != first.mesh_vertex_count
+            || h.triangle_count != h0.triangle_count
+        {
             return Err(MergeError::MeshMismatch {
                 a: name0.to_string(),
                 b: name.to_string(),
@@ -126,27 +174,58 @@ pub fn merge(shards: &[(&str, &Shard)]) -> Result<Table, MergeError> {
                 vb: shard.mesh_vertex_count,
             });
         }
-        let mismatch = |what: &'static str, va: String, vb: String| MergeError::Mismatch { a: name0.to_string(), b: name.to_string(), what, va, vb };
+        let mismatch = |what: &'static str, va: String, vb: String| MergeError::Mismatch {
+            a: name0.to_string(),
+            b: name.to_string(),
+            what,
+            va,
+            vb,
+        };
         let (p0, p) = (&h0.params, &h.params);
         if p.layout != p0.layout {
-            return Err(mismatch("sample layout", p0.layout.to_string(), p.layout.to_string()));
+            return Err(mismatch(
+                "sample layout",
+                p0.layout.to_string(),
+                p.layout.to_string(),
+            ));
         }
         if p.max_bounces != p0.max_bounces {
-            return Err(mismatch("K", p0.max_bounces.to_string(), p.max_bounces.to_string()));
+            return Err(mismatch(
+                "K",
+                p0.max_bounces.to_string(),
+                p.max_bounces.to_string(),
+            ));
         }
         if p.quantizer != p0.quantizer {
-            return Err(mismatch("exit grid", format!("{:?}", p0.quantizer), format!("{:?}", p.quantizer)));
+            return Err(mismatch(
+                "exit grid",
+                format!("{:?}", p0.quantizer),
+                format!("{:?}", p.quantizer),
+            ));
         }
         if p.offset_scale != p0.offset_scale {
-            return Err(mismatch("offset scale", p0.offset_scale.to_string(), p.offset_scale.to_string()));
+            return Err(mismatch(
+                "offset scale",
+                p0.offset_scale.to_string(),
+                p.offset_scale.to_string(),
+            ));
         }
         if h.encoding != h0.encoding {
-            return Err(mismatch("encoding", h0.encoding().to_string(), h.encoding().to_string()));
+            return Err(mismatch(
+                "encoding",
+                h0.encoding().to_string(),
+                h.encoding().to_string(),
+            ));
         }
     }
     // The ranges tile 0..V exactly
     let mut order: Vec<usize> = (0..shards.len()).collect();
-    order.sort_by_key(|&i| (shards[i].1.first_vertex, shards[i].1.table.header.vertex_count));
+    order.sort_by_key(|&i| {
+        (
+            shards[i].1.first_vertex,
+            shards[i].1.table.header.vertex_count,
+        )
+    });
     let range = |i: usize| {
         let s = shards[i].1;
         s.first_vertex..s.first_vertex + s.table.header.vertex_count
@@ -158,16 +237,27 @@ pub fn merge(shards: &[(&str, &Shard)]) -> Result<Table, MergeError> {
         let r = range(i);
         if r.start < next {
             let p = previous.expect("only a shard after another can start before `next`");
-            return Err(MergeError::Overlap { a: shards[p].0.to_string(), ra: range(p), b: shards[i].0.to_string(), rb: r });
+            return Err(MergeError::Overlap {
+                a: shards[p].0.to_string(),
+                ra: range(p),
+                b: shards[i].0.to_string(),
+                rb: r,
+            });
         }
         if r.start > next {
-            return Err(MergeError::Missing { missing: next..r.start, mesh_vertices });
+            return Err(MergeError::Missing {
+                missing: next..r.start,
+                mesh_vertices,
+            });
         }
         next = r.end;
         previous = Some(i);
     }
     if next != mesh_vertices {
-        return Err(MergeError::Missing { missing: next..mesh_vertices, mesh_vertices });
+        return Err(MergeError::Missing {
+            missing: next..mesh_vertices,
+            mesh_vertices,
+        });
     }
     // Concatenate in vertex order
     let samples = mesh_vertices as usize * first.table.sample_count();
@@ -191,9 +281,21 @@ impl Table {
     /// This table stored with `enc`: version 2 with `enc`'s word, and its exits dropped when
     /// `enc` is flag-only ([`Table::to_flag_only`]). What `mirrorbake bake --preset` writes.
     pub fn with_encoding(self, enc: Encoding) -> Table {
-        let mut table = if enc.contents == super::Contents::FlagOnly { self.to_flag_only() } else { self };
+        let mut table = if enc.contents == super::Contents::FlagOnly {
+            self.to_flag_only()
+        } else {
+            self
+        };
         table.header.version = FORMAT_VERSION;
-        table.header.encoding = Encoding { compression: enc.compression, ..if table.is_flag_only() { Encoding::FLAGS } else { enc } }.to_bits();
+        table.header.encoding = Encoding {
+            compression: enc.compression,
+            ..if table.is_flag_only() {
+                Encoding::FLAGS
+            } else {
+                enc
+            }
+        }
+        .to_bits();
         table
     }
 }

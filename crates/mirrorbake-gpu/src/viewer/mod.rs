@@ -51,7 +51,14 @@ pub struct ViewerOptions {
 
 impl Default for ViewerOptions {
     fn default() -> ViewerOptions {
-        ViewerOptions { view: None, mode: None, show_panel: true, split: false, screenshot: None, title: "mirrorbake".into() }
+        ViewerOptions {
+            view: None,
+            mode: None,
+            show_panel: true,
+            split: false,
+            screenshot: None,
+            title: "mirrorbake".into(),
+        }
     }
 }
 
@@ -60,9 +67,16 @@ impl Default for ViewerOptions {
 /// # Errors
 /// No environment given, no window or surface (no display), no adapter able to present, or a
 /// GPU failure while running.
-pub fn run_viewer(mesh: Mesh, table: Option<Table>, envs: Vec<(String, EnvMap)>, options: ViewerOptions) -> Result<(), GpuError> {
+pub fn run_viewer(
+    mesh: Mesh,
+    table: Option<Table>,
+    envs: Vec<(String, EnvMap)>,
+    options: ViewerOptions,
+) -> Result<(), GpuError> {
     if envs.is_empty() {
-        return Err(GpuError::BadOption("the viewer needs at least one environment map".into()));
+        return Err(GpuError::BadOption(
+            "the viewer needs at least one environment map".into(),
+        ));
     }
     if let Some(m) = options.mode {
         if !GPU_MODES.contains(&m) {
@@ -71,7 +85,8 @@ pub fn run_viewer(mesh: Mesh, table: Option<Table>, envs: Vec<(String, EnvMap)>,
         if m.needs_table() && table.is_none() {
             return Err(GpuError::NoTable(m));
         }
-        if m.needs_table() && m != Mode::Hybrid && table.as_ref().is_some_and(|t| t.is_flag_only()) {
+        if m.needs_table() && m != Mode::Hybrid && table.as_ref().is_some_and(|t| t.is_flag_only())
+        {
             return Err(GpuError::FlagOnly(m));
         }
     }
@@ -87,16 +102,37 @@ pub fn run_viewer(mesh: Mesh, table: Option<Table>, envs: Vec<(String, EnvMap)>,
     view.camera.try_build(view.width, view.height)?;
     let mut builder = EventLoop::builder();
     // Tests run the viewer off the main thread
-    #[cfg(any(target_os = "linux", target_os = "freebsd", target_os = "openbsd", target_os = "netbsd", target_os = "dragonfly"))]
+    #[cfg(any(
+        target_os = "linux",
+        target_os = "freebsd",
+        target_os = "openbsd",
+        target_os = "netbsd",
+        target_os = "dragonfly"
+    ))]
     winit::platform::x11::EventLoopBuilderExtX11::with_any_thread(&mut builder, true);
-    let event_loop = builder.build().map_err(|e| GpuError::Window(format!("no event loop (is there a display? DISPLAY / WAYLAND_DISPLAY): {e}")))?;
+    let event_loop = builder.build().map_err(|e| {
+        GpuError::Window(format!(
+            "no event loop (is there a display? DISPLAY / WAYLAND_DISPLAY): {e}"
+        ))
+    })?;
     let mode = options.mode.unwrap_or(match &table {
         Some(t) if t.is_flag_only() => Mode::Hybrid,
         Some(_) => Mode::TablePixel,
         None => Mode::Envmap,
     });
-    let mut app = App { mesh, table, envs, options, view, mode, running: None, error: None };
-    event_loop.run_app(&mut app).map_err(|e| GpuError::Window(e.to_string()))?;
+    let mut app = App {
+        mesh,
+        table,
+        envs,
+        options,
+        view,
+        mode,
+        running: None,
+        error: None,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| GpuError::Window(e.to_string()))?;
     match app.error {
         Some(e) => Err(e),
         None => Ok(()),
@@ -144,7 +180,11 @@ fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureVi
     device
         .create_texture(&wgpu::TextureDescriptor {
             label: Some("viewer depth"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -160,10 +200,19 @@ impl App {
         // Window and surface
         let attrs = Window::default_attributes()
             .with_title(self.options.title.clone())
-            .with_inner_size(winit::dpi::PhysicalSize::new(self.view.width, self.view.height));
-        let window = Arc::new(event_loop.create_window(attrs).map_err(|e| GpuError::Window(e.to_string()))?);
+            .with_inner_size(winit::dpi::PhysicalSize::new(
+                self.view.width,
+                self.view.height,
+            ));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| GpuError::Window(e.to_string()))?,
+        );
         let instance = create_instance(Some(Box::new(event_loop.owned_display_handle())));
-        let surface = instance.create_surface(window.clone()).map_err(|e| GpuError::Surface(e.to_string()))?;
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| GpuError::Surface(e.to_string()))?;
         let adapter = pollster::block_on(select_adapter(&instance, Some(&surface)))?;
         let ctx = pollster::block_on(GpuContext::open(instance, adapter))?;
         let caps = surface.get_capabilities(&ctx.adapter);
@@ -173,7 +222,12 @@ impl App {
             .copied()
             .find(|f| f.is_srgb())
             .or_else(|| caps.formats.first().copied())
-            .ok_or_else(|| GpuError::Surface(format!("adapter '{}' cannot present to this window", ctx.adapter.get_info().name)))?;
+            .ok_or_else(|| {
+                GpuError::Surface(format!(
+                    "adapter '{}' cannot present to this window",
+                    ctx.adapter.get_info().name
+                ))
+            })?;
         let size = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -183,7 +237,11 @@ impl App {
             height: size.height.max(1),
             present_mode: wgpu::PresentMode::AutoNoVsync,
             desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: vec![],
         };
         surface.configure(&ctx.device, &config);
@@ -195,8 +253,16 @@ impl App {
         let depth_view = depth_view(device, config.width, config.height);
         let egui_ctx = egui::Context::default();
         egui_ctx.set_fonts(panel_fonts());
-        let egui_state = egui_winit::State::new(egui_ctx, egui::ViewportId::ROOT, &window, Some(window.scale_factor() as f32), None, None);
-        let egui_renderer = egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
+        let egui_state = egui_winit::State::new(
+            egui_ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            None,
+        );
+        let egui_renderer =
+            egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
         renderer.context().check()?;
         Ok(Running {
             window,
@@ -258,7 +324,9 @@ impl ApplicationHandler for App {
                 run.window.request_redraw();
             }
             WindowEvent::ModifiersChanged(m) => run.shift = m.state().shift_key(),
-            WindowEvent::KeyboardInput { event, .. } if !consumed && event.state == ElementState::Pressed => {
+            WindowEvent::KeyboardInput { event, .. }
+                if !consumed && event.state == ElementState::Pressed =>
+            {
                 let result = handle_key(run, &mut self.mode, &self.envs, &event.logical_key);
                 match result {
                     Ok(true) => event_loop.exit(),
@@ -266,7 +334,9 @@ impl ApplicationHandler for App {
                     Err(e) => run.message = e.to_string(),
                 }
             }
-            WindowEvent::MouseInput { state, button, .. } if !consumed || state == ElementState::Released => {
+            WindowEvent::MouseInput { state, button, .. }
+                if !consumed || state == ElementState::Released =>
+            {
                 run.dragging = (state == ElementState::Pressed).then_some(button);
             }
             WindowEvent::CursorMoved { position, .. } => {
@@ -274,7 +344,9 @@ impl ApplicationHandler for App {
                     let (dx, dy) = ((position.x - x0) as f32, (position.y - y0) as f32);
                     match button {
                         MouseButton::Left => run.orbit.rotate(dx, dy),
-                        MouseButton::Right | MouseButton::Middle => run.orbit.pan(dx, dy, run.config.height as f32),
+                        MouseButton::Right | MouseButton::Middle => {
+                            run.orbit.pan(dx, dy, run.config.height as f32)
+                        }
                         _ => {}
                     }
                     run.window.request_redraw();
@@ -291,7 +363,13 @@ impl ApplicationHandler for App {
             }
             WindowEvent::RedrawRequested => {
                 let view = self.view;
-                match redraw(run, self.mode, &view, &self.envs, self.options.screenshot.as_ref()) {
+                match redraw(
+                    run,
+                    self.mode,
+                    &view,
+                    &self.envs,
+                    self.options.screenshot.as_ref(),
+                ) {
                     Ok(done) if done => event_loop.exit(),
                     Ok(_) => {}
                     Err(e) => self.fail(event_loop, e),
@@ -316,7 +394,12 @@ impl ApplicationHandler for App {
 }
 
 /// Applies a key press; `Ok(true)` asks to close.
-fn handle_key(run: &mut Running, mode: &mut Mode, envs: &[(String, EnvMap)], key: &Key) -> Result<bool, GpuError> {
+fn handle_key(
+    run: &mut Running,
+    mode: &mut Mode,
+    envs: &[(String, EnvMap)],
+    key: &Key,
+) -> Result<bool, GpuError> {
     let pick = |m: Mode, run: &Running| -> Result<Mode, GpuError> {
         run.renderer.check_mode(m)?;
         Ok(m)
@@ -330,15 +413,27 @@ fn handle_key(run: &mut Running, mode: &mut Mode, envs: &[(String, EnvMap)], key
             "3" => *mode = pick(Mode::TablePixel, run)?,
             "4" => *mode = pick(Mode::Hybrid, run)?,
             "m" => {
-                let available: Vec<Mode> = GPU_MODES.into_iter().filter(|m| run.renderer.check_mode(*m).is_ok()).collect();
-                let i = available.iter().position(|m| m == mode).map_or(0, |i| (i + 1) % available.len());
+                let available: Vec<Mode> = GPU_MODES
+                    .into_iter()
+                    .filter(|m| run.renderer.check_mode(*m).is_ok())
+                    .collect();
+                let i = available
+                    .iter()
+                    .position(|m| m == mode)
+                    .map_or(0, |i| (i + 1) % available.len());
                 *mode = available[i];
             }
             "e" => {
                 run.env_index = (run.env_index + 1) % envs.len();
                 run.renderer.set_env(&envs[run.env_index].1)?;
             }
-            "r" => run.env_rotate_deg += if run.shift { -ENV_ROTATE_STEP_DEG } else { ENV_ROTATE_STEP_DEG },
+            "r" => {
+                run.env_rotate_deg += if run.shift {
+                    -ENV_ROTATE_STEP_DEG
+                } else {
+                    ENV_ROTATE_STEP_DEG
+                }
+            }
             "s" => run.split = !run.split,
             _ => {}
         },
@@ -349,25 +444,42 @@ fn handle_key(run: &mut Running, mode: &mut Mode, envs: &[(String, EnvMap)], key
 }
 
 /// Draws one frame; `Ok(true)` when the screenshot has been written and the viewer should close.
-fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)], screenshot: Option<&(PathBuf, u32)>) -> Result<bool, GpuError> {
+fn redraw(
+    run: &mut Running,
+    mode: Mode,
+    view: &View,
+    envs: &[(String, EnvMap)],
+    screenshot: Option<&(PathBuf, u32)>,
+) -> Result<bool, GpuError> {
     let now = Instant::now();
     if let Some(last) = run.last_frame {
         let ms = now.duration_since(last).as_secs_f64() * 1e3;
-        run.frame_ms = if run.frame_ms == 0.0 { ms } else { 0.9 * run.frame_ms + 0.1 * ms };
+        run.frame_ms = if run.frame_ms == 0.0 {
+            ms
+        } else {
+            0.9 * run.frame_ms + 0.1 * ms
+        };
     }
     run.last_frame = Some(now);
 
     let frame = match run.surface.get_current_texture() {
         wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
-        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(false),
+        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+            return Ok(false)
+        }
         wgpu::CurrentSurfaceTexture::Outdated => {
-            run.surface.configure(&run.renderer.context().device, &run.config);
+            run.surface
+                .configure(&run.renderer.context().device, &run.config);
             return Ok(false);
         }
-        wgpu::CurrentSurfaceTexture::Lost => return Err(GpuError::Surface("the surface was lost".into())),
+        wgpu::CurrentSurfaceTexture::Lost => {
+            return Err(GpuError::Surface("the surface was lost".into()))
+        }
         wgpu::CurrentSurfaceTexture::Validation => {
             run.renderer.context().check()?;
-            return Err(GpuError::Surface("acquiring the next frame failed validation".into()));
+            return Err(GpuError::Surface(
+                "acquiring the next frame failed validation".into(),
+            ));
         }
     };
     let (width, height) = (run.config.width, run.config.height);
@@ -375,14 +487,24 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     let mut frame_view = *view;
     frame_view.camera = run.orbit.camera();
     frame_view.env_rotate_deg = run.env_rotate_deg;
-    let output = OutputEncoding { scale: view.exposure.exp2(), encode_srgb: !format.is_srgb() };
-    run.renderer.write_frame(&frame_view, width, height, (0.5, 0.5), output)?;
+    let output = OutputEncoding {
+        scale: view.exposure.exp2(),
+        encode_srgb: !format.is_srgb(),
+    };
+    run.renderer
+        .write_frame(&frame_view, width, height, (0.5, 0.5), output)?;
 
     // The panel
     let stats = run.renderer.stats();
     let raw_input = run.egui_state.take_egui_input(&run.window);
     let show_panel = run.show_panel;
-    let (env_name, frame_ms, split, message, traced_share) = (&envs[run.env_index].0, run.frame_ms, run.split, &run.message, run.traced_share);
+    let (env_name, frame_ms, split, message, traced_share) = (
+        &envs[run.env_index].0,
+        run.frame_ms,
+        run.split,
+        &run.message,
+        run.traced_share,
+    );
     let adapter = run.renderer.context().adapter.get_info().name;
     let full = run.egui_state.egui_ctx().run_pass(raw_input, |ctx| {
         if !show_panel {
@@ -410,17 +532,22 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
         });
     });
     let mut full = full;
-    run.egui_state.handle_platform_output(&run.window, std::mem::take(&mut full.platform_output));
+    run.egui_state
+        .handle_platform_output(&run.window, std::mem::take(&mut full.platform_output));
     // Drain the texture changes now (egui asserts that none is dropped unapplied)
     let texture_sets: Vec<_> = full.textures_delta.set.drain().collect();
     let texture_frees: Vec<_> = full.textures_delta.free.drain().collect();
     let ppp = full.pixels_per_point;
     let paint_jobs = run.egui_state.egui_ctx().tessellate(full.shapes, ppp);
-    let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [width, height], pixels_per_point: ppp };
+    let screen = egui_wgpu::ScreenDescriptor {
+        size_in_pixels: [width, height],
+        pixels_per_point: ppp,
+    };
     let ctx = run.renderer.context();
     for (id, deltas) in &texture_sets {
         for delta in deltas {
-            run.egui_renderer.update_texture(&ctx.device, &ctx.queue, *id, delta);
+            run.egui_renderer
+                .update_texture(&ctx.device, &ctx.queue, *id, delta);
         }
     }
 
@@ -429,7 +556,11 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     let capture = take_shot.map(|_| {
         ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("screenshot"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -440,22 +571,52 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     });
     let surface_view = frame.texture.create_view(&Default::default());
     let capture_view = capture.as_ref().map(|t| t.create_view(&Default::default()));
-    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer frame") });
-    let egui_cmds = run.egui_renderer.update_buffers(&ctx.device, &ctx.queue, &mut encoder, &paint_jobs, &screen);
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("viewer frame"),
+        });
+    let egui_cmds = run.egui_renderer.update_buffers(
+        &ctx.device,
+        &ctx.queue,
+        &mut encoder,
+        &paint_jobs,
+        &screen,
+    );
     for color in std::iter::once(&surface_view).chain(capture_view.as_ref()) {
-        let target = DrawTarget { color, depth: &run.depth_view, format, width, height };
+        let target = DrawTarget {
+            color,
+            depth: &run.depth_view,
+            format,
+            width,
+            height,
+        };
         if split {
             let half = width / 2;
-            run.renderer.draw(&mut encoder, &target, Mode::Envmap, Some((0, 0, half, height)), true)?;
-            run.renderer.draw(&mut encoder, &target, mode, Some((half, 0, width - half, height)), false)?;
+            run.renderer.draw(
+                &mut encoder,
+                &target,
+                Mode::Envmap,
+                Some((0, 0, half, height)),
+                true,
+            )?;
+            run.renderer.draw(
+                &mut encoder,
+                &target,
+                mode,
+                Some((half, 0, width - half, height)),
+                false,
+            )?;
         } else {
             run.renderer.draw(&mut encoder, &target, mode, None, true)?;
         }
         let pass = crate::renderer::begin_overlay_pass(&mut encoder, "egui", color);
-        run.egui_renderer.render(&mut pass.forget_lifetime(), &paint_jobs, &screen);
+        run.egui_renderer
+            .render(&mut pass.forget_lifetime(), &paint_jobs, &screen);
     }
     let readback = capture.as_ref().map(|tex| {
-        let bytes_per_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let bytes_per_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("screenshot readback"),
             size: bytes_per_row as u64 * height as u64,
@@ -466,13 +627,25 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
             tex.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_row), rows_per_image: Some(height) },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(bytes_per_row),
+                    rows_per_image: Some(height),
+                },
             },
-            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
         );
         (buffer, bytes_per_row)
     });
-    ctx.queue.submit(egui_cmds.into_iter().chain(std::iter::once(encoder.finish())));
+    ctx.queue.submit(
+        egui_cmds
+            .into_iter()
+            .chain(std::iter::once(encoder.finish())),
+    );
     run.window.pre_present_notify();
     ctx.queue.present(frame);
     for id in &texture_frees {
@@ -487,9 +660,19 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     // Screenshot: 8-bit sRGB as the surface holds it, to RGB PNG
     if let (Some((path, _)), Some((buffer, bytes_per_row))) = (take_shot, readback) {
         let bytes = crate::headless::read_mapped(ctx, &buffer)?;
-        let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
-        if !bgra && !matches!(format, wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb) {
-            return Err(GpuError::Surface(format!("screenshots need an 8-bit RGBA/BGRA surface, this one is {format:?}")));
+        let bgra = matches!(
+            format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        );
+        if !bgra
+            && !matches!(
+                format,
+                wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb
+            )
+        {
+            return Err(GpuError::Surface(format!(
+                "screenshots need an 8-bit RGBA/BGRA surface, this one is {format:?}"
+            )));
         }
         let mut rgb = Vec::with_capacity((width * height * 3) as usize);
         for y in 0..height as usize {
@@ -513,10 +696,27 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
 /// # Errors
 /// [`GpuError::Io`] naming the path.
 pub fn write_png_atomic(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), GpuError> {
-    let io = |reason: String| GpuError::Io { path: path.display().to_string(), reason };
-    let file_name = path.file_name().ok_or_else(|| io("not a file path".into()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp{}", file_name.to_string_lossy(), std::process::id()));
-    image::save_buffer_with_format(&tmp, rgb, width, height, image::ColorType::Rgb8, image::ImageFormat::Png).map_err(|e| io(e.to_string()))?;
+    let io = |reason: String| GpuError::Io {
+        path: path.display().to_string(),
+        reason,
+    };
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| io("not a file path".into()))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp{}",
+        file_name.to_string_lossy(),
+        std::process::id()
+    ));
+    image::save_buffer_with_format(
+        &tmp,
+        rgb,
+        width,
+        height,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| io(e.to_string()))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         io(e.to_string())
@@ -528,9 +728,25 @@ pub fn write_png_atomic(path: &Path, rgb: &[u8], width: u32, height: u32) -> Res
 fn panel_fonts() -> egui::FontDefinitions {
     use std::sync::Arc;
     let mut fonts = egui::FontDefinitions::empty();
-    fonts.font_data.insert("ubuntu-light".into(), Arc::new(egui::FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT)));
-    fonts.font_data.insert("hack".into(), Arc::new(egui::FontData::from_static(epaint_default_fonts::HACK_REGULAR)));
-    fonts.families.insert(egui::FontFamily::Proportional, vec!["ubuntu-light".into(), "hack".into()]);
-    fonts.families.insert(egui::FontFamily::Monospace, vec!["hack".into(), "ubuntu-light".into()]);
+    fonts.font_data.insert(
+        "ubuntu-light".into(),
+        Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )),
+    );
+    fonts.font_data.insert(
+        "hack".into(),
+        Arc::new(egui::FontData::from_static(
+            epaint_default_fonts::HACK_REGULAR,
+        )),
+    );
+    fonts.families.insert(
+        egui::FontFamily::Proportional,
+        vec!["ubuntu-light".into(), "hack".into()],
+    );
+    fonts.families.insert(
+        egui::FontFamily::Monospace,
+        vec!["hack".into(), "ubuntu-light".into()],
+    );
     fonts
 }

@@ -27,7 +27,15 @@ impl Orbit {
         let distance = offset.length().max(1e-4);
         let yaw = offset.x.atan2(offset.z);
         let pitch = (offset.y / distance).clamp(-1.0, 1.0).asin();
-        Orbit { initial: camera, moved: false, target: camera.target, distance, yaw, pitch, fov_y_deg: camera.fov_y_deg }
+        Orbit {
+            initial: camera,
+            moved: false,
+            target: camera.target,
+            distance,
+            yaw,
+            pitch,
+            fov_y_deg: camera.fov_y_deg,
+        }
     }
 
     pub fn camera(&self) -> Camera {
@@ -37,7 +45,12 @@ impl Orbit {
         let (sy, cy) = self.yaw.sin_cos();
         let (sp, cp) = self.pitch.sin_cos();
         let origin = self.target + self.distance * Vec3::new(cp * sy, sp, cp * cy);
-        Camera { origin, target: self.target, up: Vec3::Y, fov_y_deg: self.fov_y_deg }
+        Camera {
+            origin,
+            target: self.target,
+            up: Vec3::Y,
+            fov_y_deg: self.fov_y_deg,
+        }
     }
 
     /// Orbits by a drag of (dx, dy) pixels.
@@ -61,7 +74,8 @@ impl Orbit {
         let forward = (cam.target - cam.origin).normalize_or(Vec3::NEG_Z);
         let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
         let up = right.cross(forward);
-        let per_px = 2.0 * self.distance * (self.fov_y_deg.to_radians() * 0.5).tan() / height.max(1.0);
+        let per_px =
+            2.0 * self.distance * (self.fov_y_deg.to_radians() * 0.5).tan() / height.max(1.0);
         self.moved = true;
         self.target += (-dx * right + dy * up) * per_px;
     }
@@ -73,7 +87,12 @@ mod tests {
 
     #[test]
     fn unmoved_orbit_returns_its_camera_and_moved_orbit_keeps_distance() {
-        let cam = Camera { origin: Vec3::new(1.0, 2.0, 3.0), target: Vec3::new(0.0, 0.5, 0.0), up: Vec3::Y, fov_y_deg: 40.0 };
+        let cam = Camera {
+            origin: Vec3::new(1.0, 2.0, 3.0),
+            target: Vec3::new(0.0, 0.5, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
+        };
         let mut o = Orbit::new(cam);
         assert_eq!(o.camera(), cam);
         o.rotate(0.0, 0.0);
@@ -83,7 +102,9 @@ mod tests {
         let c = o.camera();
         assert!(((c.origin - c.target).length() - (cam.origin - cam.target).length()).abs() < 1e-4);
         o.zoom(1.0);
-        assert!((o.camera().origin - o.camera().target).length() < (cam.origin - cam.target).length());
+        assert!(
+            (o.camera().origin - o.camera().target).length() < (cam.origin - cam.target).length()
+        );
         let before = o.camera().target;
         o.pan(10.0, 0.0, 100.0);
         assert!((o.camera().target - before).length() > 0.0);

@@ -20,7 +20,12 @@ use std::path::PathBuf;
 /// Opens the renderer, or returns `None` (after printing why) when this machine has no adapter.
 /// Under `CI=true` a missing adapter fails the test instead (wgpu's FailureCase spirit: CI must
 /// have lavapipe).
-pub fn renderer_or_skip(test: &str, mesh: &Mesh, table: Option<&Table>, env: &EnvMap) -> Option<GpuRenderer> {
+pub fn renderer_or_skip(
+    test: &str,
+    mesh: &Mesh,
+    table: Option<&Table>,
+    env: &EnvMap,
+) -> Option<GpuRenderer> {
     match GpuRenderer::new(mesh, table, env) {
         Ok(r) => Some(r),
         Err(e @ (GpuError::NoAdapter { .. } | GpuError::AdapterNotFound { .. })) => {
@@ -35,7 +40,12 @@ pub fn renderer_or_skip(test: &str, mesh: &Mesh, table: Option<&Table>, env: &En
 }
 
 /// A UV sphere of radius `r` at `centre` with exact normals.
-pub fn uv_sphere(centre: Vec3, r: f32, rings: u32, segments: u32) -> (Vec<Vec3>, Vec<Vec3>, Vec<[u32; 3]>) {
+pub fn uv_sphere(
+    centre: Vec3,
+    r: f32,
+    rings: u32,
+    segments: u32,
+) -> (Vec<Vec3>, Vec<Vec3>, Vec<[u32; 3]>) {
     let mut p = Vec::new();
     let mut n = Vec::new();
     let mut t = Vec::new();
@@ -43,7 +53,11 @@ pub fn uv_sphere(centre: Vec3, r: f32, rings: u32, segments: u32) -> (Vec<Vec3>,
         let theta = std::f32::consts::PI * i as f32 / rings as f32;
         for j in 0..segments {
             let phi = std::f32::consts::TAU * j as f32 / segments as f32;
-            let d = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let d = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
             p.push(centre + r * d);
             n.push(d);
         }
@@ -139,10 +153,15 @@ pub fn test_env(width: usize) -> EnvMap {
             let v = (j as f32 + 0.5) / height as f32;
             let d = mirrorbake_core::env::uv_to_dir(mirrorbake_core::glam::Vec2::new(u, v));
             let sky = Vec3::new(0.3, 0.5, 0.9) * (0.5 + 0.5 * d.y.max(0.0));
-            let ground = Vec3::new(0.35, 0.25, 0.15) * (1.0 + 0.5 * (8.0 * u * std::f32::consts::TAU).sin());
+            let ground =
+                Vec3::new(0.35, 0.25, 0.15) * (1.0 + 0.5 * (8.0 * u * std::f32::consts::TAU).sin());
             let base = if d.y >= 0.0 { sky } else { ground };
-            let stripes = 0.25 * (1.0 + (3.0 * u * std::f32::consts::TAU).cos()) * Vec3::new(1.0, 0.8, 0.6);
-            let sun = Vec3::splat(4.0) * d.dot(Vec3::new(0.5, 0.6, 0.62).normalize()).max(0.0).powf(40.0);
+            let stripes =
+                0.25 * (1.0 + (3.0 * u * std::f32::consts::TAU).cos()) * Vec3::new(1.0, 0.8, 0.6);
+            let sun = Vec3::splat(4.0)
+                * d.dot(Vec3::new(0.5, 0.6, 0.62).normalize())
+                    .max(0.0)
+                    .powf(40.0);
             texels.push(base + stripes * 0.5 + sun);
         }
     }
@@ -154,8 +173,21 @@ pub fn test_view(mesh: &Mesh, width: u32, height: u32, spp: u32) -> View {
     let (lo, hi) = mesh.bounds();
     let centre = (lo + hi) * 0.5;
     let radius = (hi - lo).length() * 0.5;
-    let camera = Camera { origin: centre + Vec3::new(0.6, 0.5, 2.2).normalize() * radius * 2.6, target: centre, up: Vec3::Y, fov_y_deg: 45.0 };
-    View { camera, width, height, spp, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 }
+    let camera = Camera {
+        origin: centre + Vec3::new(0.6, 0.5, 2.2).normalize() * radius * 2.6,
+        target: centre,
+        up: Vec3::Y,
+        fov_y_deg: 45.0,
+    };
+    View {
+        camera,
+        width,
+        height,
+        spp,
+        max_bounces: 8,
+        exposure: 0.0,
+        env_rotate_deg: 0.0,
+    }
 }
 
 /// Möller–Trumbore: t and barycentrics (b1, b2) of the closest hit.
@@ -193,8 +225,17 @@ fn intersect(mesh: &Mesh, o: Vec3, d: Vec3) -> Option<(usize, f32, f32)> {
 /// A CPU reference from mirrorbake-core alone: `view.spp` stratified samples per pixel
 /// (`View::pixel_offsets`), box-filtered; the image and the coverage mask (the share of a
 /// pixel's samples that hit the object).
-pub fn cpu_reference(mesh: &Mesh, baked: Option<&BakedMesh>, env: &EnvMap, mode: Mode, view: &View) -> (RgbImage, Vec<f32>) {
-    let rays = view.camera.try_build(view.width, view.height).expect("camera");
+pub fn cpu_reference(
+    mesh: &Mesh,
+    baked: Option<&BakedMesh>,
+    env: &EnvMap,
+    mode: Mode,
+    view: &View,
+) -> (RgbImage, Vec<f32>) {
+    let rays = view
+        .camera
+        .try_build(view.width, view.height)
+        .expect("camera");
     let env = env.clone().with_rotation_deg(view.env_rotate_deg);
     let l = |d: Vec3| env.radiance(d);
     let offsets = View::pixel_offsets(view.spp);
@@ -225,21 +266,34 @@ pub fn cpu_reference(mesh: &Mesh, baked: Option<&BakedMesh>, env: &EnvMap, mode:
                     Mode::TablePixel | Mode::TableVertex if back_facing => l(r),
                     Mode::TablePixel => {
                         let baked = baked.expect("table");
-                        (0..3).map(|j| bary[j] * baked.lookup_with_k1(ids[j] as usize, -d, r).radiance(l)).sum()
+                        (0..3)
+                            .map(|j| {
+                                bary[j] * baked.lookup_with_k1(ids[j] as usize, -d, r).radiance(l)
+                            })
+                            .sum()
                     }
                     Mode::TableVertex => {
                         // VertexInterp::Direction (mirrorbake-render's default)
                         let baked = baked.expect("table");
                         let lookups = ids.map(|v| {
                             let v = v as usize;
-                            baked.lookup(v, (rays.origin - mesh.positions()[v]).normalize_or(baked.frame(v).n))
+                            baked.lookup(
+                                v,
+                                (rays.origin - mesh.positions()[v]).normalize_or(baked.frame(v).n),
+                            )
                         });
                         let groups = lookups.map(|l| l.groups().to_vec());
-                        if groups.iter().all(|g| g.len() == 1 && g[0].k == groups[0][0].k) {
+                        if groups
+                            .iter()
+                            .all(|g| g.len() == 1 && g[0].k == groups[0][0].k)
+                        {
                             match groups[0][0].k {
                                 1 => l(r),
                                 TRAPPED => Vec3::ZERO,
-                                _ => l((0..3).map(|j| bary[j] * groups[j][0].dir_world).sum::<Vec3>().normalize_or(r)),
+                                _ => l((0..3)
+                                    .map(|j| bary[j] * groups[j][0].dir_world)
+                                    .sum::<Vec3>()
+                                    .normalize_or(r)),
                             }
                         } else {
                             (0..3).map(|j| bary[j] * lookups[j].radiance(l)).sum()
@@ -282,7 +336,9 @@ pub fn psnr_db(test: &RgbImage, reference: &RgbImage, mask: Option<&[f32]>, expo
 
 /// `target/test-output/` beside the workspace's target (or CARGO_TARGET_DIR's).
 pub fn output_dir() -> PathBuf {
-    let base = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
+    let base = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
     let dir = base.join("test-output");
     let _ = std::fs::create_dir_all(&dir);
     dir
@@ -293,13 +349,24 @@ pub fn write_failure_images(name: &str, actual: &RgbImage, reference: &RgbImage)
     let dir = output_dir();
     let save = |suffix: &str, img: &RgbImage| {
         let path = dir.join(format!("{name}-{suffix}.png"));
-        let _ = image::save_buffer(&path, &img.to_srgb8(0.0), img.width, img.height, image::ColorType::Rgb8);
+        let _ = image::save_buffer(
+            &path,
+            &img.to_srgb8(0.0),
+            img.width,
+            img.height,
+            image::ColorType::Rgb8,
+        );
         path
     };
     let diff = RgbImage {
         width: actual.width,
         height: actual.height,
-        pixels: actual.pixels.iter().zip(&reference.pixels).map(|(a, b)| (*a - *b).abs() * 8.0).collect(),
+        pixels: actual
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .map(|(a, b)| (*a - *b).abs() * 8.0)
+            .collect(),
     };
     let p = save("actual", actual);
     save("reference", reference);
@@ -361,52 +428,91 @@ impl std::fmt::Display for LookupStats {
 /// (`BakedMesh::lookup_with_k1`, k1 the exact reflection) and compares them per bounce count:
 /// W_g within 1e-4, d_g within 1e-4 where W_g > 1e-3 (a lighter group's direction is ill-defined
 /// only in float round-off). One query in ten keeps wo below the vertex's horizon (the clamp).
-pub fn compare_lookups(renderer: &GpuRenderer, baked: &BakedMesh, env: &EnvMap, n: usize, seed: u64) -> LookupStats {
+pub fn compare_lookups(
+    renderer: &GpuRenderer,
+    baked: &BakedMesh,
+    env: &EnvMap,
+    n: usize,
+    seed: u64,
+) -> LookupStats {
     use mirrorbake_gpu::uniforms::ProbeQuery;
     let mesh = &baked.mesh;
     let mut rng = Rng(seed);
     let queries: Vec<ProbeQuery> = (0..n)
         .map(|i| {
-            let vertex = (rng.next_f32() * mesh.vertex_count() as f32) as u32 % mesh.vertex_count() as u32;
+            let vertex =
+                (rng.next_f32() * mesh.vertex_count() as f32) as u32 % mesh.vertex_count() as u32;
             let normal = baked.frame(vertex as usize).n;
             let mut wo = rng.unit();
             if i % 10 != 0 && wo.dot(normal) < 0.0 {
                 wo = reflect(wo, normal);
             }
             let k1 = reflect(-wo, normal);
-            ProbeQuery { wo_world: wo.to_array(), vertex, k1_dir_world: k1.to_array(), _pad: 0 }
+            ProbeQuery {
+                wo_world: wo.to_array(),
+                vertex,
+                k1_dir_world: k1.to_array(),
+                _pad: 0,
+            }
         })
         .collect();
     let results = renderer.probe_lookup(&queries, 0.0).expect("probe");
     let max_k = baked.table.header.params.max_bounces;
-    let mut s = LookupStats { queries: n, multi_group: 0, self_reflecting: 0, worst_weight: 0.0, worst_dir: 0.0, worst_radiance: 0.0, failures: Vec::new() };
+    let mut s = LookupStats {
+        queries: n,
+        multi_group: 0,
+        self_reflecting: 0,
+        worst_weight: 0.0,
+        worst_dir: 0.0,
+        worst_radiance: 0.0,
+        failures: Vec::new(),
+    };
     for (q, r) in queries.iter().zip(&results) {
-        let cpu = baked.lookup_with_k1(q.vertex as usize, Vec3::from_array(q.wo_world), Vec3::from_array(q.k1_dir_world));
+        let cpu = baked.lookup_with_k1(
+            q.vertex as usize,
+            Vec3::from_array(q.wo_world),
+            Vec3::from_array(q.k1_dir_world),
+        );
         s.multi_group += (cpu.groups().len() > 1) as usize;
         s.self_reflecting += cpu.is_self_reflecting() as usize;
-        let gpu: Vec<(u8, f32, Vec3)> =
-            (0..r.len as usize).map(|g| (r.k[g] as u8, r.weight[g], Vec3::new(r.dir_world[g][0], r.dir_world[g][1], r.dir_world[g][2]))).collect();
+        let gpu: Vec<(u8, f32, Vec3)> = (0..r.len as usize)
+            .map(|g| {
+                (
+                    r.k[g] as u8,
+                    r.weight[g],
+                    Vec3::new(r.dir_world[g][0], r.dir_world[g][1], r.dir_world[g][2]),
+                )
+            })
+            .collect();
         for k in 0..=max_k {
             let c = cpu.groups().iter().find(|g| g.k == k);
             let g = gpu.iter().find(|g| g.0 == k);
             let (cw, gw) = (c.map_or(0.0, |c| c.weight), g.map_or(0.0, |g| g.1));
             s.worst_weight = s.worst_weight.max((cw - gw).abs());
             if (cw - gw).abs() > 1e-4 {
-                s.failures.push(format!("vertex {} wo {:?}: k = {k}: W cpu {cw} gpu {gw}", q.vertex, q.wo_world));
+                s.failures.push(format!(
+                    "vertex {} wo {:?}: k = {k}: W cpu {cw} gpu {gw}",
+                    q.vertex, q.wo_world
+                ));
             }
             if let (Some(c), Some(g)) = (c, g) {
                 if c.weight > 1e-3 {
                     let e = (c.dir_world - g.2).length();
                     s.worst_dir = s.worst_dir.max(e);
                     if e > 1e-4 {
-                        s.failures.push(format!("vertex {} wo {:?}: k = {k}: d cpu {} gpu {}", q.vertex, q.wo_world, c.dir_world, g.2));
+                        s.failures.push(format!(
+                            "vertex {} wo {:?}: k = {k}: d cpu {} gpu {}",
+                            q.vertex, q.wo_world, c.dir_world, g.2
+                        ));
                     }
                 }
             }
         }
         let l_cpu = cpu.radiance(|d| env.radiance(d));
         let l_gpu = Vec3::new(r.radiance[0], r.radiance[1], r.radiance[2]);
-        s.worst_radiance = s.worst_radiance.max((l_cpu - l_gpu).abs().max_element() / l_cpu.max_element().max(0.05));
+        s.worst_radiance = s
+            .worst_radiance
+            .max((l_cpu - l_gpu).abs().max_element() / l_cpu.max_element().max(0.05));
     }
     s
 }

@@ -1,35 +1,81 @@
-//! `hybrid` (beyond the paper): the tables only say *where* self-reflection can happen. A sample
-//! is ray traced when any corner table of its triangle has a sample with k ≠ 1 in the cell
-//! around the view direction (or, with dilation d, in the cells up to d steps around it, to
-//! stay conservative between samples); everything else is exact environment mapping.
+//! `hybrid` (beyond the paper): ray trace only the samples whose mirror ray may hit the object
+//! again; everything else is exact environment mapping. Two flags decide which ([`HybridFlag`]):
+//! the tables' k ≠ 1 samples (the default, as in round one), or the triangle's direction mask
+//! (`mirrorbake_core::visibility`, computed by `mirrorbake_bake::visibility`), conservative by
+//! construction: a cell is clear only where no ray leaving the triangle in that cell's
+//! directions can reach the mesh, so an untraced sample is the ray-traced result exactly
+//! (docs/hybrid.md). Rays that dip below the triangle are traced by both.
 
 use super::{Shading, SurfaceHit};
 use crate::film::{Counts, PixelShader};
 use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::visibility::DirectionMasks;
 
-/// Rays leaving within this cosine of the triangle's own plane are traced (see `shade`).
-pub const GRAZING_COS: f32 = 0.0;
+/// Which flag decides what is traced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HybridFlag {
+    /// The direction masks: conservative by construction, never misses; they are computed from
+    /// the mesh when first needed, which costs seconds on a 25 k-triangle mesh (docs/hybrid.md).
+    Conservative,
+    /// Round one's flag (the default until the masks are stored in the table): a sample is
+    /// traced when a corner vertex's table has k ≠ 1 in the sample cell around the view
+    /// direction (or `dilation` cells around it), or the ray is grazing or back-facing. It
+    /// misses self-reflections between samples and between vertices; `mirrorbake study` and
+    /// `render --audit-misses` measure how many.
+    TableSamples { dilation: u32 },
+}
+
+impl Default for HybridFlag {
+    fn default() -> HybridFlag {
+        HybridFlag::TableSamples { dilation: 0 }
+    }
+}
 
 pub struct Hybrid<'a> {
     pub s: &'a Shading<'a>,
-    pub dilation: u32,
+    pub masks: &'a DirectionMasks,
+    pub flag: HybridFlag,
+    /// Also trace the untraced samples and count those that reflect on the object (the study's
+    /// "missed" column); the image stays the hybrid's.
+    pub audit: bool,
 }
 
 impl PixelShader for Hybrid<'_> {
     #[inline]
     fn shade(&self, hit: &SurfaceHit, counts: &mut Counts) -> Vec3 {
-        let baked = self.s.baked.expect("hybrid renders need a table");
-        let wo = -hit.d;
-        // The mirror direction about the interpolated normal can dip below the triangle itself
-        // (smooth normals on coarse meshes): such rays hit the neighbouring triangles, which no
-        // vertex table can know, so they are traced too.
-        let grazing = hit.r.dot(hit.sp.ng) < GRAZING_COS;
-        let flagged = hit.back_facing || grazing || hit.corners(baked).iter().any(|&(v, _)| baked.may_self_reflect_dilated(v, wo, self.dilation));
+        let flagged = match self.flag {
+            HybridFlag::Conservative => self.masks.may_hit(
+                self.s.tracer.mesh,
+                hit.sp.hit.triangle as usize,
+                usize::from(hit.back_facing),
+                hit.r,
+            ),
+            HybridFlag::TableSamples { dilation } => {
+                let baked = self.s.baked.expect("the table-sample flag needs a table");
+                hit.back_facing
+                    || hit.r.dot(hit.sp.ng) < 0.0
+                    || hit
+                        .corners(baked)
+                        .iter()
+                        .any(|&(v, _)| baked.may_self_reflect_dilated(v, -hit.d, dilation))
+            }
+        };
         if flagged {
             counts.traced_samples += 1;
-            self.s.trace(hit, &mut counts.secondary_rays)
-        } else {
-            self.s.env.radiance(hit.r)
+            return self.s.trace(hit, &mut counts.secondary_rays);
         }
+        if self.audit {
+            let origin = self.s.tracer.offset_origin(hit.sp.p, hit.sp.ng, hit.r);
+            let mut rays = 0;
+            if !matches!(
+                self.s
+                    .tracer
+                    .follow(origin, hit.r, self.s.max_bounces, &mut rays),
+                mirrorbake_bake::PathEnd::Exit { k: 1, .. }
+            ) {
+                counts.missed_samples += 1;
+            }
+        }
+        self.s.env.radiance(hit.r)
     }
 }

@@ -43,7 +43,11 @@ impl SurfaceHit {
     pub fn corners(&self, baked: &BakedMesh) -> [(usize, f32); 3] {
         let t = baked.mesh.triangles()[self.sp.hit.triangle as usize];
         let (b1, b2) = (self.sp.hit.b1, self.sp.hit.b2);
-        [(t[0] as usize, 1.0 - b1 - b2), (t[1] as usize, b1), (t[2] as usize, b2)]
+        [
+            (t[0] as usize, 1.0 - b1 - b2),
+            (t[1] as usize, b1),
+            (t[2] as usize, b2),
+        ]
     }
 }
 
@@ -54,7 +58,12 @@ impl Shading<'_> {
         let sp = self.tracer.hit_point(origin, d)?;
         let back_facing = d.dot(self.tracer.mesh.face_normal(sp.hit.triangle as usize)) > 0.0;
         let r = reflect(d, sp.n).normalize();
-        Some(SurfaceHit { sp, d, r, back_facing })
+        Some(SurfaceHit {
+            sp,
+            d,
+            r,
+            back_facing,
+        })
     }
 
     /// The ray-traced radiance of a camera hit: Whitted mirror recursion up to K reflections.

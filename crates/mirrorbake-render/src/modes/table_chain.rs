@@ -26,7 +26,15 @@ pub struct TableChain<'a> {
 impl TableChain<'_> {
     /// Radiance along a path at surface point `p` (on a triangle with barycentric corners
     /// `corners`), arriving along `d`, leaving along the exact `r`, after `depth` reflections.
-    fn blend(&self, baked: &BakedMesh, corners: &[(usize, f32); 3], p: Vec3, d: Vec3, r: Vec3, depth: u32) -> Vec3 {
+    fn blend(
+        &self,
+        baked: &BakedMesh,
+        corners: &[(usize, f32); 3],
+        p: Vec3,
+        d: Vec3,
+        r: Vec3,
+        depth: u32,
+    ) -> Vec3 {
         let layout = baked.table.header.params.layout;
         let s_count = layout.count();
         let wo = -d;
@@ -56,7 +64,16 @@ impl TableChain<'_> {
     /// sample's stored first triangle, or use the sample's exit direction past CHAIN_DEPTH.
     fn follow(&self, baked: &BakedMesh, i: usize, p: Vec3, r: Vec3, depth: u32) -> Vec3 {
         let tri = self.first_hit[i];
-        let exit = || self.s.env.radiance(baked.table.header.params.quantizer.decode(baked.table.exit[i] as u32));
+        let exit = || {
+            self.s.env.radiance(
+                baked
+                    .table
+                    .header
+                    .params
+                    .quantizer
+                    .decode(baked.table.exit[i] as u32),
+            )
+        };
         if depth >= CHAIN_DEPTH || tri == NO_HIT {
             return exit();
         }
@@ -84,7 +101,11 @@ impl TableChain<'_> {
         if depth + 1 >= self.s.max_bounces as u32 {
             return Vec3::ZERO;
         }
-        let corners = [(t[0] as usize, 1.0 - b1 - b2), (t[1] as usize, b1), (t[2] as usize, b2)];
+        let corners = [
+            (t[0] as usize, 1.0 - b1 - b2),
+            (t[1] as usize, b1),
+            (t[2] as usize, b2),
+        ];
         self.blend(baked, &corners, q, r, r2, depth + 1)
     }
 }

@@ -19,6 +19,8 @@ impl PixelShader for TablePixel<'_> {
             // The tables hold the front hemisphere only: the back of a surface gets envmap.
             return self.s.env.radiance(hit.r);
         }
-        baked.blend_radiance(&hit.corners(baked), -hit.d, hit.r, |d| self.s.env.radiance(d))
+        baked.blend_radiance(&hit.corners(baked), -hit.d, hit.r, |d| {
+            self.s.env.radiance(d)
+        })
     }
 }

@@ -28,8 +28,16 @@ impl<'a> TableVertex<'a> {
             .into_par_iter()
             .map(|v| baked.lookup(v, (eye - positions[v]).normalize_or(baked.frame(v).n)))
             .collect();
-        let radiance = lookups.par_iter().map(|l| l.radiance(|d| s.env.radiance(d))).collect();
-        TableVertex { s, interp, lookups, radiance }
+        let radiance = lookups
+            .par_iter()
+            .map(|l| l.radiance(|d| s.env.radiance(d)))
+            .collect();
+        TableVertex {
+            s,
+            interp,
+            lookups,
+            radiance,
+        }
     }
 }
 
@@ -50,7 +58,11 @@ impl PixelShader for TableVertex<'_> {
                     1 => self.s.env.radiance(hit.r),
                     mirrorbake_core::table::TRAPPED => Vec3::ZERO,
                     _ => {
-                        let d: Vec3 = corners.iter().zip(&groups).map(|(&(_, w), g)| w * g[0].dir_world).sum();
+                        let d: Vec3 = corners
+                            .iter()
+                            .zip(&groups)
+                            .map(|(&(_, w), g)| w * g[0].dir_world)
+                            .sum();
                         self.s.env.radiance(d.normalize_or(hit.r))
                     }
                 };

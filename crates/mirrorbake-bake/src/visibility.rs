@@ -1,0 +1,517 @@
+//! The direction masks behind `hybrid`'s flag (`mirrorbake_core::visibility`; the argument is
+//! in docs/hybrid.md): for every triangle T and side, the cells of directions in which a mirror
+//! ray leaving T can hit the object again. A cell is set unless a proof says no ray can:
+//!
+//! - A ray that leaves side z of T starts at o = p + offset·z with p on T (the tracer's offset)
+//!   and, as it is not traced as grazing, has r · z ≥ 0: it never comes below the plane at
+//!   height `offset` over T. Whatever lies wholly below height `offset / 2` (a margin far above
+//!   f32 round-off) cannot be hit; every other triangle is clipped to the part above.
+//! - Every origin lies in T' = T lifted by `offset`. A ray from o ∈ T' hits a point q iff
+//!   q − o is along r, so it can hit a (clipped) triangle Q along a direction of cell c only if
+//!   the set W = Q ⊖ T' = {q − o} meets c's cone. The cone is the intersection of four half
+//!   spaces through 0 (its great-circle edges): if W lies wholly outside one of them, no ray
+//!   of c hits Q. max over W of n · w is max over Q of n · q − min over T' of n · o, so each
+//!   test is a few dot products. A box (the BVH's, padded as for rays) is tested the same way
+//!   with its support function, so a subtree is skipped with all its triangles.
+//! - Margins keep it sound in floating point: each plane is moved out by an angle of 1e-4 rad
+//!   (the render's mirror direction and cell are exact to ~1e-6) plus 4 × the BVH's box pad
+//!   (what the triangle test accepts beyond a triangle's edges).
+//!
+//! Cells are tested in 4 × 4 blocks first (a block's edges are its cells' edges, and it is a
+//! cone over its corners in the same way), so a far box costs a handful of plane tests.
+
+use crate::bvh::{BoxVisitor, Bvh};
+use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::visibility::{
+    grid_direction, triangle_frame, DirectionMasks, Mask, GRID, WORDS,
+};
+use rayon::prelude::*;
+use std::sync::OnceLock;
+
+/// sin of the angle every cell is widened by.
+const ANGLE_MARGIN: f32 = 1e-4;
+/// A box whose bounding sphere, grown by T''s, subtends less than this (radians, about half a
+/// cell) from T' sets the cells it meets without being opened.
+/// Triangles above the floor a side tests before it gives up and is traced in every direction:
+/// the work stays bounded on any mesh (the inside of a closed mesh, which sees everything, is
+/// all traced anyway; meshes are normally seen from the front of their winding).
+const FRONT_BUDGET: u32 = 400;
+const BACK_BUDGET: u32 = 64;
+const FAR_BOX: f32 = 0.06;
+/// Cells per block side.
+const BLOCK: u32 = 4;
+const BLOCKS: u32 = GRID / BLOCK;
+
+/// The masks of every triangle, both sides, for rays offset by `offset_scale` × the mesh's
+/// bounding-box diagonal (the table's `offset_scale`). Parallel over triangles; the result does
+/// not depend on the thread count.
+pub fn direction_masks(mesh: &Mesh, bvh: &Bvh, offset_scale: f32) -> DirectionMasks {
+    let offset = offset_scale * mesh.extent();
+    let (lo, hi) = mesh.bounds();
+    let scale = lo
+        .abs()
+        .max(hi.abs())
+        .max_element()
+        .max((hi - lo).max_element());
+    let abs_margin = 4.0 * (scale * 4e-6 + f32::MIN_POSITIVE);
+    let masks: Vec<Mask> = (0..2 * mesh.triangles().len())
+        .into_par_iter()
+        .map_init(
+            || Scratch {
+                n: vec![Vec3::ZERO; edges().len()],
+                t_lo: vec![0.0; edges().len()],
+                t_hi: vec![0.0; edges().len()],
+            },
+            |scratch, i| side_mask(mesh, bvh, i / 2, i % 2, offset, abs_margin, scratch),
+        )
+        .collect();
+    DirectionMasks::from_masks(&masks)
+}
+
+/// The grid's edge planes in a triangle's frame: `n` unit, through 0 and the edge's two corners.
+struct Edge {
+    n: Vec3,
+}
+
+/// A cell's or block's four edges and, per edge, whether its inside is n · w ≥ 0 (`true`);
+/// its four corners (indices into [`Grid::corners`]).
+#[derive(Clone, Copy)]
+struct Quad {
+    edges: [u16; 4],
+    inward: [bool; 4],
+    corners: [u16; 4],
+}
+
+struct Grid {
+    edges: Vec<Edge>,
+    /// Grid point (i, j) at `j · (GRID + 1) + i`, unit, in the triangle's frame.
+    corners: Vec<Vec3>,
+    cells: Vec<Quad>,
+    blocks: Vec<Quad>,
+}
+
+fn edges() -> &'static [Edge] {
+    &grid().edges
+}
+
+/// Horizontal edge (i, j)–(i + 1, j), then vertical (i, j)–(i, j + 1).
+fn h_edge(i: u32, j: u32) -> u16 {
+    (j * GRID + i) as u16
+}
+fn v_edge(i: u32, j: u32) -> u16 {
+    (GRID * (GRID + 1) + j * (GRID + 1) + i) as u16
+}
+
+fn grid() -> &'static Grid {
+    static GRID_PLANES: OnceLock<Grid> = OnceLock::new();
+    GRID_PLANES.get_or_init(|| {
+        let plane = |a: Vec3, b: Vec3| Edge {
+            n: a.cross(b).normalize(),
+        };
+        let mut edges = Vec::new();
+        for j in 0..=GRID {
+            for i in 0..GRID {
+                edges.push(plane(grid_direction(i, j), grid_direction(i + 1, j)));
+            }
+        }
+        for j in 0..GRID {
+            for i in 0..=GRID {
+                edges.push(plane(grid_direction(i, j), grid_direction(i, j + 1)));
+            }
+        }
+        // A quad from (i, j) spanning `w` cells: its edges are the unit edges at its sides
+        // (each side lies on one great circle, so any of its unit edges has the side's plane).
+        let quad = |edges: &[Edge], i: u32, j: u32, w: u32| {
+            let e = [
+                h_edge(i, j),
+                h_edge(i, j + w),
+                v_edge(i, j),
+                v_edge(i + w, j),
+            ];
+            let centre: Vec3 = [(i, j), (i + w, j), (i + w, j + w), (i, j + w)]
+                .iter()
+                .map(|&(a, b)| grid_direction(a, b).normalize())
+                .sum();
+            let corners = [(i, j), (i + w, j), (i + w, j + w), (i, j + w)]
+                .map(|(a, b)| (b * (GRID + 1) + a) as u16);
+            Quad {
+                edges: e,
+                inward: e.map(|k| edges[k as usize].n.dot(centre) >= 0.0),
+                corners,
+            }
+        };
+        let corners = (0..(GRID + 1) * (GRID + 1))
+            .map(|k| grid_direction(k % (GRID + 1), k / (GRID + 1)).normalize())
+            .collect();
+        let cells = (0..GRID * GRID)
+            .map(|c| quad(&edges, c % GRID, c / GRID, 1))
+            .collect();
+        let blocks = (0..BLOCKS * BLOCKS)
+            .map(|b| quad(&edges, (b % BLOCKS) * BLOCK, (b / BLOCKS) * BLOCK, BLOCK))
+            .collect();
+        Grid {
+            edges,
+            corners,
+            cells,
+            blocks,
+        }
+    })
+}
+
+/// Per-thread buffers: the edge normals in world space and their range over T'.
+struct Scratch {
+    n: Vec<Vec3>,
+    t_lo: Vec<f32>,
+    t_hi: Vec<f32>,
+}
+
+/// The cells of block `b` as a mask.
+fn block_cells(b: u32) -> Mask {
+    let mut m = [0u32; WORDS];
+    let (bi, bj) = ((b % BLOCKS) * BLOCK, (b / BLOCKS) * BLOCK);
+    for j in bj..bj + BLOCK {
+        for i in bi..bi + BLOCK {
+            let c = j * GRID + i;
+            m[(c / 32) as usize] |= 1 << (c % 32);
+        }
+    }
+    m
+}
+
+fn and_not(a: &Mask, b: &Mask) -> Mask {
+    std::array::from_fn(|w| a[w] & !b[w])
+}
+fn is_empty(m: &Mask) -> bool {
+    m.iter().all(|&w| w == 0)
+}
+
+/// One triangle side's mask.
+fn side_mask(
+    mesh: &Mesh,
+    bvh: &Bvh,
+    t: usize,
+    side: usize,
+    offset: f32,
+    abs_margin: f32,
+    s: &mut Scratch,
+) -> Mask {
+    let Some((x, y, z)) = triangle_frame(mesh, t, side) else {
+        return [u32::MAX; WORDS];
+    };
+    let g = grid();
+    let lifted = mesh.triangles()[t].map(|i| mesh.positions()[i as usize] + offset * z);
+    for (k, e) in g.edges.iter().enumerate() {
+        let n = x * e.n.x + y * e.n.y + z * e.n.z;
+        let d = lifted.map(|p| n.dot(p));
+        s.n[k] = n;
+        s.t_lo[k] = d[0].min(d[1]).min(d[2]);
+        s.t_hi[k] = d[0].max(d[1]).max(d[2]);
+    }
+    let centre = (lifted[0] + lifted[1] + lifted[2]) / 3.0;
+    let radius = lifted
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0, f32::max);
+    let mut v = Visitor {
+        mesh,
+        source: t as u32,
+        frame: (x, y, z),
+        lifted,
+        z,
+        floor: z.dot(lifted[0]) - 0.5 * offset,
+        centre,
+        radius,
+        abs_margin,
+        s,
+        result: [0; WORDS],
+        q: Vec::with_capacity(4),
+        budget: if side == 0 { FRONT_BUDGET } else { BACK_BUDGET },
+    };
+    bvh.walk(&mut v, [u32::MAX; WORDS]);
+    v.result
+}
+
+struct Visitor<'a> {
+    mesh: &'a Mesh,
+    source: u32,
+    /// The triangle's frame (x, y, z) and T'.
+    frame: (Vec3, Vec3, Vec3),
+    lifted: [Vec3; 3],
+    /// The side's normal, and the height below which nothing can be hit.
+    z: Vec3,
+    floor: f32,
+    /// Bounding sphere of T'.
+    centre: Vec3,
+    radius: f32,
+    abs_margin: f32,
+    s: &'a Scratch,
+    result: Mask,
+    q: Vec<Vec3>,
+    /// Triangles this side may still test before it gives up (and is all traced).
+    budget: u32,
+}
+
+impl Visitor<'_> {
+    /// Whether W (given by `range(edge)` = (min, max) over the target of n · q) may meet the quad.
+    #[inline]
+    fn quad_may_meet(
+        &self,
+        quad: &Quad,
+        margin: f32,
+        range: &impl Fn(usize) -> (f32, f32),
+    ) -> bool {
+        (0..4).all(|i| {
+            let e = quad.edges[i] as usize;
+            let (q_lo, q_hi) = range(e);
+            if quad.inward[i] {
+                q_hi - self.s.t_lo[e] + margin >= 0.0
+            } else {
+                q_lo - self.s.t_hi[e] - margin <= 0.0
+            }
+        })
+    }
+
+    /// The cells of `candidates` that W may meet, block by block: those no edge plane of theirs
+    /// separates from W (`range`), nor one of `hull`'s planes (n, m: W's directions have n · ŵ
+    /// ≤ m; a quad whose corners all have n · ĉ > m is disjoint from it). `hull` is computed
+    /// only when some block survives its edge planes.
+    fn cells_met(
+        &self,
+        candidates: &Mask,
+        margin: f32,
+        range: impl Fn(usize) -> (f32, f32),
+        hull: impl FnOnce() -> Vec<(Vec3, f32)>,
+    ) -> Mask {
+        let g = grid();
+        let mut met = [0u32; WORDS];
+        let mut hull = Some(hull);
+        let mut planes: Vec<(Vec3, f32)> = vec![];
+        for b in 0..BLOCKS * BLOCKS {
+            let cand: Mask = {
+                let bc = block_cells(b);
+                std::array::from_fn(|w| bc[w] & candidates[w])
+            };
+            let block = &g.blocks[b as usize];
+            if is_empty(&cand) || !self.quad_may_meet(block, margin, &range) {
+                continue;
+            }
+            if let Some(h) = hull.take() {
+                planes = h();
+            }
+            if separated(block, &planes) {
+                continue;
+            }
+            for (w, &word) in cand.iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let c = w as u32 * 32 + bits.trailing_zeros();
+                    bits &= bits - 1;
+                    let cell = &g.cells[c as usize];
+                    if self.quad_may_meet(cell, margin, &range) && !separated(cell, &planes) {
+                        met[w] |= 1 << (c % 32);
+                    }
+                }
+            }
+        }
+        met
+    }
+
+    /// The planes through 0 with every w of W = Q ⊖ T' on one side (the edges of W's spherical
+    /// hull, found by trying every pair), in the triangle's frame, each with the n · ŵ bound
+    /// that holds for every point within the triangle test's tolerance of W. With a cell's own
+    /// edge planes they make a complete separating-plane test: two convex spherical polygons are
+    /// disjoint iff an edge of one separates them. Empty when W reaches down to T' (nothing then
+    /// bounds its directions away from the cells').
+    fn hull_planes(&self) -> Vec<(Vec3, f32)> {
+        let (x, y, z) = self.frame;
+        let mut w = [Vec3::ZERO; 12];
+        let mut n = 0;
+        for q in &self.q {
+            for t in &self.lifted {
+                let d = *q - *t;
+                w[n] = Vec3::new(d.dot(x), d.dot(y), d.dot(z));
+                n += 1;
+            }
+        }
+        let w = &w[..n];
+        // Every point of W has height ≥ `low`, so |w| ≥ low: a bound that turns the tolerance
+        // (a distance) into an angle.
+        let low = w.iter().map(|v| v.z).fold(f32::INFINITY, f32::min);
+        let reach = w.iter().map(|v| v.length()).fold(0.0, f32::max);
+        let slack = self.abs_margin + 1e-6 * reach;
+        if !(low > 4.0 * slack) {
+            return vec![];
+        }
+        let bound = slack / (low - self.abs_margin) + ANGLE_MARGIN;
+        let mut planes = Vec::new();
+        for a in 0..n {
+            for b in a + 1..n {
+                let c = w[a].cross(w[b]);
+                let len = c.length();
+                if !(len > 1e-12 * w[a].length() * w[b].length()) {
+                    continue;
+                }
+                let c = c / len;
+                let (lo, hi) = w
+                    .iter()
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                        (lo.min(c.dot(*v)), hi.max(c.dot(*v)))
+                    });
+                if hi <= 1e-6 * reach {
+                    planes.push((c, bound));
+                } else if lo >= -1e-6 * reach {
+                    planes.push((-c, bound));
+                }
+            }
+        }
+        planes
+    }
+
+    fn margin(&self, reach: f32) -> f32 {
+        ANGLE_MARGIN * (reach + self.radius) + self.abs_margin
+    }
+}
+
+/// Whether one of `hull`'s planes has the whole quad on its far side.
+#[inline]
+fn separated(quad: &Quad, hull: &[(Vec3, f32)]) -> bool {
+    let corners = &grid().corners;
+    hull.iter()
+        .any(|&(n, m)| quad.corners.iter().all(|&c| n.dot(corners[c as usize]) > m))
+}
+
+impl BoxVisitor for Visitor<'_> {
+    type State = Mask;
+
+    fn enter(&mut self, lo: Vec3, hi: Vec3, parent: &Mask) -> Option<Mask> {
+        let candidates = and_not(parent, &self.result);
+        if is_empty(&candidates) {
+            return None;
+        }
+        let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let support = |n: Vec3| n.abs().dot(h);
+        if self.z.dot(c) + support(self.z) < self.floor {
+            return None;
+        }
+        let dist = (c - self.centre).length();
+        let margin = self.margin(dist + h.length());
+        let far = h.length() + self.radius < FAR_BOX * dist;
+        let range = |e: usize| {
+            let n = self.s.n[e];
+            let (m, r) = (n.dot(c), support(n));
+            (m - r, m + r)
+        };
+        let met = self.cells_met(&candidates, margin, range, Vec::new);
+        if is_empty(&met) {
+            return None;
+        }
+        // A box that looks small from T' (its directions span less than a cell) is a target
+        // itself: the cells it meets hold every cell its triangles meet, give or take a cell.
+        if far {
+            for w in 0..WORDS {
+                self.result[w] |= met[w];
+            }
+            return None;
+        }
+        Some(met)
+    }
+
+    fn triangle(&mut self, triangle: u32, state: &Mask) {
+        if triangle == self.source {
+            return;
+        }
+        let candidates = and_not(state, &self.result);
+        if is_empty(&candidates) {
+            return;
+        }
+        // The part of the triangle above the floor (Sutherland–Hodgman against one plane).
+        let p = self.mesh.triangles()[triangle as usize].map(|i| self.mesh.positions()[i as usize]);
+        let h = p.map(|v| self.z.dot(v) - self.floor);
+        self.q.clear();
+        for i in 0..3 {
+            let j = (i + 1) % 3;
+            if h[i] >= 0.0 {
+                self.q.push(p[i]);
+            }
+            if (h[i] >= 0.0) != (h[j] >= 0.0) {
+                let t = h[i] / (h[i] - h[j]);
+                self.q.push(p[i] + (p[j] - p[i]) * t);
+            }
+        }
+        if self.q.is_empty() {
+            return;
+        }
+        if self.budget == 0 {
+            // Too much to look at: give up on this side, conservatively (everything traced).
+            self.result = [u32::MAX; WORDS];
+            return;
+        }
+        self.budget -= 1;
+        let reach = self
+            .q
+            .iter()
+            .map(|v| (*v - self.centre).length())
+            .fold(0.0, f32::max);
+        let margin = self.margin(reach);
+        let q = &self.q;
+        let met = self.cells_met(
+            &candidates,
+            margin,
+            |e| {
+                let n = self.s.n[e];
+                q.iter()
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                        let d = n.dot(*v);
+                        (lo.min(d), hi.max(d))
+                    })
+            },
+            || self.hull_planes(),
+        );
+        for w in 0..WORDS {
+            self.result[w] |= met[w];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mirrorbake_core::visibility::{EMPTY, FULL};
+
+    fn tri_mesh(p: Vec<Vec3>, t: Vec<[u32; 3]>) -> Mesh {
+        Mesh::new("test", p, None, t).unwrap()
+    }
+
+    #[test]
+    fn a_lone_triangle_sees_nothing_and_two_facing_ones_see_each_other() {
+        let one = tri_mesh(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
+        let m = direction_masks(&one, &Bvh::build(&one), 1e-4);
+        assert_eq!(m.index, vec![EMPTY, EMPTY]);
+        // Two parallel triangles facing each other, 1 apart: the lower one's upward side sees
+        // the upper one straight up (cells around the zenith) and nothing near the horizon.
+        let two = tri_mesh(
+            vec![
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(-1.0, -1.0, 1.0),
+                Vec3::new(0.0, 1.0, 1.0),
+                Vec3::new(1.0, -1.0, 1.0),
+            ],
+            vec![[0, 1, 2], [3, 4, 5]],
+        );
+        let m = direction_masks(&two, &Bvh::build(&two), 1e-4);
+        assert_eq!(
+            m.index[1], EMPTY,
+            "the lower triangle's underside sees nothing"
+        );
+        assert!(m.may_hit(&two, 0, 0, Vec3::Z));
+        assert!(!m.may_hit(&two, 0, 0, Vec3::new(1.0, 0.0, 0.05).normalize()));
+        assert!(
+            m.may_hit(&two, 1, 0, -Vec3::Z),
+            "the upper one faces down (its winding)"
+        );
+        assert!(m.index[0] != FULL && m.index[0] != EMPTY);
+    }
+}
