@@ -1081,3 +1081,22 @@ fn bad_shards_are_rejected_naming_the_files() {
         "FIRST..END",
     );
 }
+
+#[test]
+fn conservative_hybrid_needs_no_table_and_audits_zero_misses() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["render", "corner", "--size", "48x48", "--mode", "hybrid", "--json", "--audit-misses"];
+    let o = run_in(dir.path(), &[&args[..], &["--hybrid-flag", "conservative", "-o", "c.png"]].concat());
+    assert_ok(&o, "render --hybrid-flag conservative");
+    let stats: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(stats["missed_samples"], 0, "{stats}");
+    assert!(stats["traced_samples"].as_u64().unwrap() > 0, "the corner reflector reflects on itself: {stats}");
+    assert!(!listing(dir.path()).iter().any(|f| f.ends_with(".mbt")), "no table is baked for it");
+    // The same pixels as raytrace, exactly
+    assert_ok(&run_in(dir.path(), &["render", "corner", "--size", "48x48", "--mode", "raytrace", "-o", "r.png"]), "raytrace");
+    let cmp = run_in(dir.path(), &["compare", "c.png", "r.png"]);
+    assert_ok(&cmp, "compare");
+    assert!(String::from_utf8_lossy(&cmp.stdout).contains("\"psnr_db\":100.0"), "{}", String::from_utf8_lossy(&cmp.stdout));
+    let bad = run_in(dir.path(), &[&args[..], &["--hybrid-flag", "sometimes", "-o", "x.png"]].concat());
+    assert_rejected(&bad, "an unknown flag", "sometimes");
+}
