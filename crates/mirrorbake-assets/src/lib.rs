@@ -8,6 +8,8 @@
 //!   or decodes an embedded one ([`BUILTIN_ENVS`], default [`DEFAULT_ENV`]);
 //! - baked objects: [`baked_glb`] writes a mesh with its table as one GLB (the
 //!   `MIRRORBAKE_self_reflection` glTF extension, `docs/gltf-extension.md`) and reads it back;
+//! - scene files: [`scene_file::SceneFile`] reads a `--scene` JSON or TOML file and resolves
+//!   the [`View`](mirrorbake_core::view::View) it describes, checked;
 //! - images: [`read_image`], [`read_mask`], [`write_image`] (PNG tone-mapped, EXR linear), all
 //!   writes atomic.
 //!
@@ -25,6 +27,7 @@ pub mod env_image;
 pub mod error;
 pub mod image_io;
 pub mod mesh;
+pub mod scene_file;
 
 pub use builtin::{builtin_mesh, BUILTIN_MESHES};
 pub use env_image::{builtin_env, load_env, BUILTIN_ENVS, DEFAULT_ENV};

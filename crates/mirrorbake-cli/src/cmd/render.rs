@@ -1,18 +1,18 @@
 //! `mirrorbake render MESH --mode MODE -o OUT`: one image in one mode.
 //!
 //! A view comes from, in increasing priority: automatic framing, a `--scene` file (JSON or
-//! TOML, the same fields as the flags), the flags.
+//! TOML, the same fields as the flags; read and resolved by `mirrorbake_assets::scene_file`),
+//! the flags.
 
 use super::inputs;
 use crate::progress;
-use anyhow::{bail, Context, Result};
-use mirrorbake_core::camera::Camera;
+use anyhow::{Context, Result};
+use mirrorbake_assets::scene_file::{SceneFile, ViewOverrides};
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::view::View;
 use mirrorbake_render::{Scene, VertexInterp};
-use serde::Deserialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 #[derive(clap::Args)]
@@ -88,48 +88,6 @@ pub struct ViewArgs {
     pub env_rotate: Option<f32>,
 }
 
-/// The fields of a `--scene` file. Every field is optional.
-#[derive(Deserialize, Default, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SceneFile {
-    pub mesh: Option<String>,
-    pub env: Option<String>,
-    pub table: Option<PathBuf>,
-    pub mode: Option<String>,
-    pub origin: Option<[f32; 3]>,
-    pub target: Option<[f32; 3]>,
-    pub up: Option<[f32; 3]>,
-    pub fov: Option<f32>,
-    pub camera: Option<SceneCamera>,
-    pub width: Option<u32>,
-    pub height: Option<u32>,
-    pub spp: Option<u32>,
-    #[serde(alias = "max_reflections")]
-    pub max_bounces: Option<u32>,
-    pub exposure: Option<f32>,
-    pub env_rotate: Option<f32>,
-    /// Ignored, with `image`, `mask` and `preview` (the reference render's files): lets a
-    /// `../shared/reference/scenes.json` entry be used as is.
-    #[allow(dead_code)]
-    pub name: Option<String>,
-    #[allow(dead_code)]
-    pub image: Option<String>,
-    #[allow(dead_code)]
-    pub mask: Option<String>,
-    #[allow(dead_code)]
-    pub preview: Option<String>,
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SceneCamera {
-    pub origin: [f32; 3],
-    pub target: [f32; 3],
-    pub up: [f32; 3],
-    #[serde(alias = "fov")]
-    pub vfov: f32,
-}
-
 pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 3 {
@@ -158,60 +116,33 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-impl SceneFile {
-    pub fn read(path: &Path) -> Result<SceneFile> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the scene file", path.display()))?;
-        let is_toml = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        if is_toml {
-            toml::from_str(&text).with_context(|| format!("{}: not a valid TOML scene", path.display()))
-        } else {
-            serde_json::from_str(&text).with_context(|| format!("{}: not a valid JSON scene", path.display()))
-        }
-    }
-}
-
 impl ViewArgs {
     pub fn scene_file(&self) -> Result<SceneFile> {
         match &self.scene {
-            Some(p) => SceneFile::read(p),
+            Some(p) => Ok(SceneFile::read(p)?),
             None => Ok(SceneFile::default()),
         }
     }
 
-    /// The view: flags over the scene file over automatic framing of `mesh`.
+    /// The view: flags over the scene file over automatic framing of `mesh`
+    /// (`mirrorbake_assets::scene_file`, which checks it).
     pub fn resolve(&self, file: &SceneFile, mesh: &mirrorbake_core::mesh::Mesh) -> Result<View> {
-        let fov = self.fov.or(file.camera.as_ref().map(|c| c.vfov)).or(file.fov).unwrap_or(35.0);
-        let auto = mirrorbake_render::auto_camera(mesh, fov);
-        let from_file = |a: Option<[f32; 3]>, c: Option<[f32; 3]>| a.or(c).map(Vec3::from);
-        let cam = file.camera.as_ref();
-        let camera = Camera {
-            origin: self.origin.or(from_file(file.origin, cam.map(|c| c.origin))).unwrap_or(auto.origin),
-            target: self.target.or(from_file(file.target, cam.map(|c| c.target))).unwrap_or(auto.target),
-            up: self.up.or(from_file(file.up, cam.map(|c| c.up))).unwrap_or(Vec3::Y),
-            fov_y_deg: fov,
-        };
-        let (width, height) = self.size.unwrap_or((file.width.unwrap_or(512), file.height.unwrap_or(512)));
-        if width == 0 || height == 0 {
-            bail!("image size {width}x{height}: the image must be at least 1x1");
+        Ok(file.view(&self.overrides(), |fov| mirrorbake_render::auto_camera(mesh, fov))?)
+    }
+
+    /// The flags that win over the scene file.
+    pub fn overrides(&self) -> ViewOverrides {
+        ViewOverrides {
+            origin: self.origin,
+            target: self.target,
+            up: self.up,
+            fov: self.fov,
+            size: self.size,
+            spp: self.spp,
+            max_bounces: self.max_bounces,
+            exposure: self.exposure,
+            env_rotate: self.env_rotate,
         }
-        let max_bounces = self.max_bounces.or(file.max_bounces).unwrap_or(8);
-        if max_bounces == 0 || max_bounces > 255 {
-            bail!("--max-bounces {max_bounces}: K must lie in 1..=255");
-        }
-        let view = View {
-            camera,
-            width,
-            height,
-            spp: self.spp.or(file.spp).unwrap_or(1),
-            max_bounces: max_bounces as u8,
-            exposure: self.exposure.or(file.exposure).unwrap_or(0.0),
-            env_rotate_deg: self.env_rotate.or(file.env_rotate).unwrap_or(0.0),
-        };
-        view.camera.try_build(width, height)?;
-        if view.spp == 0 {
-            bail!("--spp must be at least 1");
-        }
-        Ok(view)
     }
 }
 
