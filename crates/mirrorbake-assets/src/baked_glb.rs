@@ -271,7 +271,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         if view.buffer().index() != 0 {
             return Err(bad(format!("buffer view {index} is not in the binary chunk")));
         }
-        blob.get(view.offset()..view.offset() + view.length()).ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
+        view.offset().checked_add(view.length()).and_then(|end| blob.get(view.offset()..end)).ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
     };
     let words = |name: &str, expected: usize| -> Result<Vec<u32>, AssetError> {
         let b = view_bytes(field(name)?)?;
@@ -281,14 +281,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         Ok(b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
     };
 
-    // The mesh, as any reader sees it
-    crate::mesh::check_primitive(&primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
-    let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
-    let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
-    let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();
-    let indices: Vec<u32> = reader.read_indices().ok_or_else(|| bad("the primitive has no indices".into()))?.into_u32().collect();
-    let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    let mesh = Mesh::new(file, positions, Some(normals), triangles)?;
+    let mesh = primitive_mesh(file, &primitive, blob)?;
 
     let params = BakeParams {
         layout: SampleLayout::LatLong { azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?, rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)? },
@@ -381,6 +374,115 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         rays_traced: field("raysTraced")?,
     };
     Ok((mesh, Table { header, k, exit }))
+}
+
+/// The primitive's mesh, as any glTF reader sees it.
+fn primitive_mesh(file: &str, primitive: &::gltf::Primitive, blob: &[u8]) -> Result<Mesh, AssetError> {
+    let bad = |reason: String| AssetError::parse(file, reason);
+    crate::mesh::check_primitive(primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
+    let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
+    let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
+    let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();
+    let indices: Vec<u32> = reader.read_indices().ok_or_else(|| bad("the primitive has no indices".into()))?.into_u32().collect();
+    let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    Ok(Mesh::new(file, positions, Some(normals), triangles)?)
+}
+
+/// Makes an exported GLB that was edited on purpose (by a test or a fuzzer) consistent again
+/// where [`read_baked_glb`] checks it first, so that a corrupted file reaches the table's
+/// decoding behind those checks: the GLB and chunk lengths are set from the chunks (a BIN
+/// chunk that claims more than the file holds is cut to what it holds), and the extension's
+/// `dataCrc32`, `meshCrc32` and `meshFingerprint` recomputed from the bytes the file holds.
+/// Nothing else changes: counts, offsets and indices stay as wrong as they were.
+///
+/// `None` where there is nothing to reseal: no GLB container with a JSON chunk, JSON that does
+/// not parse, or no mesh primitive carrying [`EXTENSION`].
+pub fn reseal_baked_glb(bytes: &[u8]) -> Option<Vec<u8>> {
+    let u32_at = |o: usize| bytes.get(o..o.checked_add(4)?).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+    if !bytes.starts_with(b"glTF") || bytes.get(16..20)? != b"JSON" {
+        return None;
+    }
+    let version = u32_at(4)?;
+    let json_end = 20usize.checked_add(u32_at(12)? as usize)?;
+    let mut root: Value = serde_json::from_slice(bytes.get(20..json_end)?).ok()?;
+    let bin: &[u8] = match (u32_at(json_end), bytes.get(json_end + 4..json_end + 8)) {
+        (Some(len), Some(b"BIN\0")) => {
+            let rest = &bytes[json_end + 8..];
+            &rest[..rest.len().min(len as usize)]
+        }
+        _ => &[],
+    };
+    // Where the extension sits
+    let (m, p) = root.get("meshes")?.as_array()?.iter().enumerate().find_map(|(m, mesh)| {
+        let primitives = mesh.get("primitives")?.as_array()?;
+        primitives.iter().position(|p| p.pointer(&format!("/extensions/{EXTENSION}")).is_some()).map(|p| (m, p))
+    })?;
+    let ext_path = format!("/meshes/{m}/primitives/{p}/extensions/{EXTENSION}");
+    // The bytes of a buffer view, of an accessor's view
+    let view_bytes = |root: &Value, view: &Value| -> Option<Vec<u8>> {
+        let view = root.get("bufferViews")?.get(usize::try_from(view.as_u64()?).ok()?)?;
+        let offset = usize::try_from(view.get("byteOffset").map_or(Some(0), Value::as_u64)?).ok()?;
+        let len = usize::try_from(view.get("byteLength")?.as_u64()?).ok()?;
+        bin.get(offset..offset.checked_add(len)?).map(<[u8]>::to_vec)
+    };
+    let accessor_bytes = |root: &Value, accessor: Option<&Value>| -> Vec<u8> {
+        let view = accessor.and_then(Value::as_u64).and_then(|a| root.get("accessors")?.get(usize::try_from(a).ok()?)?.get("bufferView"));
+        view.and_then(|v| view_bytes(root, v)).unwrap_or_default()
+    };
+    let primitive = root.pointer(&format!("/meshes/{m}/primitives/{p}"))?;
+    let mut mesh_bytes = Vec::new();
+    for semantic in ["POSITION", "NORMAL", "TANGENT"] {
+        mesh_bytes.extend(accessor_bytes(&root, primitive.get("attributes").and_then(|a| a.get(semantic))));
+    }
+    mesh_bytes.extend(accessor_bytes(&root, primitive.get("indices")));
+    let ext = root.pointer(&ext_path)?;
+    let flag_only = ext.get("contents").and_then(Value::as_str) == Some("flagOnly");
+    let no_entries = ext.get("flaggedSamples").and_then(Value::as_u64) == Some(0);
+    let mut data = Vec::new();
+    for (name, used) in [("mask", true), ("wordOffsets", !flag_only), ("entries", !flag_only && !no_entries)] {
+        if let (true, Some(v)) = (used, ext.get(name)) {
+            data.extend(view_bytes(&root, v).unwrap_or_default());
+        }
+    }
+    let ext = root.pointer_mut(&ext_path)?.as_object_mut()?;
+    ext.insert("meshCrc32".into(), j!(crc32_of(&mesh_bytes)));
+    ext.insert("dataCrc32".into(), j!(crc32_of(&data)));
+    let assemble = |root: &Value| -> Option<Vec<u8>> {
+        let mut json = serde_json::to_vec(root).ok()?;
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        let bin_padded = bin.len().div_ceil(4) * 4;
+        let length = u32::try_from(12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin_padded }).ok()?;
+        let mut out = Vec::with_capacity(length as usize);
+        out.extend_from_slice(b"glTF");
+        out.extend_from_slice(&version.to_le_bytes());
+        out.extend_from_slice(&length.to_le_bytes());
+        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&json);
+        if !bin.is_empty() {
+            out.extend_from_slice(&(bin_padded as u32).to_le_bytes());
+            out.extend_from_slice(b"BIN\0");
+            out.extend_from_slice(bin);
+            out.resize(length as usize, 0);
+        }
+        Some(out)
+    };
+    // The fingerprint of the mesh the file now holds, where it holds one
+    let glb = assemble(&root)?;
+    let fingerprint = crate::mesh::parse_gltf(&glb).ok().and_then(|gltf| {
+        let blob = gltf.blob.as_deref()?;
+        let primitive = gltf.document.meshes().nth(m)?.primitives().nth(p)?;
+        primitive_mesh("reseal", &primitive, blob).ok().map(|mesh| mesh.fingerprint())
+    });
+    match fingerprint {
+        Some(f) => {
+            root.pointer_mut(&ext_path)?.as_object_mut()?.insert("meshFingerprint".into(), j!(format!("{f:016x}")));
+            assemble(&root)
+        }
+        None => Some(glb),
+    }
 }
 
 /// The GLB's binary chunk as it grows, with the (offset, length) of each buffer view.

@@ -33,6 +33,26 @@ pub const SHARD_FLAG: u32 = 1 << 8;
 /// The raw `shard` section: first vertex u32, the whole mesh's vertex count u32.
 const SHARD_SECTION_BYTES: u64 = 8;
 
+/// The CRC-32 a table file ends with: IEEE, over every byte before it (`docs/table-format.md`).
+pub fn checksum(body: &[u8]) -> u32 {
+    crc32fast::hash(body)
+}
+
+/// Makes a table file that was edited on purpose (by a test or a fuzzer) consistent again where
+/// the reader checks it first: `payload_bytes` is set from the file's length and the trailing
+/// CRC-32 recomputed, so [`Table::from_bytes`] gets past the length and checksum checks to the
+/// fields and the payload. Anything shorter than a header and a checksum is left as it is.
+pub fn reseal(bytes: &mut [u8]) {
+    if bytes.len() < HEADER_BYTES + CHECKSUM_BYTES {
+        return;
+    }
+    let payload_len = (bytes.len() - HEADER_BYTES - CHECKSUM_BYTES) as u64;
+    bytes[64..72].copy_from_slice(&payload_len.to_le_bytes());
+    let n = bytes.len() - CHECKSUM_BYTES;
+    let crc = checksum(&bytes[..n]);
+    bytes[n..].copy_from_slice(&crc.to_le_bytes());
+}
+
 /// The table header: what the table was baked from and with, and how it is (or will be) stored.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TableHeader {
@@ -230,7 +250,7 @@ impl Table {
             out.extend_from_slice(&e.to_le_bytes());
         }
         // Checksum
-        let crc = crc32fast::hash(&out);
+        let crc = checksum(&out);
         out.extend_from_slice(&crc.to_le_bytes());
         out
     }
@@ -349,7 +369,7 @@ impl Table {
         for st in &stored {
             out.extend_from_slice(st);
         }
-        let crc = crc32fast::hash(&out);
+        let crc = checksum(&out);
         out.extend_from_slice(&crc.to_le_bytes());
         let mut parts = vec![Part { name: "header", raw_bytes: HEADER_BYTES as u64, stored_bytes: HEADER_BYTES as u64 }];
         parts.push(Part { name: "directory", raw_bytes: dir_len as u64, stored_bytes: dir_len as u64 });
@@ -432,7 +452,7 @@ impl Table {
         }
         let body = &bytes[..bytes.len() - CHECKSUM_BYTES];
         let stored = u32::from_le_bytes(bytes[bytes.len() - CHECKSUM_BYTES..].try_into().unwrap());
-        let computed = crc32fast::hash(body);
+        let computed = checksum(body);
         if stored != computed {
             return Err(TableError::Checksum { path: path_s(), stored, computed });
         }

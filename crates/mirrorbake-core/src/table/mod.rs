@@ -10,7 +10,7 @@ pub mod octahedral;
 pub mod shard;
 
 pub use encoding::{Compression, Contents, Encoding, ExitEncoding, Storage};
-pub use format::{Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC, SHARD_FLAG};
+pub use format::{checksum, reseal, Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC, SHARD_FLAG};
 pub use lookup::{BakedMesh, Group, Lookup};
 pub use shard::{merge, MergeError, Shard};
 
