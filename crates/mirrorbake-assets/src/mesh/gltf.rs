@@ -112,6 +112,22 @@ pub(crate) fn check_primitive(primitive: &::gltf::Primitive) -> Result<(), Strin
         if a.count() == 0 {
             return Err(format!("{name} accessor {} has no elements", a.index()));
         }
+        // gltf 1.4.1 slices a view as `offset + length` unchecked: a byteOffset near 2^64 overflows
+        let views = a.view().into_iter().chain(a.sparse().into_iter().flat_map(|s| [s.indices().view(), s.values().view()]));
+        for view in views {
+            let end = view.offset().checked_add(view.length());
+            if end.is_none_or(|end| end > view.buffer().length()) {
+                return Err(format!(
+                    "{name} accessor {}: buffer view {} ({} bytes at offset {}) runs past buffer {} ({} bytes)",
+                    a.index(),
+                    view.index(),
+                    view.length(),
+                    view.offset(),
+                    view.buffer().index(),
+                    view.buffer().length()
+                ));
+            }
+        }
         let Some(view) = a.view() else { continue };
         let size = a.size();
         let stride = view.stride().unwrap_or(size);
