@@ -7,7 +7,7 @@ use crate::error::{read_bytes, AssetError};
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mesh::Mesh;
 use ply_rs_bw::parser::{Parser, Reader};
-use ply_rs_bw::ply::{Property, PropertyAccess, PropertyAccessResult};
+use ply_rs_bw::ply::{Encoding, Header, Property, PropertyAccess, PropertyAccessResult, PropertyType, ScalarType};
 use std::path::Path;
 
 /// One vertex as read: x, y, z, nx, ny, nz and which of them the file set. Typed elements
@@ -79,6 +79,7 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     let invalid = |e: ply_rs_bw::parser::ParseError| AssetError::parse(&file, format!("not a valid PLY file: {e}"));
     let mut reader = Reader::new(bytes.as_slice());
     let header = Parser::<Skipped>::new().read_header(&mut reader).map_err(invalid)?;
+    check_counts(&header, bytes.len()).map_err(|r| AssetError::parse(&file, format!("not a valid PLY file: {r}")))?;
     let (mut vertices, mut faces, mut saw_vertex) = (Vec::new(), Vec::new(), false);
     for element in header.elements.values() {
         match element.name.as_str() {
@@ -137,6 +138,39 @@ pub(crate) fn load(path: &Path) -> Result<Mesh, AssetError> {
     }
     let normals = (has_normals && !positions.is_empty()).then_some(normals);
     Ok(Mesh::new(file, positions, normals, triangles)?)
+}
+
+/// The header's element counts against the file's length, before any element is read: every
+/// element takes at least one byte per property in ASCII (one per line if it has none), its
+/// scalars' and list counts' sizes in binary. An element of no properties takes no bytes in a
+/// binary file, so ply-rs would read 2^40 of them from nothing (a header that declares
+/// `element vertex` twice leaves the first with none): refused.
+fn check_counts(header: &Header, file_len: usize) -> Result<(), String> {
+    let size = |t: &ScalarType| match t {
+        ScalarType::Char | ScalarType::UChar => 1u64,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    };
+    let mut need = 0u64;
+    for element in header.elements.values() {
+        let count = element.count as u64;
+        let per = match header.encoding {
+            Encoding::Ascii => (element.properties.len() as u64).max(1),
+            _ => element.properties.values().map(|p| match &p.data_type {
+                PropertyType::Scalar(t) => size(t),
+                PropertyType::List(count_type, _) => size(count_type),
+            }).sum(),
+        };
+        if per == 0 && count > 0 {
+            return Err(format!("element {} has {count} elements but no properties", element.name));
+        }
+        need = need.saturating_add(count.saturating_mul(per));
+        if need > file_len as u64 {
+            return Err(format!("element {}: expected {count} elements of at least {per} bytes each, but the whole file has {file_len} bytes", element.name));
+        }
+    }
+    Ok(())
 }
 
 /// Any integer list property as i64 (floats are refused).
