@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 secs=${1:?seconds per target}
 shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(mesh_obj mesh_ply mesh_stl mesh_gltf baked_glb table env_image bake_render)
+[ ${#targets[@]} -gt 0 ] || targets=(mesh_obj mesh_ply mesh_stl mesh_gltf baked_glb baked_glb_crc table table_crc env_image scene_file bake_render)
 cargo +nightly fuzz build -s none >/dev/null 2>&1 || { cargo +nightly fuzz build -s none; exit 1; }
 failed=0
 mkdir -p fuzz/logs

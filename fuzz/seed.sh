@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 bin=${1:-target/debug/mirrorbake}
 [ -x "$bin" ] || cargo build -q -p mirrorbake-cli
 c=fuzz/corpus
-for t in mesh_obj mesh_ply mesh_stl mesh_gltf baked_glb table env_image bake_render; do mkdir -p "$c/$t"; done
+for t in mesh_obj mesh_ply mesh_stl mesh_gltf baked_glb baked_glb_crc table table_crc env_image scene_file bake_render; do mkdir -p "$c/$t"; done
 
 # Writer outputs
 for enc in paper compact flags sparse+oct16+zstd sparse+latlong16+raw+full dense+oct16+zstd+full; do
@@ -21,6 +21,9 @@ done
 cp "$c/baked_glb/corner.glb" "$c/mesh_gltf/corner-export.glb"
 "$bin" render corner --mode envmap --size 16x8 -o "$c/env_image/render.exr" 2>/dev/null
 "$bin" render corner --mode envmap --size 16x8 -o "$c/env_image/render.png" 2>/dev/null
+# The checksum-aware targets start from the same valid files (they reseal what they mutate)
+cp "$c"/table/*.mbt "$c/table_crc/"
+cp "$c"/baked_glb/*.glb "$c/baked_glb_crc/"
 # Version-1 tables: the reader's other path (the writer emits v1 when the header says so; the
 # test suite's table_format tests pin that layout; a dense v2 table with its version and
 # encoding words rewritten is a valid v1 file only after the checksum is redone, so leave
@@ -49,6 +52,21 @@ open(f"{c}/mesh_gltf/triangle.gltf", "w").write(json.dumps(doc))
 # A 16 x 8 Radiance HDR, flat (uncompressed) RGBE
 open(f"{c}/env_image/flat.hdr", "wb").write(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8 +X 16\n" + bytes([128, 64, 32, 129]) * 128)
 PY
+# Scene files: JSON and TOML with every field, the scenes.json camera object, and the entries
+# of ../shared/reference/*scenes.json where that folder exists
+printf '{"mesh": "corner", "env": "studio", "table": "corner.mbt", "mode": "table-pixel", "origin": [5.0, 4.0, 6.0], "target": [1.0, 1.0, 1.0],\n "up": [0.0, 1.0, 0.0], "fov": 40.0, "width": 40, "height": 30, "spp": 2, "max_bounces": 8, "exposure": 0.5, "env_rotate": 30.0}\n' > "$c/scene_file/flat.json"
+printf '{"name": "corner_k8", "mesh": "corner", "camera": {"origin": [5, 4, 6], "target": [1, 1, 1], "up": [0, 1, 0], "vfov": 40},\n "max_reflections": 8, "width": 40, "height": 30, "spp": 2, "image": "a.exr", "mask": "m.exr", "preview": "p.png"}\n' > "$c/scene_file/camera.json"
+printf 'mesh = "teapot"\nenv = "city"\nmode = "hybrid"\norigin = [2.6, 1.6, 4.2]\ntarget = [0, 0, 0]\nup = [0, 1, 0]\nfov = 35\nwidth = 64\nheight = 32\nspp = 1\nmax_bounces = 3\nexposure = -1.5\nenv_rotate = 90\n' > "$c/scene_file/flat.toml"
+printf 'mesh = "sphere"\nmax_reflections = 2\n\n[camera]\norigin = [0, 0, 4]\ntarget = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30.5\n' > "$c/scene_file/camera.toml"
+if [ -d ../shared/reference ]; then
+  python3 - "$c" ../shared/reference/*scenes.json <<'PY'
+import json, sys
+c = sys.argv[1]
+for path in sys.argv[2:]:
+    for i, entry in enumerate(json.load(open(path)).get("scenes", [])):
+        open(f"{c}/scene_file/shared-{path.split('/')[-1][:-5]}-{i}.json", "w").write(json.dumps(entry))
+PY
+fi
 # The start of the shared meshes (whole files make each run slow)
 if [ -d ../shared/assets/mesh ]; then
   head -c 16384 ../shared/assets/mesh/bunny.obj | sed '$d' > "$c/mesh_obj/bunny-head.obj"

@@ -1,5 +1,6 @@
-//! `load_mesh` on a .glb or .gltf file (the first byte picks which, so one corpus holds both):
-//! a mesh or an error, never a panic, an abort or an allocation past the limits.
+//! `load_mesh` on a `.glb` (input starting `glTF`) or `.gltf` file: a mesh or an error.
+//! The reader call and its invariants are `common::mesh_gltf`, shared with the regression replay
+//! and the smoke test (`crates/mirrorbake-assets/tests/`).
 #![no_main]
 #[path = "common.rs"]
 mod common;
@@ -7,7 +8,5 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     common::init();
-    let ext = if data.starts_with(b"glTF") { "glb" } else { "gltf" };
-    let path = common::file_with(data, ext);
-    let _ = mirrorbake_assets::load_mesh(path.to_str().unwrap());
+    let _ = common::mesh_gltf(data);
 });

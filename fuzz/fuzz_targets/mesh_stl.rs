@@ -1,5 +1,6 @@
-//! `load_mesh` on a .stl file: any bytes give a mesh or an error, never a panic, an abort or
-//! an allocation past the limits.
+//! `load_mesh` on a `.stl` file: a mesh or an error.
+//! The reader call and its invariants are `common::mesh_stl`, shared with the regression replay
+//! and the smoke test (`crates/mirrorbake-assets/tests/`).
 #![no_main]
 #[path = "common.rs"]
 mod common;
@@ -7,6 +8,5 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     common::init();
-    let path = common::file_with(data, "stl");
-    let _ = mirrorbake_assets::load_mesh(path.to_str().unwrap());
+    let _ = common::mesh_stl(data);
 });
