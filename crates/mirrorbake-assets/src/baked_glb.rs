@@ -58,8 +58,7 @@ impl TextureLayout {
         for v in 0..v_count {
             let (k, exit) = (table.k_of(v), table.exit_of(v));
             for word in 0..w {
-                word_offsets[v * w + word] =
-                    u32::try_from(flagged).expect("flagged samples fit in u32");
+                word_offsets[v * w + word] = u32::try_from(flagged).expect("flagged samples fit in u32");
                 for bit in 0..WORD_BITS.min(s - word * WORD_BITS) {
                     let i = word * WORD_BITS + bit;
                     if k[i] != 1 {
@@ -73,12 +72,7 @@ impl TextureLayout {
                 }
             }
         }
-        TextureLayout {
-            words_per_vertex: w,
-            mask,
-            word_offsets,
-            entries,
-        }
+        TextureLayout { words_per_vertex: w, mask, word_offsets, entries }
     }
 }
 
@@ -99,15 +93,11 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
         ));
     }
     let layout = TextureLayout::of(table);
-    let tangents: Vec<[f32; 4]> = mesh
-        .normals()
-        .iter()
-        .map(|&n| {
-            // The lookup's frame (t, b, n) with t × b = n: glTF's bitangent cross(n, t) · w is b for w = +1
-            let t = Frame::from_normal(n).t;
-            [t.x, t.y, t.z, 1.0]
-        })
-        .collect();
+    let tangents: Vec<[f32; 4]> = mesh.normals().iter().map(|&n| {
+        // The lookup's frame (t, b, n) with t × b = n: glTF's bitangent cross(n, t) · w is b for w = +1
+        let t = Frame::from_normal(n).t;
+        [t.x, t.y, t.z, 1.0]
+    }).collect();
 
     // Binary chunk: each view starts on a 4-byte boundary (all our data is 4-byte words)
     let mut bin = BinaryChunk::default();
@@ -124,21 +114,14 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
     let v_mask = bin.push(&le_u32(&layout.mask));
     let full = !table.is_flag_only();
     let v_offsets = full.then(|| bin.push(&le_u32(&layout.word_offsets)));
-    let v_entries =
-        (full && !layout.entries.is_empty()).then(|| bin.push(&le_u32(&layout.entries)));
+    let v_entries = (full && !layout.entries.is_empty()).then(|| bin.push(&le_u32(&layout.entries)));
     let data_crc = crc32_of(&bin.bytes[data_start..]);
     let BinaryChunk { bytes: bin, views } = bin;
     let bin_len = bin.len();
 
     let mut root = json::Root::default();
     root.asset.generator = Some(format!("mirrorbake {}", env!("CARGO_PKG_VERSION")));
-    let buffer = root.push(json::Buffer {
-        byte_length: USize64::from(bin_len),
-        extensions: None,
-        extras: Default::default(),
-        name: None,
-        uri: None,
-    });
+    let buffer = root.push(json::Buffer { byte_length: USize64::from(bin_len), extensions: None, extras: Default::default(), name: None, uri: None });
     let mut view_ids = Vec::new();
     for (i, &(offset, len)) in views.iter().enumerate() {
         let target = match i as u32 {
@@ -158,12 +141,7 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
         }));
     }
     let (lo, hi) = mesh.bounds();
-    let accessor = |root: &mut json::Root,
-                    view: u32,
-                    count: usize,
-                    ty: json::accessor::Type,
-                    ct: json::accessor::ComponentType,
-                    min_max: Option<(Vec3, Vec3)>| {
+    let accessor = |root: &mut json::Root, view: u32, count: usize, ty: json::accessor::Type, ct: json::accessor::ComponentType, min_max: Option<(Vec3, Vec3)>| {
         root.push(json::Accessor {
             buffer_view: Some(view_ids[view as usize]),
             byte_offset: None,
@@ -218,73 +196,33 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
         ]
         .into_iter()
         .collect(),
-        extensions: Some(json::extensions::mesh::Primitive {
-            others,
-            ..Default::default()
-        }),
+        extensions: Some(json::extensions::mesh::Primitive { others, ..Default::default() }),
         extras: Default::default(),
         indices: Some(a_index),
         material: Some(material),
         mode: Valid(json::mesh::Mode::Triangles),
         targets: None,
     };
-    let gl_mesh = root.push(json::Mesh {
-        extensions: None,
-        extras: Default::default(),
-        name: Some(name.to_string()),
-        primitives: vec![primitive],
-        weights: None,
-    });
-    let node = root.push(json::Node {
-        mesh: Some(gl_mesh),
-        name: Some(name.to_string()),
-        ..Default::default()
-    });
-    let scene = root.push(json::Scene {
-        extensions: None,
-        extras: Default::default(),
-        name: None,
-        nodes: vec![node],
-    });
+    let gl_mesh = root.push(json::Mesh { extensions: None, extras: Default::default(), name: Some(name.to_string()), primitives: vec![primitive], weights: None });
+    let node = root.push(json::Node { mesh: Some(gl_mesh), name: Some(name.to_string()), ..Default::default() });
+    let scene = root.push(json::Scene { extensions: None, extras: Default::default(), name: None, nodes: vec![node] });
     root.scene = Some(scene);
     root.extensions_used.push(EXTENSION.to_string());
 
-    let mut json_bytes = json::serialize::to_vec(&root)
-        .map_err(|e| format!("cannot serialise the glTF JSON: {e}"))?;
+    let mut json_bytes = json::serialize::to_vec(&root).map_err(|e| format!("cannot serialise the glTF JSON: {e}"))?;
     while json_bytes.len() % 4 != 0 {
         json_bytes.push(b' '); // the JSON chunk is padded with spaces (glTF 2.0, "GLB File Format")
     }
     let length = 12 + 8 + json_bytes.len() + 8 + bin_len;
-    let length = u32::try_from(length).map_err(|_| {
-        format!("the GLB would be {length} bytes; glTF's binary container holds at most 4 GiB")
-    })?;
-    let glb = gltf::binary::Glb {
-        header: gltf::binary::Header {
-            magic: *b"glTF",
-            version: 2,
-            length,
-        },
-        json: Cow::Owned(json_bytes),
-        bin: Some(Cow::Owned(bin)),
-    };
-    glb.to_vec()
-        .map_err(|e| format!("cannot assemble the GLB: {e}"))
+    let length = u32::try_from(length).map_err(|_| format!("the GLB would be {length} bytes; glTF's binary container holds at most 4 GiB"))?;
+    let glb = gltf::binary::Glb { header: gltf::binary::Header { magic: *b"glTF", version: 2, length }, json: Cow::Owned(json_bytes), bin: Some(Cow::Owned(bin)) };
+    glb.to_vec().map_err(|e| format!("cannot assemble the GLB: {e}"))
 }
 
 /// The extension's JSON object without its buffer-view indices.
-fn extension_json(
-    h: &TableHeader,
-    table: &Table,
-    layout: &TextureLayout,
-    mesh_crc: u32,
-    data_crc: u32,
-) -> Value {
+fn extension_json(h: &TableHeader, table: &Table, layout: &TextureLayout, mesh_crc: u32, data_crc: u32) -> Value {
     let SampleLayout::LatLong { azimuths, rings } = h.params.layout;
-    let flagged = layout
-        .mask
-        .iter()
-        .map(|w| w.count_ones() as u64)
-        .sum::<u64>();
+    let flagged = layout.mask.iter().map(|w| w.count_ones() as u64).sum::<u64>();
     let exit_samples = table.k.iter().filter(|&&k| k >= 2).count() as u64;
     j!({
         "version": EXTENSION_VERSION,
@@ -316,168 +254,77 @@ fn extension_json(
 pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetError> {
     let bad = |reason: String| AssetError::parse(file, reason);
     let gltf = crate::mesh::parse_gltf(bytes).map_err(bad)?;
-    let blob = gltf
-        .blob
-        .as_deref()
-        .ok_or_else(|| bad("has no binary chunk".into()))?;
+    let blob = gltf.blob.as_deref().ok_or_else(|| bad("has no binary chunk".into()))?;
     let (primitive, ext) = gltf
         .document
         .meshes()
         .flat_map(|m| m.primitives())
         .find_map(|p| p.extension_value(EXTENSION).cloned().map(|e| (p, e)))
-        .ok_or_else(|| {
-            bad(format!(
-                "no mesh primitive carries the {EXTENSION} extension"
-            ))
-        })?;
-    let field = |name: &str| -> Result<u64, AssetError> {
-        ext.get(name).and_then(Value::as_u64).ok_or_else(|| {
-            bad(format!(
-                "{EXTENSION}.{name} is missing or not a whole number"
-            ))
-        })
-    };
+        .ok_or_else(|| bad(format!("no mesh primitive carries the {EXTENSION} extension")))?;
+    let field = |name: &str| -> Result<u64, AssetError> { ext.get(name).and_then(Value::as_u64).ok_or_else(|| bad(format!("{EXTENSION}.{name} is missing or not a whole number"))) };
     let version = field("version")?;
     if version != EXTENSION_VERSION {
         return Err(bad(format!("{EXTENSION} version {version} is not supported (this build reads version {EXTENSION_VERSION})")));
     }
     let view_bytes = |index: u64| -> Result<&[u8], AssetError> {
-        let view = gltf
-            .document
-            .views()
-            .nth(index as usize)
-            .ok_or_else(|| bad(format!("buffer view {index} does not exist")))?;
+        let view = gltf.document.views().nth(index as usize).ok_or_else(|| bad(format!("buffer view {index} does not exist")))?;
         if view.buffer().index() != 0 {
-            return Err(bad(format!(
-                "buffer view {index} is not in the binary chunk"
-            )));
+            return Err(bad(format!("buffer view {index} is not in the binary chunk")));
         }
-        blob.get(view.offset()..view.offset() + view.length())
-            .ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
+        view.offset().checked_add(view.length()).and_then(|end| blob.get(view.offset()..end)).ok_or_else(|| bad(format!("buffer view {index} runs past the binary chunk")))
     };
     let words = |name: &str, expected: usize| -> Result<Vec<u32>, AssetError> {
         let b = view_bytes(field(name)?)?;
         if b.len() != 4 * expected {
-            return Err(bad(format!(
-                "{EXTENSION}.{name}: {} bytes, but the counts need {}",
-                b.len(),
-                4 * expected
-            )));
+            return Err(bad(format!("{EXTENSION}.{name}: {} bytes, but the counts need {}", b.len(), 4 * expected)));
         }
-        Ok(b.chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect())
+        Ok(b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
     };
 
-    // The mesh, as any reader sees it
-    crate::mesh::check_primitive(&primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
-    let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
-    let positions: Vec<Vec3> = reader
-        .read_positions()
-        .ok_or_else(|| bad("the primitive has no POSITION".into()))?
-        .map(Vec3::from_array)
-        .collect();
-    let normals: Vec<Vec3> = reader
-        .read_normals()
-        .ok_or_else(|| bad("the primitive has no NORMAL".into()))?
-        .map(Vec3::from_array)
-        .collect();
-    let indices: Vec<u32> = reader
-        .read_indices()
-        .ok_or_else(|| bad("the primitive has no indices".into()))?
-        .into_u32()
-        .collect();
-    let triangles = indices
-        .chunks_exact(3)
-        .map(|t| [t[0], t[1], t[2]])
-        .collect();
-    let mesh = Mesh::new(file, positions, Some(normals), triangles)?;
+    let mesh = primitive_mesh(file, &primitive, blob)?;
 
     let params = BakeParams {
-        layout: SampleLayout::LatLong {
-            azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?,
-            rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)?,
-        },
-        quantizer: ExitQuantizer {
-            azimuths: sub_field(&ext, "exitDirections", "azimuths").map_err(bad)?,
-            rings: sub_field(&ext, "exitDirections", "rings").map_err(bad)?,
-        },
-        max_bounces: u8::try_from(field("maxBounces")?)
-            .map_err(|_| bad(format!("{EXTENSION}.maxBounces must be at most 255")))?,
-        offset_scale: ext
-            .get("offsetScale")
-            .and_then(Value::as_f64)
-            .ok_or_else(|| bad(format!("{EXTENSION}.offsetScale is missing")))?
-            as f32,
+        layout: SampleLayout::LatLong { azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?, rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)? },
+        quantizer: ExitQuantizer { azimuths: sub_field(&ext, "exitDirections", "azimuths").map_err(bad)?, rings: sub_field(&ext, "exitDirections", "rings").map_err(bad)? },
+        max_bounces: u8::try_from(field("maxBounces")?).map_err(|_| bad(format!("{EXTENSION}.maxBounces must be at most 255")))?,
+        offset_scale: ext.get("offsetScale").and_then(Value::as_f64).ok_or_else(|| bad(format!("{EXTENSION}.offsetScale is missing")))? as f32,
     };
-    params
-        .layout
-        .validate()
-        .map_err(|e| bad(format!("{EXTENSION}.sampleLayout: {e}")))?;
+    params.layout.validate().map_err(|e| bad(format!("{EXTENSION}.sampleLayout: {e}")))?;
     let v_count = field("vertexCount")? as usize;
     if v_count != mesh.vertex_count() {
-        return Err(bad(format!(
-            "{EXTENSION}.vertexCount is {v_count}, but the mesh has {} vertices",
-            mesh.vertex_count()
-        )));
+        return Err(bad(format!("{EXTENSION}.vertexCount is {v_count}, but the mesh has {} vertices", mesh.vertex_count())));
     }
-    let fingerprint = ext
-        .get("meshFingerprint")
-        .and_then(Value::as_str)
-        .and_then(|s| u64::from_str_radix(s, 16).ok())
-        .ok_or_else(|| {
-            bad(format!(
-                "{EXTENSION}.meshFingerprint is missing or not hexadecimal"
-            ))
-        })?;
+    let fingerprint = ext.get("meshFingerprint").and_then(Value::as_str).and_then(|s| u64::from_str_radix(s, 16).ok()).ok_or_else(|| bad(format!("{EXTENSION}.meshFingerprint is missing or not hexadecimal")))?;
     if fingerprint != mesh.fingerprint() {
         return Err(bad(format!("the table was baked from another mesh (fingerprint {fingerprint:016x}) than this file's ({:016x})", mesh.fingerprint())));
     }
     let flag_only = match ext.get("contents").and_then(Value::as_str) {
         Some("full") => false,
         Some("flagOnly") => true,
-        other => {
-            return Err(bad(format!(
-                "{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""
-            )))
-        }
+        other => return Err(bad(format!("{EXTENSION}.contents is {other:?}; expected \"full\" or \"flagOnly\""))),
     };
     let s = params.layout.count();
-    mirrorbake_core::limits::check_table(v_count as u64 * s as u64).map_err(|r| {
-        bad(format!(
-            "{EXTENSION}: {v_count} vertices × {s} samples: {r}"
-        ))
-    })?;
+    mirrorbake_core::limits::check_table(v_count as u64 * s as u64).map_err(|r| bad(format!("{EXTENSION}: {v_count} vertices × {s} samples: {r}")))?;
     let w = s.div_ceil(WORD_BITS);
     if field("wordsPerVertex")? as usize != w {
-        return Err(bad(format!(
-            "{EXTENSION}.wordsPerVertex must be {w} for {s} samples"
-        )));
+        return Err(bad(format!("{EXTENSION}.wordsPerVertex must be {w} for {s} samples")));
     }
     let mask = words("mask", v_count * w)?;
     let flagged = field("flaggedSamples")? as usize;
     if mask.iter().map(|m| m.count_ones() as usize).sum::<usize>() != flagged {
-        return Err(bad(format!(
-            "{EXTENSION}.mask has another number of set bits than flaggedSamples ({flagged})"
-        )));
+        return Err(bad(format!("{EXTENSION}.mask has another number of set bits than flaggedSamples ({flagged})")));
     }
     let (word_offsets, entries) = if flag_only {
         (Vec::new(), Vec::new())
     } else {
-        let entries = if flagged == 0 {
-            Vec::new()
-        } else {
-            words("entries", flagged)?
-        };
+        let entries = if flagged == 0 { Vec::new() } else { words("entries", flagged)? };
         (words("wordOffsets", v_count * w)?, entries)
     };
     let mut data = le_u32(&mask);
     data.extend(le_u32(&word_offsets));
     data.extend(le_u32(&entries));
     if crc32_of(&data) as u64 != field("dataCrc32")? {
-        return Err(bad(format!(
-            "{EXTENSION}: the table buffers fail their checksum (dataCrc32): the file is corrupt"
-        )));
+        return Err(bad(format!("{EXTENSION}: the table buffers fail their checksum (dataCrc32): the file is corrupt")));
     }
 
     // Back to the dense in-memory table
@@ -491,11 +338,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
                 continue;
             }
             if !flag_only && word_offsets[v * w + word] as usize != next {
-                return Err(bad(format!(
-                    "{EXTENSION}.wordOffsets[{}] is {}, expected {next}",
-                    v * w + word,
-                    word_offsets[v * w + word]
-                )));
+                return Err(bad(format!("{EXTENSION}.wordOffsets[{}] is {}, expected {next}", v * w + word, word_offsets[v * w + word])));
             }
             for bit in 0..WORD_BITS {
                 if m >> bit & 1 == 0 {
@@ -503,9 +346,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
                 }
                 let i = word * WORD_BITS + bit;
                 if i >= s {
-                    return Err(bad(format!(
-                        "{EXTENSION}.mask: vertex {v} sets bit {i}, past its {s} samples"
-                    )));
+                    return Err(bad(format!("{EXTENSION}.mask: vertex {v} sets bit {i}, past its {s} samples")));
                 }
                 if flag_only {
                     k[v * s + i] = mirrorbake_core::table::FLAGGED;
@@ -514,27 +355,15 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
                 let e = entries[next];
                 next += 1;
                 let (ks, ex) = ((e >> 16) as u8, e & 0xffff);
-                if e >> 16 > params.max_bounces as u32
-                    || ks == 1
-                    || (ks >= 2 && ex >= params.quantizer.count())
-                    || (ks == 0 && ex != 0)
-                {
-                    return Err(bad(format!(
-                        "{EXTENSION}.entries[{}] = {e:#x} is not a valid (k, exit) for K = {}",
-                        next - 1,
-                        params.max_bounces
-                    )));
+                if e >> 16 > params.max_bounces as u32 || ks == 1 || (ks >= 2 && ex >= params.quantizer.count()) || (ks == 0 && ex != 0) {
+                    return Err(bad(format!("{EXTENSION}.entries[{}] = {e:#x} is not a valid (k, exit) for K = {}", next - 1, params.max_bounces)));
                 }
                 k[v * s + i] = ks;
                 exit[v * s + i] = ex as u16;
             }
         }
     }
-    let encoding = if flag_only {
-        Encoding::FLAGS
-    } else {
-        Encoding::COMPACT
-    };
+    let encoding = if flag_only { Encoding::FLAGS } else { Encoding::COMPACT };
     let header = TableHeader {
         version: FORMAT_VERSION,
         encoding: encoding.to_bits(),
@@ -545,6 +374,115 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         rays_traced: field("raysTraced")?,
     };
     Ok((mesh, Table { header, k, exit }))
+}
+
+/// The primitive's mesh, as any glTF reader sees it.
+fn primitive_mesh(file: &str, primitive: &::gltf::Primitive, blob: &[u8]) -> Result<Mesh, AssetError> {
+    let bad = |reason: String| AssetError::parse(file, reason);
+    crate::mesh::check_primitive(primitive).map_err(|r| bad(format!("the primitive: {r}")))?;
+    let reader = primitive.reader(|b| (b.index() == 0).then_some(blob));
+    let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| bad("the primitive has no POSITION".into()))?.map(Vec3::from_array).collect();
+    let normals: Vec<Vec3> = reader.read_normals().ok_or_else(|| bad("the primitive has no NORMAL".into()))?.map(Vec3::from_array).collect();
+    let indices: Vec<u32> = reader.read_indices().ok_or_else(|| bad("the primitive has no indices".into()))?.into_u32().collect();
+    let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    Ok(Mesh::new(file, positions, Some(normals), triangles)?)
+}
+
+/// Makes an exported GLB that was edited on purpose (by a test or a fuzzer) consistent again
+/// where [`read_baked_glb`] checks it first, so that a corrupted file reaches the table's
+/// decoding behind those checks: the GLB and chunk lengths are set from the chunks (a BIN
+/// chunk that claims more than the file holds is cut to what it holds), and the extension's
+/// `dataCrc32`, `meshCrc32` and `meshFingerprint` recomputed from the bytes the file holds.
+/// Nothing else changes: counts, offsets and indices stay as wrong as they were.
+///
+/// `None` where there is nothing to reseal: no GLB container with a JSON chunk, JSON that does
+/// not parse, or no mesh primitive carrying [`EXTENSION`].
+pub fn reseal_baked_glb(bytes: &[u8]) -> Option<Vec<u8>> {
+    let u32_at = |o: usize| bytes.get(o..o.checked_add(4)?).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+    if !bytes.starts_with(b"glTF") || bytes.get(16..20)? != b"JSON" {
+        return None;
+    }
+    let version = u32_at(4)?;
+    let json_end = 20usize.checked_add(u32_at(12)? as usize)?;
+    let mut root: Value = serde_json::from_slice(bytes.get(20..json_end)?).ok()?;
+    let bin: &[u8] = match (u32_at(json_end), bytes.get(json_end + 4..json_end + 8)) {
+        (Some(len), Some(b"BIN\0")) => {
+            let rest = &bytes[json_end + 8..];
+            &rest[..rest.len().min(len as usize)]
+        }
+        _ => &[],
+    };
+    // Where the extension sits
+    let (m, p) = root.get("meshes")?.as_array()?.iter().enumerate().find_map(|(m, mesh)| {
+        let primitives = mesh.get("primitives")?.as_array()?;
+        primitives.iter().position(|p| p.pointer(&format!("/extensions/{EXTENSION}")).is_some()).map(|p| (m, p))
+    })?;
+    let ext_path = format!("/meshes/{m}/primitives/{p}/extensions/{EXTENSION}");
+    // The bytes of a buffer view, of an accessor's view
+    let view_bytes = |root: &Value, view: &Value| -> Option<Vec<u8>> {
+        let view = root.get("bufferViews")?.get(usize::try_from(view.as_u64()?).ok()?)?;
+        let offset = usize::try_from(view.get("byteOffset").map_or(Some(0), Value::as_u64)?).ok()?;
+        let len = usize::try_from(view.get("byteLength")?.as_u64()?).ok()?;
+        bin.get(offset..offset.checked_add(len)?).map(<[u8]>::to_vec)
+    };
+    let accessor_bytes = |root: &Value, accessor: Option<&Value>| -> Vec<u8> {
+        let view = accessor.and_then(Value::as_u64).and_then(|a| root.get("accessors")?.get(usize::try_from(a).ok()?)?.get("bufferView"));
+        view.and_then(|v| view_bytes(root, v)).unwrap_or_default()
+    };
+    let primitive = root.pointer(&format!("/meshes/{m}/primitives/{p}"))?;
+    let mut mesh_bytes = Vec::new();
+    for semantic in ["POSITION", "NORMAL", "TANGENT"] {
+        mesh_bytes.extend(accessor_bytes(&root, primitive.get("attributes").and_then(|a| a.get(semantic))));
+    }
+    mesh_bytes.extend(accessor_bytes(&root, primitive.get("indices")));
+    let ext = root.pointer(&ext_path)?;
+    let flag_only = ext.get("contents").and_then(Value::as_str) == Some("flagOnly");
+    let no_entries = ext.get("flaggedSamples").and_then(Value::as_u64) == Some(0);
+    let mut data = Vec::new();
+    for (name, used) in [("mask", true), ("wordOffsets", !flag_only), ("entries", !flag_only && !no_entries)] {
+        if let (true, Some(v)) = (used, ext.get(name)) {
+            data.extend(view_bytes(&root, v).unwrap_or_default());
+        }
+    }
+    let ext = root.pointer_mut(&ext_path)?.as_object_mut()?;
+    ext.insert("meshCrc32".into(), j!(crc32_of(&mesh_bytes)));
+    ext.insert("dataCrc32".into(), j!(crc32_of(&data)));
+    let assemble = |root: &Value| -> Option<Vec<u8>> {
+        let mut json = serde_json::to_vec(root).ok()?;
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        let bin_padded = bin.len().div_ceil(4) * 4;
+        let length = u32::try_from(12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin_padded }).ok()?;
+        let mut out = Vec::with_capacity(length as usize);
+        out.extend_from_slice(b"glTF");
+        out.extend_from_slice(&version.to_le_bytes());
+        out.extend_from_slice(&length.to_le_bytes());
+        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&json);
+        if !bin.is_empty() {
+            out.extend_from_slice(&(bin_padded as u32).to_le_bytes());
+            out.extend_from_slice(b"BIN\0");
+            out.extend_from_slice(bin);
+            out.resize(length as usize, 0);
+        }
+        Some(out)
+    };
+    // The fingerprint of the mesh the file now holds, where it holds one
+    let glb = assemble(&root)?;
+    let fingerprint = crate::mesh::parse_gltf(&glb).ok().and_then(|gltf| {
+        let blob = gltf.blob.as_deref()?;
+        let primitive = gltf.document.meshes().nth(m)?.primitives().nth(p)?;
+        primitive_mesh("reseal", &primitive, blob).ok().map(|mesh| mesh.fingerprint())
+    });
+    match fingerprint {
+        Some(f) => {
+            root.pointer_mut(&ext_path)?.as_object_mut()?.insert("meshFingerprint".into(), j!(format!("{f:016x}")));
+            assemble(&root)
+        }
+        None => Some(glb),
+    }
 }
 
 /// The GLB's binary chunk as it grows, with the (offset, length) of each buffer view.

@@ -1,19 +1,19 @@
 //! `mirrorbake render MESH --mode MODE -o OUT`: one image in one mode.
 //!
 //! A view comes from, in increasing priority: automatic framing, a `--scene` file (JSON or
-//! TOML, the same fields as the flags), the flags.
+//! TOML, the same fields as the flags; read and resolved by `mirrorbake_assets::scene_file`),
+//! the flags.
 
 use super::inputs;
 use crate::progress;
-use anyhow::{bail, Context, Result};
-use mirrorbake_core::camera::Camera;
+use anyhow::{Context, Result};
+use mirrorbake_assets::scene_file::{SceneFile, ViewOverrides};
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::view::View;
 use mirrorbake_render::modes::hybrid::HybridFlag;
 use mirrorbake_render::{Scene, VertexInterp};
-use serde::Deserialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 #[derive(clap::Args)]
@@ -46,7 +46,7 @@ pub struct Args {
     /// table-vertex: interpolate the per-vertex exit direction where the corners agree on one bounce count (direction), or the per-vertex radiance (radiance).
     #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
     pub vertex_interp: String,
-    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter, for --hybrid-flag conservative and for --hybrid-dilation > 0.
+    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter, for --hybrid-flag conservative, --audit-misses and --hybrid-dilation > 0.
     #[arg(long)]
     pub gpu: bool,
     /// hybrid: what decides which samples are traced. `table`: the table's k ≠ 1 samples around the view direction (fast; can miss self-reflections between samples and vertices). `conservative`: per-triangle direction masks computed from the mesh (never misses; needs no table; computing the masks takes seconds on a 25 k-triangle mesh).
@@ -55,7 +55,7 @@ pub struct Args {
     /// hybrid with --hybrid-flag table: also flag self-reflection found this many sample cells around the view direction.
     #[arg(long, default_value_t = 0)]
     pub hybrid_dilation: u32,
-    /// hybrid (CPU): also trace the samples the flag leaves untraced and report how many would have reflected on the object ("missed"; 0 by construction). The image is unchanged.
+    /// hybrid (CPU): also trace the samples the flag leaves untraced and report how many would have reflected on the object ("missed"). The image is unchanged.
     #[arg(long)]
     pub audit_misses: bool,
 }
@@ -95,48 +95,6 @@ pub struct ViewArgs {
     pub env_rotate: Option<f32>,
 }
 
-/// The fields of a `--scene` file. Every field is optional.
-#[derive(Deserialize, Default, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SceneFile {
-    pub mesh: Option<String>,
-    pub env: Option<String>,
-    pub table: Option<PathBuf>,
-    pub mode: Option<String>,
-    pub origin: Option<[f32; 3]>,
-    pub target: Option<[f32; 3]>,
-    pub up: Option<[f32; 3]>,
-    pub fov: Option<f32>,
-    pub camera: Option<SceneCamera>,
-    pub width: Option<u32>,
-    pub height: Option<u32>,
-    pub spp: Option<u32>,
-    #[serde(alias = "max_reflections")]
-    pub max_bounces: Option<u32>,
-    pub exposure: Option<f32>,
-    pub env_rotate: Option<f32>,
-    /// Ignored, with `image`, `mask` and `preview` (the reference render's files): lets a
-    /// `../shared/reference/scenes.json` entry be used as is.
-    #[allow(dead_code)]
-    pub name: Option<String>,
-    #[allow(dead_code)]
-    pub image: Option<String>,
-    #[allow(dead_code)]
-    pub mask: Option<String>,
-    #[allow(dead_code)]
-    pub preview: Option<String>,
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SceneCamera {
-    pub origin: [f32; 3],
-    pub target: [f32; 3],
-    pub up: [f32; 3],
-    #[serde(alias = "fov")]
-    pub vfov: f32,
-}
-
 pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 3 {
@@ -144,10 +102,7 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     }
     let mut v = [0.0f32; 3];
     for (i, p) in parts.iter().enumerate() {
-        v[i] = p
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}': '{p}' is not a number"))?;
+        v[i] = p.trim().parse().map_err(|_| format!("'{s}': '{p}' is not a number"))?;
         if !v[i].is_finite() {
             return Err(format!("'{s}': '{p}' is not finite"));
         }
@@ -156,17 +111,9 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 512x512"))?;
-    let w: u32 = w
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}': width '{w}' is not a whole number"))?;
-    let h: u32 = h
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}': height '{h}' is not a whole number"))?;
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 512x512"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("'{s}': width '{w}' is not a whole number"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("'{s}': height '{h}' is not a whole number"))?;
     if w == 0 || h == 0 {
         return Err(format!("'{s}': the image must be at least 1x1"));
     }
@@ -176,123 +123,52 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-impl SceneFile {
-    pub fn read(path: &Path) -> Result<SceneFile> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("{}: cannot read the scene file", path.display()))?;
-        let is_toml = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        if is_toml {
-            toml::from_str(&text)
-                .with_context(|| format!("{}: not a valid TOML scene", path.display()))
-        } else {
-            serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a valid JSON scene", path.display()))
-        }
-    }
-}
-
 impl ViewArgs {
     pub fn scene_file(&self) -> Result<SceneFile> {
         match &self.scene {
-            Some(p) => SceneFile::read(p),
+            Some(p) => Ok(SceneFile::read(p)?),
             None => Ok(SceneFile::default()),
         }
     }
 
-    /// The view: flags over the scene file over automatic framing of `mesh`.
+    /// The view: flags over the scene file over automatic framing of `mesh`
+    /// (`mirrorbake_assets::scene_file`, which checks it).
     pub fn resolve(&self, file: &SceneFile, mesh: &mirrorbake_core::mesh::Mesh) -> Result<View> {
-        let fov = self
-            .fov
-            .or(file.camera.as_ref().map(|c| c.vfov))
-            .or(file.fov)
-            .unwrap_or(35.0);
-        let auto = mirrorbake_render::auto_camera(mesh, fov);
-        let from_file = |a: Option<[f32; 3]>, c: Option<[f32; 3]>| a.or(c).map(Vec3::from);
-        let cam = file.camera.as_ref();
-        let camera = Camera {
-            origin: self
-                .origin
-                .or(from_file(file.origin, cam.map(|c| c.origin)))
-                .unwrap_or(auto.origin),
-            target: self
-                .target
-                .or(from_file(file.target, cam.map(|c| c.target)))
-                .unwrap_or(auto.target),
-            up: self
-                .up
-                .or(from_file(file.up, cam.map(|c| c.up)))
-                .unwrap_or(Vec3::Y),
-            fov_y_deg: fov,
-        };
-        let (width, height) = self
-            .size
-            .unwrap_or((file.width.unwrap_or(512), file.height.unwrap_or(512)));
-        if width == 0 || height == 0 {
-            bail!("image size {width}x{height}: the image must be at least 1x1");
+        Ok(file.view(&self.overrides(), |fov| mirrorbake_render::auto_camera(mesh, fov))?)
+    }
+
+    /// The flags that win over the scene file.
+    pub fn overrides(&self) -> ViewOverrides {
+        ViewOverrides {
+            origin: self.origin,
+            target: self.target,
+            up: self.up,
+            fov: self.fov,
+            size: self.size,
+            spp: self.spp,
+            max_bounces: self.max_bounces,
+            exposure: self.exposure,
+            env_rotate: self.env_rotate,
         }
-        let max_bounces = self.max_bounces.or(file.max_bounces).unwrap_or(8);
-        if max_bounces == 0 || max_bounces > 255 {
-            bail!("--max-bounces {max_bounces}: K must lie in 1..=255");
-        }
-        let view = View {
-            camera,
-            width,
-            height,
-            spp: self.spp.or(file.spp).unwrap_or(1),
-            max_bounces: max_bounces as u8,
-            exposure: self.exposure.or(file.exposure).unwrap_or(0.0),
-            env_rotate_deg: self.env_rotate.or(file.env_rotate).unwrap_or(0.0),
-        };
-        view.camera.try_build(width, height)?;
-        if view.spp == 0 {
-            bail!("--spp must be at least 1");
-        }
-        Ok(view)
     }
 }
 
 pub fn run(a: Args) -> Result<()> {
     let file = a.view.scene_file()?;
-    let mode: Mode = a
-        .mode
-        .as_deref()
-        .or(file.mode.as_deref())
-        .unwrap_or("table-pixel")
-        .parse()
-        .map_err(anyhow::Error::msg)?;
+    let mode: Mode = a.mode.as_deref().or(file.mode.as_deref()).unwrap_or("table-pixel").parse().map_err(anyhow::Error::msg)?;
     // Fail before the work on an output we cannot write (a folder, an unknown extension)
     mirrorbake_assets::image_io::output_image_format(&a.output)?;
     for path in std::iter::once(&a.output).chain(a.mask.as_ref()) {
-        mirrorbake_core::output::preflight(path)
-            .with_context(|| format!("{}: cannot write", path.display()))?;
+        mirrorbake_core::output::preflight(path).with_context(|| format!("{}: cannot write", path.display()))?;
     }
     let to_stdout = mirrorbake_core::output::is_stdout(&a.output);
-    let mesh_spec = a
-        .mesh
-        .as_deref()
-        .or(file.mesh.as_deref())
-        .unwrap_or("teapot");
+    let mesh_spec = a.mesh.as_deref().or(file.mesh.as_deref()).unwrap_or("teapot");
     let mesh = inputs::load_mesh(mesh_spec)?;
     let env = inputs::load_env(a.env.as_deref().or(file.env.as_deref()))?;
     let view = a.view.resolve(&file, &mesh)?;
-    let table_path = a
-        .table
-        .clone()
-        .or(file.table.clone())
-        .or_else(|| inputs::embedded_table(mesh_spec));
+    let table_path = a.table.clone().or(file.table.clone()).or_else(|| inputs::embedded_table(mesh_spec));
     let conservative = mode == Mode::Hybrid && a.hybrid_flag == "conservative";
-    let table = if mode.needs_table() && !conservative {
-        Some(inputs::table_for(
-            &mesh,
-            table_path.as_deref(),
-            view.max_bounces,
-            a.threads,
-        )?)
-    } else {
-        None
-    };
+    let table = if mode.needs_table() && !conservative { Some(inputs::table_for(&mesh, table_path.as_deref(), view.max_bounces, a.threads)?) } else { None };
     let (table, table_name) = match table {
         Some((t, n)) => (Some(t), n),
         None => (None, String::new()),
@@ -306,13 +182,7 @@ pub fn run(a: Args) -> Result<()> {
                 if let Some(mask) = &a.mask {
                     // Coverage comes from the CPU's primary visibility, the same camera rays.
                     let scene = Scene::new(mesh, None, env)?;
-                    let out = scene.render(
-                        Mode::Envmap,
-                        &View {
-                            spp: view.spp,
-                            ..view
-                        },
-                    )?;
+                    let out = scene.render(Mode::Envmap, &View { spp: view.spp, ..view })?;
                     mirrorbake_assets::write_mask_png(mask, view.width, view.height, &out.mask)?;
                 }
                 if mirrorbake_gpu::hybrid::traces(mode) {
@@ -326,13 +196,7 @@ pub fn run(a: Args) -> Result<()> {
                         a.output.display()
                     );
                 } else {
-                    eprintln!(
-                        "{mode} {}x{} at {} spp on the GPU -> {}",
-                        view.width,
-                        view.height,
-                        view.spp,
-                        a.output.display()
-                    );
+                    eprintln!("{mode} {}x{} at {} spp on the GPU -> {}", view.width, view.height, view.spp, a.output.display());
                 }
                 return Ok(());
             }
@@ -341,19 +205,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut scene = Scene::with_table_name(mesh, table, env, &table_name)?;
     scene.threads = a.threads;
-    scene.vertex_interp = if a.vertex_interp == "radiance" {
-        VertexInterp::Radiance
-    } else {
-        VertexInterp::Direction
-    };
+    scene.vertex_interp = if a.vertex_interp == "radiance" { VertexInterp::Radiance } else { VertexInterp::Direction };
     scene.audit_misses = a.audit_misses && mode == Mode::Hybrid;
-    scene.hybrid_flag = if conservative {
-        HybridFlag::Conservative
-    } else {
-        HybridFlag::TableSamples {
-            dilation: a.hybrid_dilation,
-        }
-    };
+    scene.hybrid_flag = if conservative { HybridFlag::Conservative } else { HybridFlag::TableSamples { dilation: a.hybrid_dilation } };
     let pb = progress::bar(view.height as u64, mode.name());
     let pb2 = pb.clone();
     scene.progress = Some(Arc::new(move |done, _| pb2.set_position(done as u64)));
@@ -373,25 +227,11 @@ pub fn run(a: Args) -> Result<()> {
         }
     } else {
         let traced = match (mode, out.stats.missed_samples) {
-            (Mode::Hybrid, Some(missed)) => format!(
-                ", traced {:.1} % of the object's samples, missed {missed}",
-                100.0 * out.stats.traced_share()
-            ),
-            (Mode::Hybrid, None) => format!(
-                ", traced {:.1} % of the object's samples",
-                100.0 * out.stats.traced_share()
-            ),
+            (Mode::Hybrid, Some(missed)) => format!(", traced {:.1} % of the object's samples, missed {missed}", 100.0 * out.stats.traced_share()),
+            (Mode::Hybrid, None) => format!(", traced {:.1} % of the object's samples", 100.0 * out.stats.traced_share()),
             _ => String::new(),
         };
-        eprintln!(
-            "{} {}x{} at {} spp in {:.1} ms{traced} -> {}",
-            mode,
-            view.width,
-            view.height,
-            view.spp,
-            out.stats.render_ms,
-            a.output.display()
-        );
+        eprintln!("{} {}x{} at {} spp in {:.1} ms{traced} -> {}", mode, view.width, view.height, view.spp, out.stats.render_ms, a.output.display());
     }
     Ok(())
 }
@@ -403,13 +243,7 @@ fn render_gpu(
     env: &mirrorbake_core::env::EnvMap,
     mode: Mode,
     view: &View,
-) -> Result<
-    (
-        mirrorbake_core::image::RgbImage,
-        mirrorbake_gpu::TraceCounts,
-    ),
-    mirrorbake_gpu::GpuError,
-> {
+) -> Result<(mirrorbake_core::image::RgbImage, mirrorbake_gpu::TraceCounts), mirrorbake_gpu::GpuError> {
     let renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
     renderer.render_counted(mode, view)
 }
