@@ -14,8 +14,8 @@
 //!   test is a few dot products. A box (the BVH's, padded as for rays) is tested the same way
 //!   with its support function, so a subtree is skipped with all its triangles.
 //! - Margins keep it sound in floating point: each plane is moved out by an angle of 1e-4 rad
-//!   (the render's mirror direction and cell are exact to ~1e-6) plus 4 × the BVH's box pad
-//!   (what the triangle test accepts beyond a triangle's edges).
+//!   (the render's mirror direction and cell are exact to ~1e-6) plus 1e-6 of the mesh's scale
+//!   (10 × what the triangle test accepts beyond a triangle's edges, with f32 rounding).
 //!
 //! Cells are tested in 4 × 4 blocks first (a block's edges are its cells' edges, and it is a
 //! cone over its corners in the same way), so a far box costs a handful of plane tests.
@@ -36,9 +36,11 @@ const ANGLE_MARGIN: f32 = 1e-4;
 /// Triangles above the floor a side tests before it gives up and is traced in every direction:
 /// the work stays bounded on any mesh (the inside of a closed mesh, which sees everything, is
 /// all traced anyway; meshes are normally seen from the front of their winding).
-const FRONT_BUDGET: u32 = 400;
+const FRONT_BUDGET: u32 = 1500;
 const BACK_BUDGET: u32 = 64;
 const FAR_BOX: f32 = 0.06;
+/// A box whose bounding sphere, grown by T''s, subtends more than this is tested by blocks only.
+const NEAR_BOX: f32 = 0.5;
 /// Cells per block side.
 const BLOCK: u32 = 4;
 const BLOCKS: u32 = GRID / BLOCK;
@@ -54,7 +56,9 @@ pub fn direction_masks(mesh: &Mesh, bvh: &Bvh, offset_scale: f32) -> DirectionMa
         .max(hi.abs())
         .max_element()
         .max((hi - lo).max_element());
-    let abs_margin = 4.0 * (scale * 4e-6 + f32::MIN_POSITIVE);
+    // How far from a triangle its test may accept a hit: barycentric 1e-6 of the triangle plus
+    // the rounding of f32 positions, each under 1e-7 of the scale; taken 10× larger.
+    let abs_margin = scale * 1e-6 + f32::MIN_POSITIVE;
     let masks: Vec<Mask> = (0..2 * mesh.triangles().len())
         .into_par_iter()
         .map_init(
@@ -282,6 +286,7 @@ impl Visitor<'_> {
         margin: f32,
         range: impl Fn(usize) -> (f32, f32),
         hull: impl FnOnce() -> Vec<(Vec3, f32)>,
+        fine: bool,
     ) -> Mask {
         let g = grid();
         let mut met = [0u32; WORDS];
@@ -300,6 +305,12 @@ impl Visitor<'_> {
                 planes = h();
             }
             if separated(block, &planes) {
+                continue;
+            }
+            if !fine {
+                for w in 0..WORDS {
+                    met[w] |= cand[w];
+                }
                 continue;
             }
             for (w, &word) in cand.iter().enumerate() {
@@ -335,9 +346,9 @@ impl Visitor<'_> {
             }
         }
         let w = &w[..n];
-        // Every point of W has height ≥ `low`, so |w| ≥ low: a bound that turns the tolerance
-        // (a distance) into an angle.
-        let low = w.iter().map(|v| v.z).fold(f32::INFINITY, f32::min);
+        // Every w of W is at least `low` long (a lower bound on the distance from T' to Q): the
+        // bound that turns the tolerance (a distance) into an angle.
+        let low = self.distance_bound(w);
         let reach = w.iter().map(|v| v.length()).fold(0.0, f32::max);
         let slack = self.abs_margin + 1e-6 * reach;
         if !(low > 4.0 * slack) {
@@ -366,6 +377,28 @@ impl Visitor<'_> {
             }
         }
         planes
+    }
+
+    /// A lower bound on |w| over W (given by its vertices, in the triangle's frame): the largest
+    /// gap min over W of a · w along a few unit axes a (any axis's gap is a lower bound on the
+    /// distance from 0 to W, that is from T' to Q). The axes: up, T's in-plane edge normals, and
+    /// halfway between each and up, which catch a neighbour across an edge at any slope.
+    fn distance_bound(&self, w: &[Vec3]) -> f32 {
+        let (x, y, _) = self.frame;
+        let local = |v: Vec3| Vec3::new(v.dot(x), v.dot(y), 0.0);
+        let mut best = w.iter().map(|v| v.z).fold(f32::INFINITY, f32::min);
+        for i in 0..3 {
+            let e = local(self.lifted[(i + 1) % 3] - self.lifted[i]);
+            let inner = local(self.lifted[(i + 2) % 3] - self.lifted[i]);
+            let mut n = Vec3::new(e.y, -e.x, 0.0).normalize_or_zero();
+            if n.dot(inner) > 0.0 {
+                n = -n;
+            }
+            for a in [n, (n + Vec3::Z).normalize()] {
+                best = best.max(w.iter().map(|v| a.dot(*v)).fold(f32::INFINITY, f32::min));
+            }
+        }
+        best
     }
 
     fn margin(&self, reach: f32) -> f32 {
@@ -402,7 +435,10 @@ impl BoxVisitor for Visitor<'_> {
             let (m, r) = (n.dot(c), support(n));
             (m - r, m + r)
         };
-        let met = self.cells_met(&candidates, margin, range, Vec::new);
+        // A box close to T' meets most cells of every block it meets: its cells are left to its
+        // children and triangles (testing them here costs more than it prunes).
+        let near = h.length() + self.radius > NEAR_BOX * dist;
+        let met = self.cells_met(&candidates, margin, range, Vec::new, !near);
         if is_empty(&met) {
             return None;
         }
@@ -467,6 +503,7 @@ impl BoxVisitor for Visitor<'_> {
                     })
             },
             || self.hull_planes(),
+            true,
         );
         for w in 0..WORDS {
             self.result[w] |= met[w];
