@@ -13,9 +13,13 @@
 //!   of c hits Q. max over W of n · w is max over Q of n · q − min over T' of n · o, so each
 //!   test is a few dot products. A box (the BVH's, padded as for rays) is tested the same way
 //!   with its support function, so a subtree is skipped with all its triangles.
+//! - The cell's planes alone leave cells that W only passes near (a wide, low neighbour and a
+//!   high cell): the edges of W's spherical hull are tried too (`hull_planes`), which makes the
+//!   test complete (two convex spherical polygons are disjoint iff an edge of one separates them).
 //! - Margins keep it sound in floating point: each plane is moved out by an angle of 1e-4 rad
 //!   (the render's mirror direction and cell are exact to ~1e-6) plus 1e-6 of the mesh's scale
-//!   (10 × what the triangle test accepts beyond a triangle's edges, with f32 rounding).
+//!   (10 × what the triangle test accepts beyond a triangle's edges, with f32 rounding); a hull
+//!   plane turns that distance into an angle with a lower bound on |w| (`distance_bound`).
 //!
 //! Cells are tested in 4 × 4 blocks first (a block's edges are its cells' edges, and it is a
 //! cone over its corners in the same way), so a far box costs a handful of plane tests.
@@ -31,13 +35,13 @@ use std::sync::OnceLock;
 
 /// sin of the angle every cell is widened by.
 const ANGLE_MARGIN: f32 = 1e-4;
-/// A box whose bounding sphere, grown by T''s, subtends less than this (radians, about half a
-/// cell) from T' sets the cells it meets without being opened.
 /// Triangles above the floor a side tests before it gives up and is traced in every direction:
 /// the work stays bounded on any mesh (the inside of a closed mesh, which sees everything, is
 /// all traced anyway; meshes are normally seen from the front of their winding).
 const FRONT_BUDGET: u32 = 1500;
 const BACK_BUDGET: u32 = 64;
+/// A box whose bounding sphere, grown by T''s, subtends less than this (radians, about half a
+/// cell) from T' sets the cells it meets without being opened.
 const FAR_BOX: f32 = 0.06;
 /// A box whose bounding sphere, grown by T''s, subtends more than this is tested by blocks only.
 const NEAR_BOX: f32 = 0.5;
