@@ -5,7 +5,6 @@
 
 use mirrorbake_bake::visibility::direction_masks;
 use mirrorbake_bake::{Bvh, Tracer};
-use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::visibility::triangle_frame;
 
 /// xorshift: a fixed sequence, so a failure reproduces.
