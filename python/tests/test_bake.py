@@ -145,13 +145,14 @@ def test10_an_error_in_the_progress_callback_stops_the_bake(teapot: mb.Mesh) -> 
 
 
 def test11_ctrl_c_stops_a_long_bake_with_keyboard_interrupt(teapot: mb.Mesh) -> None:
-    # A bake of the teapot at 1025 samples per vertex takes tens of seconds; SIGINT after 0.5 s.
+    # A bake of the teapot at 4097 samples per vertex takes many seconds even on a fast machine, so
+    # SIGINT after 0.5 s lands inside it however late a loaded machine runs the timer.
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     start = time.monotonic()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            mb.bake(teapot, samples="fine", progress=False)
+            mb.bake(teapot, samples="latlong:64x64", progress=False)
     finally:
         timer.cancel()
     assert time.monotonic() - start < 3.0, "the bake must stop within moments of Ctrl-C"
