@@ -267,8 +267,10 @@ fn sigkill_at_random_moments_leaves_the_old_or_the_new_table() {
             delay = Duration::from_secs_f64(full.as_secs_f64() * 1.1 * (xorshift(&mut seed) % 10_000) as f64 / 10_000.0);
             std::thread::sleep(delay);
         } else {
-            // Odd kills: 0–5 ms after the temporary file appears, inside the write
-            while temps(&target).is_empty() && spawned.elapsed() < 4 * full {
+            // Odd kills: 0–5 ms after the temporary file appears, inside the write. Waited for
+            // as long as the run lasts, not for a multiple of `full`: with the other tests of
+            // this file running beside it, a run can take many times the first one's time.
+            while temps(&target).is_empty() && matches!(child.try_wait(), Ok(None)) && spawned.elapsed() < Duration::from_secs(60) {
                 std::hint::spin_loop();
             }
             std::thread::sleep(Duration::from_micros(xorshift(&mut seed) % 5_000));
