@@ -428,13 +428,15 @@ impl Bvh {
 /// and above the triangle test's barycentric tolerance, so a ray through a shared edge or a flat
 /// box (an axis-aligned triangle) is never culled by the boxes.
 fn pad_of(mesh: &Mesh) -> f32 {
+    coordinate_scale(mesh) * 4e-6 + f32::MIN_POSITIVE
+}
+
+/// The largest coordinate magnitude or extent of the mesh: what f32 round-off in its positions
+/// and in the traversal's tests scales with (the box pad here, the masks' tolerance in
+/// `visibility.rs`).
+pub(crate) fn coordinate_scale(mesh: &Mesh) -> f32 {
     let (lo, hi) = mesh.bounds();
-    let scale = lo
-        .abs()
-        .max(hi.abs())
-        .max_element()
-        .max((hi - lo).max_element());
-    scale * 4e-6 + f32::MIN_POSITIVE
+    lo.abs().max(hi.abs()).max_element().max((hi - lo).max_element())
 }
 
 /// Triangles under each node of the binary tree.

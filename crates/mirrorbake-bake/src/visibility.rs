@@ -54,12 +54,7 @@ const BLOCKS: u32 = GRID / BLOCK;
 /// not depend on the thread count.
 pub fn direction_masks(mesh: &Mesh, bvh: &Bvh, offset_scale: f32) -> DirectionMasks {
     let offset = offset_scale * mesh.extent();
-    let (lo, hi) = mesh.bounds();
-    let scale = lo
-        .abs()
-        .max(hi.abs())
-        .max_element()
-        .max((hi - lo).max_element());
+    let scale = crate::bvh::coordinate_scale(mesh);
     // How far from a triangle its test may accept a hit: barycentric 1e-6 of the triangle plus
     // the rounding of f32 positions, each under 1e-7 of the scale; taken 10× larger.
     let abs_margin = scale * 1e-6 + f32::MIN_POSITIVE;
