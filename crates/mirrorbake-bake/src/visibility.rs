@@ -328,11 +328,17 @@ impl Visitor<'_> {
     }
 
     /// The planes through 0 with every w of W = Q ⊖ T' on one side (the edges of W's spherical
-    /// hull, found by trying every pair), in the triangle's frame, each with the n · ŵ bound
-    /// that holds for every point within the triangle test's tolerance of W. With a cell's own
-    /// edge planes they make a complete separating-plane test: two convex spherical polygons are
-    /// disjoint iff an edge of one separates them. Empty when W reaches down to T' (nothing then
-    /// bounds its directions away from the cells').
+    /// hull), in the triangle's frame, each with the n · ŵ bound that holds for every point
+    /// within the triangle test's tolerance of W. With a cell's own edge planes they make a
+    /// complete separating-plane test: two convex spherical polygons are disjoint iff an edge of
+    /// one separates them. Empty when W reaches down to T' (nothing then bounds its directions
+    /// away from the cells').
+    ///
+    /// The candidates are the edges of the 2-D convex hull of W's vertices projected from 0
+    /// onto a plane all of W lies in front of (the axis `distance_bound` found): a plane
+    /// through 0 and two vertices bounds the cone W spans iff their projections are a hull
+    /// edge. Each candidate is then checked against every vertex, so rounding in the
+    /// projection can only lose a plane (a looser mask), never accept a wrong one.
     fn hull_planes(&self) -> Vec<(Vec3, f32)> {
         let (x, y, z) = self.frame;
         let mut w = [Vec3::ZERO; 12];
@@ -347,45 +353,54 @@ impl Visitor<'_> {
         let w = &w[..n];
         // Every w of W is at least `low` long (a lower bound on the distance from T' to Q): the
         // bound that turns the tolerance (a distance) into an angle.
-        let low = self.distance_bound(w);
+        let (low, axis) = self.distance_bound(w);
         let reach = w.iter().map(|v| v.length()).fold(0.0, f32::max);
         let slack = self.abs_margin + 1e-6 * reach;
         if !(low > 4.0 * slack) {
             return vec![];
         }
         let bound = slack / (low - self.abs_margin) + ANGLE_MARGIN;
-        let mut planes = Vec::new();
-        for a in 0..n {
-            for b in a + 1..n {
-                let c = w[a].cross(w[b]);
-                let len = c.length();
-                if !(len > 1e-12 * w[a].length() * w[b].length()) {
-                    continue;
-                }
-                let c = c / len;
-                let (lo, hi) = w
-                    .iter()
-                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-                        (lo.min(c.dot(*v)), hi.max(c.dot(*v)))
-                    });
-                if hi <= 1e-6 * reach {
-                    planes.push((c, bound));
-                } else if lo >= -1e-6 * reach {
-                    planes.push((-c, bound));
-                }
+        let u = axis.any_orthonormal_vector();
+        let v = axis.cross(u);
+        let mut order: [(f32, f32, u8); 12] = [(0.0, 0.0, 0); 12];
+        for (i, p) in w.iter().enumerate() {
+            let h = axis.dot(*p);
+            order[i] = (u.dot(*p) / h, v.dot(*p) / h, i as u8);
+        }
+        let hull = convex_hull_2d(&mut order[..n]);
+        let mut planes = Vec::with_capacity(hull.len());
+        for k in 0..hull.len() {
+            let (a, b) = (w[hull[k] as usize], w[hull[(k + 1) % hull.len()] as usize]);
+            let c = a.cross(b);
+            let len = c.length();
+            if !(len > 1e-12 * a.length() * b.length()) {
+                continue;
+            }
+            let c = c / len;
+            let (lo, hi) = w
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(c.dot(*v)), hi.max(c.dot(*v)))
+                });
+            if hi <= 1e-6 * reach {
+                planes.push((c, bound));
+            } else if lo >= -1e-6 * reach {
+                planes.push((-c, bound));
             }
         }
         planes
     }
 
-    /// A lower bound on |w| over W (given by its vertices, in the triangle's frame): the largest
-    /// gap min over W of a · w along a few unit axes a (any axis's gap is a lower bound on the
-    /// distance from 0 to W, that is from T' to Q). The axes: up, T's in-plane edge normals, and
-    /// halfway between each and up, which catch a neighbour across an edge at any slope.
-    fn distance_bound(&self, w: &[Vec3]) -> f32 {
+    /// A lower bound on |w| over W (given by its vertices, in the triangle's frame), and the
+    /// unit axis it was found along: the largest gap min over W of a · w along a few unit axes
+    /// a (any axis's gap is a lower bound on the distance from 0 to W, that is from T' to Q).
+    /// The axes: up, T's in-plane edge normals, and halfway between each and up, which catch a
+    /// neighbour across an edge at any slope.
+    fn distance_bound(&self, w: &[Vec3]) -> (f32, Vec3) {
         let (x, y, _) = self.frame;
         let local = |v: Vec3| Vec3::new(v.dot(x), v.dot(y), 0.0);
-        let mut best = w.iter().map(|v| v.z).fold(f32::INFINITY, f32::min);
+        let gap = |a: Vec3| w.iter().map(|v| a.dot(*v)).fold(f32::INFINITY, f32::min);
+        let mut best = (gap(Vec3::Z), Vec3::Z);
         for i in 0..3 {
             let e = local(self.lifted[(i + 1) % 3] - self.lifted[i]);
             let inner = local(self.lifted[(i + 2) % 3] - self.lifted[i]);
@@ -394,7 +409,10 @@ impl Visitor<'_> {
                 n = -n;
             }
             for a in [n, (n + Vec3::Z).normalize()] {
-                best = best.max(w.iter().map(|v| a.dot(*v)).fold(f32::INFINITY, f32::min));
+                let g = gap(a);
+                if g > best.0 {
+                    best = (g, a);
+                }
             }
         }
         best
@@ -403,6 +421,28 @@ impl Visitor<'_> {
     fn margin(&self, reach: f32) -> f32 {
         ANGLE_MARGIN * (reach + self.radius) + self.abs_margin
     }
+}
+
+/// The convex hull of a few 2-D points (x, y, id), counter-clockwise, as ids (Andrew's
+/// monotone chain; collinear points dropped). A dozen points: not worth a crate.
+fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> Vec<u8> {
+    type P = (f32, f32, u8);
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let cross = |o: P, a: P, b: P| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    let chain = |points: &mut dyn Iterator<Item = P>| {
+        let mut c: Vec<P> = Vec::with_capacity(12);
+        for q in points {
+            while c.len() >= 2 && cross(c[c.len() - 2], c[c.len() - 1], q) <= 0.0 {
+                c.pop();
+            }
+            c.push(q);
+        }
+        c.pop();
+        c
+    };
+    let mut hull = chain(&mut p.iter().copied());
+    hull.extend(chain(&mut p.iter().rev().copied()));
+    hull.iter().map(|h| h.2).collect()
 }
 
 /// Whether one of `hull`'s planes has the whole quad on its far side.
