@@ -373,7 +373,7 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         params,
         rays_traced: field("raysTraced")?,
     };
-    Ok((mesh, Table { header, k, exit }))
+    Ok((mesh, Table { header, k, exit, masks: None }))
 }
 
 /// The primitive's mesh, as any glTF reader sees it.

@@ -43,7 +43,7 @@ fn synthetic_table(mesh: &Mesh, params: BakeParams) -> Table {
         params,
         rays_traced: 987_654_321,
     };
-    Table { header, k, exit }
+    Table { header, k, exit, masks: None }
 }
 
 fn sphere() -> Mesh {

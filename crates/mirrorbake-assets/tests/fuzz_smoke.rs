@@ -143,7 +143,7 @@ fn synthetic_table(mesh: &Mesh, params: BakeParams) -> Table {
         params,
         rays_traced: 12_345,
     };
-    Table { header, k, exit }
+    Table { header, k, exit, masks: None }
 }
 
 fn small_params() -> BakeParams {

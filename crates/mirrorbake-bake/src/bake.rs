@@ -46,6 +46,9 @@ pub struct BakeOptions {
     /// Set it from any thread (a Ctrl-C handler) to stop the bake: workers check it before every
     /// vertex, so it returns [`BakeError::Cancelled`] within one vertex's work.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// Also compute the hybrid's direction masks ([`crate::visibility::direction_masks`]) and
+    /// store them in the table (a whole bake only: masks are per triangle, shards per vertex).
+    pub direction_masks: bool,
 }
 
 #[derive(Debug)]
@@ -67,7 +70,7 @@ pub struct ShardOutput {
 /// [`BakeError`] for K = 0, an invalid sample layout, a table larger than the machine's memory,
 /// a thread pool that cannot start, or a cancelled bake.
 pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<BakeOutput, BakeError> {
-    let (table, report) = bake_range(mesh, params, 0..mesh.vertex_count(), options)?;
+    let (table, report) = bake_range(mesh, params, 0..mesh.vertex_count(), options, options.direction_masks)?;
     Ok(BakeOutput { table, report })
 }
 
@@ -86,13 +89,13 @@ pub fn bake_shard(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, opti
         return Err(range_err(format!("the mesh has only {n} vertices (0..{n})")));
     }
     let first_vertex = vertices.start as u32;
-    let (table, mut report) = bake_range(mesh, params, vertices.clone(), options)?;
+    let (table, mut report) = bake_range(mesh, params, vertices.clone(), options, false)?;
     report.shard = Some([vertices.start, vertices.end]);
     Ok(ShardOutput { shard: Shard { table, first_vertex, mesh_vertex_count: n as u32 }, report })
 }
 
 /// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's).
-fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions) -> Result<(Table, BakeReport), BakeError> {
+fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool) -> Result<(Table, BakeReport), BakeError> {
     let start = Instant::now();
     // Check parameters and the memory the table needs
     params.layout.validate().map_err(BakeError::Params)?;
@@ -174,8 +177,12 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
         params: *params,
         rays_traced,
     };
-    let table = Table { header, k, exit };
-    let report = BakeReport::new(mesh, &table, threads, bvh_secs, trace_secs, start.elapsed().as_secs_f64());
+    let masks_start = Instant::now();
+    let masks = masks.then(|| pool.install(|| crate::visibility::direction_masks(mesh, &bvh, params.offset_scale)));
+    let masks_secs = masks.as_ref().map(|_| masks_start.elapsed().as_secs_f64());
+    let table = Table { header, k, exit, masks };
+    let mut report = BakeReport::new(mesh, &table, threads, bvh_secs, trace_secs, start.elapsed().as_secs_f64());
+    report.masks_secs = masks_secs;
     Ok((table, report))
 }
 

@@ -27,6 +27,9 @@ pub struct BakeReport {
     pub k_histogram: Vec<u64>,
     /// Share of samples with k ≥ 2 or trapped.
     pub self_reflecting_share: f64,
+    /// Seconds spent on the hybrid's direction masks (`bake --masks`); absent without them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub masks_secs: Option<f64>,
 }
 
 impl BakeReport {
@@ -49,6 +52,7 @@ impl BakeReport {
             table_bytes: table.encoded_len() as u64,
             k_histogram: table.k_histogram(),
             self_reflecting_share: table.self_reflecting_share(),
+            masks_secs: None,
         }
     }
 }
@@ -63,6 +67,9 @@ impl fmt::Display for BakeReport {
         writeln!(f, "rays traced    {} ({:.2} M rays/s on {} threads)", self.rays_traced, self.rays_per_sec / 1e6, self.threads)?;
         writeln!(f, "time           {:.3} s (BVH {:.3} s, trace {:.3} s)", self.bake_secs, self.bvh_secs, self.trace_secs)?;
         writeln!(f, "table          {} bytes ({:.2} MB)", self.table_bytes, self.table_bytes as f64 / 1e6)?;
+        if let Some(secs) = self.masks_secs {
+            writeln!(f, "masks          direction masks for hybrid in {secs:.3} s (in the time above)")?;
+        }
         write!(f, "k histogram   ")?;
         for (k, &count) in self.k_histogram.iter().enumerate().skip(1) {
             write!(f, " k={k}: {count}")?;

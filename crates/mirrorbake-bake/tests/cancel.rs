@@ -12,7 +12,7 @@ fn a_set_flag_stops_the_bake_before_any_vertex() {
     let mesh = mirrorbake_assets::builtin_mesh("teapot").unwrap();
     let traced = Arc::new(AtomicU64::new(0));
     let t2 = traced.clone();
-    let options = BakeOptions { threads: Some(2), progress: Some(Arc::new(move |done, _| t2.store(done, Ordering::SeqCst))), cancel: Some(Arc::new(AtomicBool::new(true))) };
+    let options = BakeOptions { threads: Some(2), progress: Some(Arc::new(move |done, _| t2.store(done, Ordering::SeqCst))), cancel: Some(Arc::new(AtomicBool::new(true))), ..Default::default() };
     let start = Instant::now();
     assert!(matches!(bake(&mesh, &BakeParams::paper(), &options), Err(BakeError::Cancelled)));
     assert!(start.elapsed().as_secs_f64() < 0.5, "{:?}", start.elapsed());
@@ -29,7 +29,7 @@ fn a_flag_set_mid_bake_stops_it_early() {
         s2.fetch_max(done, Ordering::SeqCst);
         c2.store(true, Ordering::SeqCst);
     });
-    let options = BakeOptions { threads: Some(1), progress: Some(progress), cancel: Some(cancel) };
+    let options = BakeOptions { threads: Some(1), progress: Some(progress), cancel: Some(cancel), ..Default::default() };
     assert!(matches!(bake(&mesh, &BakeParams::paper(), &options), Err(BakeError::Cancelled)));
     assert!(seen.load(Ordering::SeqCst) < mesh.vertex_count() as u64 / 10, "{} of {} vertices baked after the cancel", seen.load(Ordering::SeqCst), mesh.vertex_count());
 }

@@ -257,6 +257,7 @@ fn a_cancelled_bake_stops_with_cancelled() {
             flag.store(true, Ordering::Relaxed);
         })),
         cancel: Some(cancel),
+        ..Default::default()
     };
     let e = bake_shard(mesh, &params, 0..mesh.vertex_count(), &options).unwrap_err();
     assert!(matches!(e, BakeError::Cancelled), "{e}");

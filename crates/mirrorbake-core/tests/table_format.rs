@@ -47,7 +47,7 @@ fn synthetic(vertices: usize) -> Table {
         params,
         rays_traced: 12_345,
     };
-    Table { header, k, exit }
+    Table { header, k, exit, masks: None }
 }
 
 fn all_encodings() -> Vec<Encoding> {

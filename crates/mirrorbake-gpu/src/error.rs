@@ -17,6 +17,8 @@ pub enum GpuError {
     TableTooLarge { bytes: u64, limit: u64, adapter: String },
     #[error("table does not belong to mesh '{mesh}': {reason}")]
     TableMismatch { mesh: String, reason: String },
+    #[error("direction masks do not fit this mesh: {0}")]
+    Masks(String),
     #[error("mode {0} needs a baked table, but the renderer was created without one")]
     NoTable(Mode),
     #[error("mode {0} needs exit directions, but this is a flag-only table (it can only drive hybrid): bake with --preset paper or compact")]

@@ -7,9 +7,9 @@ use crate::error::GpuError;
 use crate::hybrid::{TraceCounts, COUNTS_BYTES};
 use crate::renderer::{compute_pipeline, DrawTarget, GpuRenderer, DEPTH_FORMAT};
 use crate::shaders;
-use crate::uniforms::{AccumUniforms, OutputEncoding, ProbeQuery, ProbeResult, TraceQuery, TraceResult};
+use crate::uniforms::{AccumUniforms, MaskQuery, OutputEncoding, ProbeQuery, ProbeResult, TraceQuery, TraceResult};
 use glam::Vec3;
-use mirrorbake_core::{camera::Camera, image::RgbImage, mode::Mode, view::View};
+use mirrorbake_core::{camera::Camera, image::RgbImage, mesh::Mesh, mode::Mode, view::View};
 use wgpu::util::DeviceExt;
 
 /// The colour format of offscreen passes: linear float, read back exactly.
@@ -297,6 +297,36 @@ impl GpuRenderer {
             }
         }
         Ok(results)
+    }
+
+    /// Runs hybrid's conservative flag (`direction_masks.wgsl`) on explicit (triangle, side,
+    /// mirror direction) queries for `mesh` (this renderer's): whether each is traced. The test
+    /// hook that pins the shader to `DirectionMasks::may_hit`.
+    ///
+    /// # Errors
+    /// [`GpuError::Masks`] without masks or for a triangle out of range; a lost device.
+    pub fn probe_direction_masks(&self, mesh: &Mesh, queries: &[(usize, usize, Vec3)]) -> Result<Vec<bool>, GpuError> {
+        if !self.has_direction_masks() {
+            return Err(GpuError::Masks("this renderer has none".into()));
+        }
+        if queries.is_empty() {
+            return Ok(Vec::new());
+        }
+        let (_, _, leaf_triangles) = self.trace_parts();
+        let mut leaf_of = vec![u32::MAX; mesh.triangle_count()];
+        for (leaf, &t) in leaf_triangles.iter().enumerate() {
+            if let Some(slot) = leaf_of.get_mut(t as usize) {
+                *slot = leaf as u32;
+            }
+        }
+        let mut packed = Vec::with_capacity(queries.len());
+        for &(t, side, r) in queries {
+            let leaf = *leaf_of.get(t).ok_or_else(|| GpuError::Masks(format!("triangle {t} of {}", mesh.triangle_count())))?;
+            packed.push(MaskQuery { r: r.to_array(), leaf, ids: mesh.triangles()[t], side: side as u32 });
+        }
+        let (frame_layout, frame_bg, table_layout, table_bg, _) = self.probe_parts();
+        let out: Vec<u32> = self.run_probe(&shaders::MASK_PROBE, "cs_mask_probe", &[(frame_layout, frame_bg), (table_layout, table_bg)], &[], &packed)?;
+        Ok(out.into_iter().map(|v| v != 0).collect())
     }
 
     /// One compute dispatch of `entry` over `queries`: the bind groups `before` at groups 0..,

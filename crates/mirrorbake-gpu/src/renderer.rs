@@ -102,6 +102,9 @@ pub struct GpuRenderer {
     pub(crate) hybrid_targets: Mutex<Option<HybridTargets>>,
     /// The mesh triangle of each leaf-order BVH triangle (for the trace probe's answers).
     bvh_leaf_triangles: Vec<u32>,
+    table_buffers: TableBuffers,
+    has_masks: bool,
+    mask_bytes: u64,
     /// The secondary-ray origin offset, world units: the table's offset_scale (the default
     /// without one) × the bounding-box diagonal, as the CPU's `Tracer`.
     trace_offset: f32,
@@ -223,16 +226,11 @@ impl GpuRenderer {
         };
         let table_buf = storage("table samples", bytemuck::cast_slice(&packed));
         let exit_buf = storage("exit directions", bytemuck::cast_slice(&exit_dirs));
-        let table_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("table"),
-            layout: &layouts.table,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: table_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: exit_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: normals_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: positions_buf.as_entire_binding() },
-            ],
-        });
+        let table_buffers = TableBuffers { samples: table_buf, exits: exit_buf, normals: normals_buf, positions: positions_buf };
+        // hybrid's direction masks (direction_masks.wgsl), the table's if it has them
+        let masks = table.and_then(|t| t.masks.as_ref());
+        let (mask_index_buf, mask_words_buf) = mask_buffers(device, masks, &bvh.leaf_triangles);
+        let table_bind_group = table_bind_group(device, &layouts.table, &table_buffers, &mask_index_buf, &mask_words_buf);
         let radiance_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vertex radiance"),
             size: (mesh.vertex_count().max(1) * 32) as u64,
@@ -292,6 +290,9 @@ impl GpuRenderer {
             hybrid_passes: OnceLock::new(),
             hybrid_targets: Mutex::new(None),
             bvh_leaf_triangles: bvh.leaf_triangles,
+            table_buffers,
+            has_masks: masks.is_some(),
+            mask_bytes: masks.map_or(0, |m| m.bytes() as u64),
             trace_offset,
             vertex_radiance_pipeline,
             pipelines: Mutex::new(Vec::new()),
@@ -333,6 +334,32 @@ impl GpuRenderer {
         self.has_table
     }
 
+    /// Whether hybrid flags by direction masks (conservative: never misses) rather than by the
+    /// table's samples (round one's flag).
+    pub fn has_direction_masks(&self) -> bool {
+        self.has_masks
+    }
+
+    /// Bytes of the uploaded direction masks (0 without them).
+    pub fn direction_mask_bytes(&self) -> u64 {
+        self.mask_bytes
+    }
+
+    /// Uploads `masks` (for this renderer's mesh: `mirrorbake_bake::visibility::direction_masks`
+    /// or a table's) so that hybrid flags by them from the next frame on.
+    ///
+    /// # Errors
+    /// [`GpuError::Masks`] when they do not fit the mesh.
+    pub fn set_direction_masks(&mut self, masks: &mirrorbake_core::visibility::DirectionMasks) -> Result<(), GpuError> {
+        masks.validate(self.stats.triangle_count).map_err(GpuError::Masks)?;
+        let device = &self.ctx.device;
+        let (index, words) = mask_buffers(device, Some(masks), &self.bvh_leaf_triangles);
+        self.table_bind_group = table_bind_group(device, &self.layouts.table, &self.table_buffers, &index, &words);
+        self.has_masks = true;
+        self.mask_bytes = masks.bytes() as u64;
+        Ok(())
+    }
+
     /// Whether `mode` can be drawn: on the GPU at all, and with a table where it needs one.
     ///
     /// # Errors
@@ -341,7 +368,8 @@ impl GpuRenderer {
         if !GPU_MODES.contains(&mode) {
             return Err(GpuError::UnsupportedMode(mode));
         }
-        if mode.needs_table() && !self.has_table {
+        // hybrid with direction masks needs no table
+        if mode.needs_table() && !self.has_table && !(mode == Mode::Hybrid && self.has_masks) {
             return Err(GpuError::NoTable(mode));
         }
         if self.flag_only && mode != Mode::Hybrid && mode.needs_table() {
@@ -642,6 +670,43 @@ fn f32_to_f16(x: f32) -> u16 {
     sign | (half + round) as u16
 }
 
+/// The table group's buffers other than the masks (kept so the masks can be replaced).
+struct TableBuffers {
+    samples: wgpu::Buffer,
+    exits: wgpu::Buffer,
+    normals: wgpu::Buffer,
+    positions: wgpu::Buffer,
+}
+
+/// The masks' index in BVH leaf order (2 · leaf + side, what the fragment knows) and their
+/// pool; a single-word index says "no masks" to the shader.
+fn mask_buffers(device: &wgpu::Device, masks: Option<&mirrorbake_core::visibility::DirectionMasks>, leaf_triangles: &[u32]) -> (wgpu::Buffer, wgpu::Buffer) {
+    let (index, words): (Vec<u32>, Vec<u32>) = match masks {
+        Some(m) if m.triangle_count() > 0 => {
+            let index = leaf_triangles.iter().flat_map(|&t| [m.index[2 * t as usize], m.index[2 * t as usize + 1]]).collect();
+            (index, m.words.clone())
+        }
+        _ => (vec![0], vec![0]),
+    };
+    let storage = |label: &str, v: &[u32]| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytemuck::cast_slice(v), usage: wgpu::BufferUsages::STORAGE });
+    (storage("direction mask index", &index), storage("direction mask words", &words))
+}
+
+fn table_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, t: &TableBuffers, mask_index: &wgpu::Buffer, mask_words: &wgpu::Buffer) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("table"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: t.samples.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: t.exits.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: t.normals.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 3, resource: t.positions.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 4, resource: mask_index.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 5, resource: mask_words.as_entire_binding() },
+        ],
+    })
+}
+
 fn frame_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, uniforms: &wgpu::Buffer, env: &wgpu::Texture, sampler: &wgpu::Sampler) -> wgpu::BindGroup {
     let view = env.create_view(&wgpu::TextureViewDescriptor::default());
     device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -692,7 +757,7 @@ impl Layouts {
         });
         let table = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("table"),
-            entries: &[storage_entry(0, all, true), storage_entry(1, all, true), storage_entry(2, all, true), storage_entry(3, all, true)],
+            entries: &[storage_entry(0, all, true), storage_entry(1, all, true), storage_entry(2, all, true), storage_entry(3, all, true), storage_entry(4, all, true), storage_entry(5, all, true)],
         });
         let radiance_read = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vertex radiance (read)"),

@@ -54,6 +54,7 @@ pub const HYBRID: ShaderSource = ShaderSource {
     wgsl: concat!(
         include_str!("shaders/common.wgsl"),
         include_str!("shaders/table_lookup.wgsl"),
+        include_str!("shaders/direction_masks.wgsl"),
         include_str!("shaders/mesh.wgsl"),
         include_str!("shaders/hybrid.wgsl")
     ),
@@ -104,9 +105,20 @@ pub const TRACE_PROBE: ShaderSource = ShaderSource {
     ),
 };
 
+/// The test hook for hybrid's conservative flag (`mask_probe.wgsl`).
+pub const MASK_PROBE: ShaderSource = ShaderSource {
+    name: "mask_probe",
+    wgsl: concat!(
+        include_str!("shaders/common.wgsl"),
+        include_str!("shaders/table_lookup.wgsl"),
+        include_str!("shaders/direction_masks.wgsl"),
+        include_str!("shaders/mask_probe.wgsl")
+    ),
+};
+
 /// Every module, for validation.
-pub const ALL: [ShaderSource; 11] =
-    [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, HYBRID_TRACE, HYBRID_COMPOSITE, ACCUMULATE, LOOKUP_PROBE, TRACE_PROBE];
+pub const ALL: [ShaderSource; 12] =
+    [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, HYBRID_TRACE, HYBRID_COMPOSITE, ACCUMULATE, LOOKUP_PROBE, TRACE_PROBE, MASK_PROBE];
 
 impl ShaderSource {
     pub fn create_module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {

@@ -220,6 +220,17 @@ pub struct ProbeResult {
     pub _pad: [u32; 3],
 }
 
+/// A query for the mask probe (WGSL `MaskQuery` in `mask_probe.wgsl`): the mirror direction,
+/// the triangle's BVH leaf, its vertex ids and the side the ray leaves.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MaskQuery {
+    pub r: [f32; 3],
+    pub leaf: u32,
+    pub ids: [u32; 3],
+    pub side: u32,
+}
+
 /// A ray for the trace probe (WGSL `TraceQuery` in `trace_probe.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]

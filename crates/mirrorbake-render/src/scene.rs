@@ -102,7 +102,7 @@ pub struct Scene {
     /// Hybrid: also trace every sample the flag leaves untraced and count those that would
     /// have reflected on the object ([`RenderStats::missed_samples`]); the image is unchanged.
     pub audit_misses: bool,
-    /// Hybrid's flag: round one's table flag (the default), or the conservative masks.
+    /// Hybrid's flag: the conservative masks (the default), or round one's table flag.
     pub hybrid_flag: modes::hybrid::HybridFlag,
     pub progress: Option<RowProgress>,
     /// Worker threads; `None` uses all cores.
@@ -129,6 +129,10 @@ impl Scene {
         table_name: &str,
     ) -> Result<Scene, RenderError> {
         let bvh = Bvh::build(&mesh);
+        let masks = std::sync::OnceLock::new();
+        if let Some(m) = table.as_ref().and_then(|t| t.masks.clone()) {
+            masks.set(m).ok();
+        }
         let baked = table
             .map(|t| BakedMesh::new(mesh.clone(), t, table_name))
             .transpose()?;
@@ -138,7 +142,7 @@ impl Scene {
             baked,
             env,
             vertex_interp: VertexInterp::default(),
-            masks: std::sync::OnceLock::new(),
+            masks,
             audit_misses: false,
             hybrid_flag: Default::default(),
             progress: None,
@@ -174,7 +178,12 @@ impl Scene {
             ));
         }
     }
-    /// Hybrid's direction masks (`mirrorbake_core::visibility`), computed on first use.
+    /// Hybrid's direction masks (`mirrorbake_core::visibility`): the table's, or computed on
+    /// first use.
+    pub fn has_direction_masks(&self) -> bool {
+        self.masks.get().is_some()
+    }
+
     pub fn direction_masks(&self) -> &DirectionMasks {
         self.masks.get_or_init(|| {
             mirrorbake_bake::visibility::direction_masks(&self.mesh, &self.bvh, self.offset_scale())

@@ -231,7 +231,7 @@ fn the_conservative_flag_misses_nothing_on_generated_meshes() {
 fn the_table_flag_does_miss_so_the_audit_can_fail() {
     let missed: u64 = [corrugated(10, false), fins()]
         .iter()
-        .map(|m| audit(m, HybridFlag::TableSamples { dilation: 0 }).2)
+        .map(|m| audit(m, HybridFlag::TableSamples).2)
         .sum();
     assert!(
         missed > 0,

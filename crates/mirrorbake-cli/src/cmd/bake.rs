@@ -8,7 +8,11 @@
 //! | --- | --- | --- |
 //! | `paper` | `dense+latlong16+raw+full` | the paper's table exactly: every sample's k and 16-bit exit index |
 //! | `compact` (default) | `sparse+latlong16+zstd+full` | the same table, lossless: only k ≠ 1 samples, zstd |
-//! | `flags` | `dense+latlong16+zstd+flag-only` | 1 bit per sample (k ≠ 1), zstd: for `hybrid` only |
+//! | `flags` | `dense+latlong16+zstd+flag-only` | 1 bit per sample (k ≠ 1), zstd, and the direction masks: for `hybrid` only |
+//!
+//! `--masks` stores the hybrid's direction masks (docs/hybrid.md) in any preset's table; `flags`
+//! always has them (they are what `hybrid` reads first). Without them `hybrid` computes them
+//! when it starts.
 //!
 //! `--vertices A..B` bakes only those vertices: a shard, which `mirrorbake merge` joins with the
 //! other shards into the same bytes as one bake (`docs/table-format.md`, "Shards").
@@ -44,6 +48,9 @@ pub struct Args {
     /// Print the report as JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Also compute the hybrid's direction masks and store them in the table (always on with --preset flags), so `render --mode hybrid` need not compute them when it starts. They take seconds (about 10 s for the teapot on 2 cores).
+    #[arg(long)]
+    pub masks: bool,
     /// Bake only vertices A..B (A included, B not): a shard for `mirrorbake merge`. Default: every vertex.
     #[arg(long, value_parser = parse_range)]
     pub vertices: Option<Range<usize>>,
@@ -70,6 +77,11 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(spec) = &a.encoding {
         encoding = Encoding::parse(spec).map_err(anyhow::Error::msg).context("--encoding")?;
     }
+    // A shard of a flags table has none: `merge` gives a table without, which `hybrid` computes
+    let masks = a.masks || (encoding.contents == mirrorbake_core::table::Contents::FlagOnly && a.vertices.is_none());
+    if a.masks && a.vertices.is_some() {
+        anyhow::bail!("--vertices: a shard cannot carry direction masks (they are per triangle, the shard per vertex); bake the shards without --masks, or use a full-table --encoding");
+    }
     let mesh = inputs::load_mesh(&a.mesh)?;
     let params = inputs::bake_params(&a.samples, a.max_bounces)?;
     let output = a.output.unwrap_or_else(|| {
@@ -81,7 +93,7 @@ pub fn run(a: Args) -> Result<()> {
     // Bake (all vertices, or a shard), and store with the chosen encoding
     let (bytes, mut report, encode_secs) = match a.vertices {
         None => {
-            let out = inputs::bake_with_progress(&mesh, &params, a.threads)?;
+            let out = inputs::bake_with_progress(&mesh, &params, a.threads, masks)?;
             let encode_start = std::time::Instant::now();
             let bytes = out.table.with_encoding(encoding).to_bytes();
             (bytes, out.report, encode_start.elapsed().as_secs_f64())

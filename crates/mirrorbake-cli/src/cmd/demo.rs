@@ -59,7 +59,7 @@ pub fn run(a: Args) -> Result<()> {
 
     // Bake the paper's table
     let params = BakeParams::paper();
-    let baked = inputs::bake_with_progress(&mesh, &params, a.threads)?;
+    let baked = inputs::bake_with_progress(&mesh, &params, a.threads, false)?;
     eprintln!("baked {} vertices × {} samples in {:.2} s", mesh.vertex_count(), params.layout.count(), baked.report.bake_secs);
     let table_path = a.out.join("teapot.mbt");
     baked.table.write(&table_path)?;

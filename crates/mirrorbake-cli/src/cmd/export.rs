@@ -49,7 +49,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut table = match &a.table {
         Some(path) => inputs::read_table(path)?,
-        None => inputs::bake_with_progress(&mesh, &inputs::bake_params(&a.samples, a.max_bounces)?, a.threads)?.table,
+        None => inputs::bake_with_progress(&mesh, &inputs::bake_params(&a.samples, a.max_bounces)?, a.threads, false)?.table,
     };
     if contents == Some(Contents::FlagOnly) && !table.is_flag_only() {
         table = table.to_flag_only();

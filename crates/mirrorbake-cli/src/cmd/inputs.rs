@@ -25,12 +25,20 @@ pub fn bake_params(samples: &str, max_bounces: u32) -> Result<BakeParams> {
     Ok(BakeParams { layout, max_bounces: max_bounces as u8, ..BakeParams::paper() })
 }
 
-/// Bakes with a progress bar on a terminal; Ctrl-C cancels it.
-pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>) -> Result<BakeOutput> {
+/// Bakes with a progress bar on a terminal; Ctrl-C cancels it. `masks`: also compute the
+/// hybrid's direction masks into the table.
+pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>, masks: bool) -> Result<BakeOutput> {
     let pb = progress::bar(mesh.vertex_count() as u64, "baking");
     let pb2 = pb.clone();
+    let total = mesh.vertex_count() as u64;
+    let progress: mirrorbake_bake::ProgressFn = Arc::new(move |done, _| {
+        pb2.set_position(done);
+        if masks && done == total {
+            pb2.set_message("masks");
+        }
+    });
     // Ctrl-C stops the bake within one vertex's work (src/interrupt.rs)
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()) };
+    let options = BakeOptions { threads, progress: Some(progress), cancel: Some(crate::interrupt::flag()), direction_masks: masks };
     let out = bake(mesh, params, &options);
     pb.finish_and_clear();
     out.with_context(|| format!("baking {}", mesh.source()))
@@ -40,7 +48,7 @@ pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usiz
 pub fn bake_shard_with_progress(mesh: &Mesh, params: &BakeParams, range: std::ops::Range<usize>, threads: Option<usize>) -> Result<ShardOutput> {
     let pb = progress::bar(range.len() as u64, "baking");
     let pb2 = pb.clone();
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()) };
+    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()), ..Default::default() };
     let out = bake_shard(mesh, params, range.clone(), &options);
     pb.finish_and_clear();
     out.with_context(|| format!("baking vertices {range:?} of {}", mesh.source()))
@@ -79,7 +87,7 @@ pub fn table_for(mesh: &Mesh, path: Option<&Path>, max_bounces: u8, threads: Opt
         Some(p) => Ok((read_table(p)?, p.display().to_string())),
         None => {
             let params = BakeParams { max_bounces, ..BakeParams::paper() };
-            let out = bake_with_progress(mesh, &params, threads)?;
+            let out = bake_with_progress(mesh, &params, threads, false)?;
             eprintln!("baked {} in {:.2} s ({} samples per vertex, K = {max_bounces})", mesh.source(), out.report.bake_secs, params.layout.count());
             Ok((out.table, format!("table baked for {}", mesh.source())))
         }

@@ -46,15 +46,12 @@ pub struct Args {
     /// table-vertex: interpolate the per-vertex exit direction where the corners agree on one bounce count (direction), or the per-vertex radiance (radiance).
     #[arg(long, default_value = "direction", value_parser = ["direction", "radiance"])]
     pub vertex_interp: String,
-    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter, for --hybrid-flag conservative, --audit-misses and --hybrid-dilation > 0.
+    /// Render on the GPU (wgpu) instead of the CPU, every mode; falls back to the CPU, saying so, when there is no adapter and for --audit-misses.
     #[arg(long)]
     pub gpu: bool,
-    /// hybrid: what decides which samples are traced. `table`: the table's k ≠ 1 samples around the view direction (fast; can miss self-reflections between samples and vertices). `conservative`: per-triangle direction masks computed from the mesh (never misses; needs no table; computing the masks takes seconds on a 25 k-triangle mesh).
-    #[arg(long, default_value = "table", value_parser = ["table", "conservative"])]
+    /// hybrid: what decides which samples are traced. `conservative`: per-triangle direction masks (never misses; needs no table; read from a table baked with --masks or --preset flags, else computed when the render starts, seconds on a 25 k-triangle mesh). `table`: round one's flag, the table's k ≠ 1 samples around the view direction (can miss self-reflections between samples and vertices; kept for comparison).
+    #[arg(long, default_value = "conservative", value_parser = ["conservative", "table"])]
     pub hybrid_flag: String,
-    /// hybrid with --hybrid-flag table: also flag self-reflection found this many sample cells around the view direction.
-    #[arg(long, default_value_t = 0)]
-    pub hybrid_dilation: u32,
     /// hybrid (CPU): also trace the samples the flag leaves untraced and report how many would have reflected on the object ("missed"). The image is unchanged.
     #[arg(long)]
     pub audit_misses: bool,
@@ -168,15 +165,27 @@ pub fn run(a: Args) -> Result<()> {
     let view = a.view.resolve(&file, &mesh)?;
     let table_path = a.table.clone().or(file.table.clone()).or_else(|| inputs::embedded_table(mesh_spec));
     let conservative = mode == Mode::Hybrid && a.hybrid_flag == "conservative";
-    let table = if mode.needs_table() && !conservative { Some(inputs::table_for(&mesh, table_path.as_deref(), view.max_bounces, a.threads)?) } else { None };
+    // The conservative hybrid needs no table, but reads its masks from one when it is given
+    let table = if mode.needs_table() && !conservative {
+        Some(inputs::table_for(&mesh, table_path.as_deref(), view.max_bounces, a.threads)?)
+    } else if conservative {
+        table_path.as_deref().map(|p| inputs::read_table(p).map(|t| (t, p.display().to_string()))).transpose()?
+    } else {
+        None
+    };
     let (table, table_name) = match table {
-        Some((t, n)) => (Some(t), n),
+        Some((mut t, n)) => {
+            if mode == Mode::Hybrid && !conservative {
+                t.masks = None;
+            }
+            (Some(t), n)
+        }
         None => (None, String::new()),
     };
-    if a.gpu && mode == Mode::Hybrid && (a.audit_misses || conservative || a.hybrid_dilation > 0) {
-        eprintln!("note: the GPU's hybrid uses the table flag at dilation 0 without --audit-misses; rendering on the CPU instead");
+    if a.gpu && mode == Mode::Hybrid && a.audit_misses {
+        eprintln!("note: --audit-misses runs on the CPU only; rendering on the CPU instead");
     } else if a.gpu {
-        match render_gpu(&mesh, table.as_ref(), &env, mode, &view) {
+        match render_gpu(&mesh, table.as_ref(), &env, mode, &view, conservative) {
             Ok((image, counts)) => {
                 mirrorbake_assets::write_image(&a.output, &image, view.exposure)?;
                 if let Some(mask) = &a.mask {
@@ -207,7 +216,12 @@ pub fn run(a: Args) -> Result<()> {
     scene.threads = a.threads;
     scene.vertex_interp = if a.vertex_interp == "radiance" { VertexInterp::Radiance } else { VertexInterp::Direction };
     scene.audit_misses = a.audit_misses && mode == Mode::Hybrid;
-    scene.hybrid_flag = if conservative { HybridFlag::Conservative } else { HybridFlag::TableSamples { dilation: a.hybrid_dilation } };
+    scene.hybrid_flag = if conservative { HybridFlag::Conservative } else { HybridFlag::TableSamples };
+    if conservative && !scene.has_direction_masks() {
+        let start = std::time::Instant::now();
+        scene.direction_masks();
+        eprintln!("computed the direction masks in {:.2} s (bake with --masks to store them in the table)", start.elapsed().as_secs_f64());
+    }
     let pb = progress::bar(view.height as u64, mode.name());
     let pb2 = pb.clone();
     scene.progress = Some(Arc::new(move |done, _| pb2.set_position(done as u64)));
@@ -243,7 +257,15 @@ fn render_gpu(
     env: &mirrorbake_core::env::EnvMap,
     mode: Mode,
     view: &View,
+    conservative: bool,
 ) -> Result<(mirrorbake_core::image::RgbImage, mirrorbake_gpu::TraceCounts), mirrorbake_gpu::GpuError> {
-    let renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
+    let mut renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
+    if conservative && !renderer.has_direction_masks() {
+        let start = std::time::Instant::now();
+        let bvh = mirrorbake_bake::bvh::Bvh::build(mesh);
+        let offset_scale = table.map_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE, |t| t.header.params.offset_scale);
+        renderer.set_direction_masks(&mirrorbake_bake::visibility::direction_masks(mesh, &bvh, offset_scale))?;
+        eprintln!("computed the direction masks in {:.2} s (bake with --masks to store them in the table)", start.elapsed().as_secs_f64());
+    }
     renderer.render_counted(mode, view)
 }

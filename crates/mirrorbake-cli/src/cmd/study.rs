@@ -42,14 +42,10 @@ pub struct Args {
         value_delimiter = ','
     )]
     pub encodings: Vec<String>,
-    /// Hybrid with the table flag (the tables' k ≠ 1 samples, grown by these many cells) with
-    /// every table; hybrid with the conservative flag runs once per scene, with no table.
-    #[arg(long, default_value = "0,1", value_delimiter = ',')]
-    pub hybrid_dilations: Vec<u32>,
     /// Also measure the chained-table experiment (table-pixel re-deriving the first reflections).
     #[arg(long)]
     pub chain: bool,
-    /// Also render hybrid (table flag, dilation 0) on the GPU with every table, against the same CPU truth.
+    /// Also render hybrid (table flag) on the GPU with every table, against the same CPU truth.
     #[arg(long)]
     pub gpu: bool,
     /// Re-draw study.md and the plots from a previous run's study.json (into --out) instead of
@@ -116,8 +112,8 @@ enum Run {
     Table(Mode),
     /// `table-pixel` with chained tables (the item-3 experiment).
     Chained,
-    /// `hybrid` with the table flag at this dilation.
-    TableFlag(u32),
+    /// `hybrid` with round one's table flag (the conservative flag runs once per scene).
+    TableFlag,
 }
 
 /// study.json: the settings and one row per render.
@@ -268,6 +264,7 @@ pub fn run(a: Args) -> Result<()> {
                     ..BakeParams::paper()
                 },
                 None,
+                false,
             )?;
             for (enc_name, enc) in &encodings {
                 let bytes = baked.table.encode(*enc);
@@ -309,7 +306,7 @@ pub fn run(a: Args) -> Result<()> {
                         runs.push(Run::Chained);
                     }
                 }
-                runs.extend(a.hybrid_dilations.iter().map(|&d| Run::TableFlag(d)));
+                runs.push(Run::TableFlag);
                 for run in runs {
                     scene.first_hits = None;
                     scene.hybrid_flag = HybridFlag::default();
@@ -319,10 +316,10 @@ pub fn run(a: Args) -> Result<()> {
                             scene.enable_chained_tables();
                             (Mode::TablePixel, "table-chain".to_string())
                         }
-                        Run::TableFlag(dilation) => {
-                            scene.hybrid_flag = HybridFlag::TableSamples { dilation };
+                        Run::TableFlag => {
+                            scene.hybrid_flag = HybridFlag::TableSamples;
                             scene.audit_misses = true;
-                            (Mode::Hybrid, format!("hybrid d={dilation}"))
+                            (Mode::Hybrid, "hybrid table".to_string())
                         }
                     };
                     let out = scene.render(mode, &view)?;

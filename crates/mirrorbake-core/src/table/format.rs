@@ -11,6 +11,7 @@
 use super::encoding::{Compression, Contents, Encoding, ExitEncoding, Storage};
 use super::octahedral::{decode_oct16, encode_oct16};
 use super::{BakeParams, Table, FLAGGED, TRAPPED};
+use crate::visibility::{DirectionMasks, WORDS as MASK_WORDS};
 use crate::dirs::{ExitQuantizer, SampleLayout};
 use std::path::Path;
 
@@ -30,6 +31,11 @@ const DIR_ENTRY_BYTES: usize = 16;
 /// of the mesh's vertices with a `shard` section first. Not part of [`Encoding`]: an in-memory
 /// [`Table`] is never a shard, and [`Table::from_bytes`] refuses shard files.
 pub const SHARD_FLAG: u32 = 1 << 8;
+/// Bit 9 of a v2 encoding word: the file ends with the hybrid's direction masks
+/// ([`crate::visibility::DirectionMasks`]), sections `masks_index` (u32 per triangle and side)
+/// and `masks_words` (8 u32 per pooled mask). Not part of [`Encoding`]: any table can carry
+/// them (`bake --masks`, and the `flags` preset); a shard never does (masks are per triangle).
+pub const MASKS_FLAG: u32 = 1 << 9;
 /// The raw `shard` section: first vertex u32, the whole mesh's vertex count u32.
 const SHARD_SECTION_BYTES: u64 = 8;
 
@@ -119,7 +125,7 @@ pub struct Part {
 }
 
 /// The v2 sections an encoding stores, in file order; a shard has its `shard` section first.
-fn section_names(enc: Encoding, shard: bool) -> Vec<&'static str> {
+fn section_names(enc: Encoding, shard: bool, masks: bool) -> Vec<&'static str> {
     let table: &[&str] = match (enc.contents, enc.storage) {
         (Contents::FlagOnly, _) => &["mask"],
         (Contents::Full, Storage::Dense) => &["k", "exits"],
@@ -127,12 +133,15 @@ fn section_names(enc: Encoding, shard: bool) -> Vec<&'static str> {
     };
     let mut names = if shard { vec!["shard"] } else { vec![] };
     names.extend_from_slice(table);
+    if masks {
+        names.extend_from_slice(&["masks_index", "masks_words"]);
+    }
     names
 }
 
 /// Raw byte length of a v2 section for `v` vertices × `s` samples, `f` samples with k ≠ 1 and
-/// `e` with k ≥ 2.
-fn section_raw_len(name: &str, storage: Storage, v: u64, s: u64, f: u64, e: u64) -> u64 {
+/// `e` with k ≥ 2 (`masks_words`, whose length the pool decides, is checked on its own).
+fn section_raw_len(name: &str, storage: Storage, v: u64, s: u64, f: u64, e: u64, triangles: u64) -> u64 {
     let n = v * s;
     match (name, storage) {
         ("shard", _) => SHARD_SECTION_BYTES,
@@ -142,6 +151,7 @@ fn section_raw_len(name: &str, storage: Storage, v: u64, s: u64, f: u64, e: u64)
         ("k", Storage::Sparse) => f,
         ("exits", Storage::Dense) => 2 * n,
         ("exits", Storage::Sparse) => 2 * e,
+        ("masks_index", _) => 8 * triangles,
         _ => 0,
     }
 }
@@ -221,7 +231,7 @@ impl Table {
         header.version = FORMAT_VERSION;
         header.encoding = Encoding::FLAGS.to_bits();
         let k = self.k.iter().map(|&k| if k == 1 { 1 } else { FLAGGED }).collect();
-        Table { header, k, exit: vec![0; self.exit.len()] }
+        Table { header, k, exit: vec![0; self.exit.len()], masks: self.masks.clone() }
     }
 
     /// Serialises the table the way its header says: version 1 (dense) when
@@ -335,6 +345,12 @@ impl Table {
                 vec![("offsets", offsets), ("mask", build_mask()), ("k", k), ("exits", ex)]
             }
         };
+        let masks = self.masks.as_ref().filter(|_| shard.is_none());
+        if let Some(m) = masks {
+            let le = |v: &[u32]| v.iter().flat_map(|w| w.to_le_bytes()).collect::<Vec<u8>>();
+            sections.push(("masks_index", le(&m.index)));
+            sections.push(("masks_words", le(&m.words)));
+        }
         if let Some((first, mesh_vertices)) = shard {
             let mut raw = first.to_le_bytes().to_vec();
             raw.extend_from_slice(&mesh_vertices.to_le_bytes());
@@ -359,7 +375,7 @@ impl Table {
         // Header, directory, sections, checksum
         let dir_len = DIR_ENTRY_BYTES * sections.len();
         let payload_len = dir_len + stored.iter().map(Vec::len).sum::<usize>();
-        let word = enc.to_bits() | if shard.is_some() { SHARD_FLAG } else { 0 };
+        let word = enc.to_bits() | if shard.is_some() { SHARD_FLAG } else { 0 } | if masks.is_some() { MASKS_FLAG } else { 0 };
         let mut out = header_bytes(&self.header, FORMAT_VERSION, word, payload_len as u64, (flagged, exits));
         out.reserve(payload_len + CHECKSUM_BYTES);
         for ((_, raw), st) in sections.iter().zip(&stored) {
@@ -394,9 +410,11 @@ impl Table {
         let flagged = self.k.iter().filter(|&&k| k != 1).count() as u64;
         let exits = self.k.iter().filter(|&&k| k >= 2).count() as u64;
         let enc = if self.is_flag_only() { Encoding::FLAGS } else { enc };
-        let names = section_names(enc, false);
-        let raw: u64 = names.iter().map(|name| section_raw_len(name, enc.storage, self.vertex_count() as u64, self.sample_count() as u64, flagged, exits)).sum();
-        HEADER_BYTES + DIR_ENTRY_BYTES * names.len() + raw as usize + CHECKSUM_BYTES
+        let names = section_names(enc, false, self.masks.is_some());
+        let triangles = self.header.triangle_count as u64;
+        let raw: u64 = names.iter().map(|name| section_raw_len(name, enc.storage, self.vertex_count() as u64, self.sample_count() as u64, flagged, exits, triangles)).sum();
+        let pool = self.masks.as_ref().map_or(0, |m| 4 * m.words.len());
+        HEADER_BYTES + DIR_ENTRY_BYTES * names.len() + raw as usize + pool + CHECKSUM_BYTES
     }
 
     /// Parses a table from bytes (version 1 or 2); `path` names it in errors.
@@ -460,7 +478,11 @@ impl Table {
         let bad = |field: &'static str, reason: String| TableError::BadField { path: path_s(), field, reason };
         let word = u32_at(12);
         let is_shard = version != FORMAT_VERSION_V1 && word & SHARD_FLAG != 0;
-        let encoding_bits = if is_shard { word & !SHARD_FLAG } else { word };
+        let has_masks = version != FORMAT_VERSION_V1 && word & MASKS_FLAG != 0;
+        if is_shard && has_masks {
+            return Err(bad("encoding", "a shard cannot carry direction masks (they are per triangle, not per vertex)".into()));
+        }
+        let encoding_bits = if version == FORMAT_VERSION_V1 { word } else { word & !(SHARD_FLAG | MASKS_FLAG) };
         let enc = if version == FORMAT_VERSION_V1 {
             if encoding_bits != ENCODING_DENSE {
                 return Err(bad("encoding", format!("{encoding_bits} is not a known version-1 encoding (0 = dense)")));
@@ -525,7 +547,7 @@ impl Table {
                 Part { name: "exits", raw_bytes: 2 * n as u64, stored_bytes: 2 * n as u64 },
                 Part { name: "checksum", raw_bytes: 4, stored_bytes: 4 },
             ];
-            return Ok((Table { header, k, exit }, None, parts));
+            return Ok((Table { header, k, exit, masks: None }, None, parts));
         }
 
         // Version 2: counts and the section directory
@@ -537,7 +559,7 @@ impl Table {
         if exits > flagged || (enc.contents == Contents::FlagOnly && exits != 0) {
             return Err(bad("exit_samples", format!("{exits} with {flagged} flagged samples ({})", enc.contents_name())));
         }
-        let names = section_names(enc, is_shard);
+        let names = section_names(enc, is_shard, has_masks);
         let dir_len = DIR_ENTRY_BYTES * names.len();
         if (payload.len()) < dir_len {
             return Err(bad("payload_bytes", format!("{payload_len} bytes cannot hold the {dir_len}-byte section directory")));
@@ -553,8 +575,14 @@ impl Table {
             let stored_len = u64::from_le_bytes(e[..8].try_into().unwrap());
             let raw_len = u64::from_le_bytes(e[8..].try_into().unwrap());
             let sec = |reason: String| TableError::BadSection { path: path_s(), section: name, reason };
-            let want = section_raw_len(name, enc.storage, vertex_count as u64, s as u64, flagged, exits);
-            if raw_len != want {
+            let want = section_raw_len(name, enc.storage, vertex_count as u64, s as u64, flagged, exits, triangle_count as u64);
+            if name == "masks_words" {
+                // The pool: EMPTY and FULL, then at most one mask per triangle side
+                let most = 4 * MASK_WORDS as u64 * (2 * triangle_count as u64 + 2);
+                if raw_len % (4 * MASK_WORDS as u64) != 0 || raw_len < 8 * MASK_WORDS as u64 || raw_len > most {
+                    return Err(sec(format!("{raw_len} raw bytes: not whole {}-byte masks, or outside 2..={} of them for {triangle_count} triangles", 4 * MASK_WORDS, 2 * triangle_count as u64 + 2)));
+                }
+            } else if raw_len != want {
                 return Err(sec(format!("directory says {raw_len} raw bytes, but {vertex_count} vertices × {s} samples ({flagged} flagged, {exits} with exits) need {want}")));
             }
             if stored_len > payload.len() as u64 - at {
@@ -664,7 +692,17 @@ impl Table {
                 (k, exit)
             }
         };
-        Ok((Table { header, k, exit }, shard, parts))
+        let masks = if has_masks {
+            let words = raw_sections.pop().unwrap();
+            let index = raw_sections.pop().unwrap();
+            let u32s = |b: &[u8]| b.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect::<Vec<u32>>();
+            let m = DirectionMasks { index: u32s(&index), words: u32s(&words) };
+            m.validate(triangle_count as usize).map_err(|r| sec_err("masks_index", r))?;
+            Some(m)
+        } else {
+            None
+        };
+        Ok((Table { header, k, exit, masks }, shard, parts))
     }
 
     /// Writes the table ([`Table::to_bytes`]) with [`crate::output::write_output`]: atomically

@@ -10,7 +10,7 @@ pub mod octahedral;
 pub mod shard;
 
 pub use encoding::{Compression, Contents, Encoding, ExitEncoding, Storage};
-pub use format::{checksum, reseal, Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC, SHARD_FLAG};
+pub use format::{checksum, reseal, Part, TableError, TableHeader, ENCODING_DENSE, FORMAT_VERSION, FORMAT_VERSION_V1, MAGIC, SHARD_FLAG, MASKS_FLAG};
 pub use lookup::{BakedMesh, Group, Lookup};
 pub use shard::{merge, MergeError, Shard};
 
@@ -68,6 +68,9 @@ pub struct Table {
     pub k: Vec<u8>,
     /// `exit[v * S + s]`: the quantized exit direction for k ≥ 2; 0 otherwise (unused).
     pub exit: Vec<u16>,
+    /// The hybrid's direction masks, when the bake computed them (`bake --masks`, the `flags`
+    /// preset): per triangle, so a shard never has them and `merge` gives a table without.
+    pub masks: Option<crate::visibility::DirectionMasks>,
 }
 
 impl Table {

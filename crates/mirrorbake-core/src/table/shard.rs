@@ -184,7 +184,7 @@ pub fn merge(shards: &[(&str, &Shard)]) -> Result<Table, MergeError> {
     header.version = FORMAT_VERSION;
     header.vertex_count = mesh_vertices;
     header.rays_traced = rays_traced;
-    Ok(Table { header, k, exit })
+    Ok(Table { header, k, exit, masks: None })
 }
 
 impl Table {

@@ -1,8 +1,10 @@
 // hybrid.wgsl: `hybrid`'s raster pass (beyond the paper; mirrorbake-render's modes/hybrid.rs):
-// the tables only flag where self-reflection can happen. A fragment is flagged when its
-// triangle is seen from the back, when its mirror direction dips below the triangle itself, or
-// when any corner sample of the view direction's cell in any of its three vertex tables has
-// k ≠ 1 (may_self_reflect_dilated, dilation 0). Unflagged fragments are exact environment
+// a flag says where self-reflection can happen. With direction masks (the default, conservative
+// by construction: direction_masks.wgsl) a fragment is flagged where its triangle side's mask
+// has the cell of its mirror direction, or that direction dips below the triangle. Without them
+// (round one's table flag) it is flagged when its triangle is seen from the back, when its mirror
+// direction dips below the triangle itself, or when any corner sample of the view direction's
+// cell in any of its three vertex tables has k ≠ 1 (BakedMesh::may_self_reflect). Unflagged fragments are exact environment
 // mapping (and mark the visibility target "covered"); flagged ones write their surface point
 // (BVH leaf + 1, barycentrics) to it, and hybrid_trace.wgsl ray traces them in compute passes.
 
@@ -43,9 +45,14 @@ fn hybrid_fragment(in: MeshVarying, trace_all: bool) -> HybridOutput {
         n = -n;
     }
     let r = normalize(reflect_dir(d, n));
-    var flagged = trace_all || back_facing || dot(r, ng) < 0.0;
-    for (var j = 0u; j < 3u && !flagged; j = j + 1u) {
-        flagged = may_self_reflect(in.ids[j], -d);
+    var flagged = trace_all;
+    if (!flagged && has_direction_masks()) {
+        flagged = mask_may_hit(in.leaf, select(0u, 1u, back_facing), p0, p1, p2, r);
+    } else if (!flagged) {
+        flagged = back_facing || dot(r, ng) < 0.0;
+        for (var j = 0u; j < 3u && !flagged; j = j + 1u) {
+            flagged = may_self_reflect(in.ids[j], -d);
+        }
     }
     var out: HybridOutput;
     if (flagged) {

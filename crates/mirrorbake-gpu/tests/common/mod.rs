@@ -126,7 +126,7 @@ pub fn synthetic_table(mesh: &Mesh) -> Table {
         rays_traced: 0,
     };
     let _ = (ExitQuantizer::PAPER, SampleLayout::PAPER);
-    Table { header, k, exit }
+    Table { header, k, exit, masks: None }
 }
 
 /// A smooth, varied, HDR-ish equirectangular environment (2:1), linear RGB.

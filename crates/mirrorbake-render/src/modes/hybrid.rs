@@ -1,10 +1,11 @@
 //! `hybrid` (beyond the paper): ray trace only the samples whose mirror ray may hit the object
 //! again; everything else is exact environment mapping. Two flags decide which ([`HybridFlag`]):
-//! the tables' k ≠ 1 samples (the default, as in round one), or the triangle's direction mask
-//! (`mirrorbake_core::visibility`, computed by `mirrorbake_bake::visibility`), conservative by
-//! construction: a cell is clear only where no ray leaving the triangle in that cell's
-//! directions can reach the mesh, so an untraced sample is the ray-traced result exactly
-//! (docs/hybrid.md). Rays that dip below the triangle are traced by both.
+//! the triangle's direction mask (the default: `mirrorbake_core::visibility`, computed by
+//! `mirrorbake_bake::visibility`), conservative by construction: a cell is clear only where no
+//! ray leaving the triangle in that cell's directions can reach the mesh, so an untraced sample
+//! is the ray-traced result exactly (docs/hybrid.md); or round one's table flag, the tables'
+//! k ≠ 1 samples, kept to measure what the masks fixed. Rays that dip below the triangle are
+//! traced by both.
 
 use super::{Shading, SurfaceHit};
 use crate::film::{Counts, PixelShader};
@@ -12,23 +13,18 @@ use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::visibility::DirectionMasks;
 
 /// Which flag decides what is traced.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum HybridFlag {
-    /// The direction masks: conservative by construction, never misses; they are computed from
+    /// The direction masks: conservative by construction, never misses. A table baked with
+    /// them (`bake --masks`, the `flags` preset) carries them; otherwise they are computed from
     /// the mesh when first needed, which costs seconds on a 25 k-triangle mesh (docs/hybrid.md).
+    #[default]
     Conservative,
-    /// Round one's flag (the default until the masks are stored in the table): a sample is
-    /// traced when a corner vertex's table has k ≠ 1 in the sample cell around the view
-    /// direction (or `dilation` cells around it), or the ray is grazing or back-facing. It
-    /// misses self-reflections between samples and between vertices; `mirrorbake study` and
+    /// Round one's flag: a sample is traced when a corner vertex's table has k ≠ 1 in the
+    /// sample cell around the view direction, or the ray is grazing or back-facing. It misses
+    /// self-reflections between samples and between vertices; `mirrorbake study` and
     /// `render --audit-misses` measure how many.
-    TableSamples { dilation: u32 },
-}
-
-impl Default for HybridFlag {
-    fn default() -> HybridFlag {
-        HybridFlag::TableSamples { dilation: 0 }
-    }
+    TableSamples,
 }
 
 pub struct Hybrid<'a> {
@@ -50,14 +46,14 @@ impl PixelShader for Hybrid<'_> {
                 usize::from(hit.back_facing),
                 hit.r,
             ),
-            HybridFlag::TableSamples { dilation } => {
+            HybridFlag::TableSamples => {
                 let baked = self.s.baked.expect("the table-sample flag needs a table");
                 hit.back_facing
                     || hit.r.dot(hit.sp.ng) < 0.0
                     || hit
                         .corners(baked)
                         .iter()
-                        .any(|&(v, _)| baked.may_self_reflect_dilated(v, -hit.d, dilation))
+                        .any(|&(v, _)| baked.may_self_reflect_dilated(v, -hit.d, 0))
             }
         };
         if flagged {
