@@ -4,6 +4,7 @@
 
 use mirrorbake_core::dirs::ExitQuantizer;
 use mirrorbake_core::table::octahedral::OCT16_MAX_ERROR_DEG;
+use mirrorbake_core::visibility::{DirectionMasks, Mask};
 use mirrorbake_core::table::{
     BakeParams, Compression, Contents, Encoding, ExitEncoding, Storage, Table, TableError, TableHeader, FLAGGED, FORMAT_VERSION, FORMAT_VERSION_V1, TRAPPED,
 };
@@ -201,8 +202,8 @@ fn bad_fields_behind_a_valid_checksum_are_named() {
     assert!(matches!(err, TableError::Version { found: 3, .. }), "{err}");
     let err = edit(Encoding::COMPACT, &|b| b[12] = 0x03);
     assert!(matches!(err, TableError::BadField { field: "encoding", .. }) && err.to_string().contains("storage"), "{err}");
-    // Bit 8 is the shard flag (docs/table-format.md, "Shards"): 9–31 are reserved
-    let err = edit(Encoding::COMPACT, &|b| b[13] = 0x02);
+    // Bit 8 is the shard flag (docs/table-format.md, "Shards"), bit 9 the masks flag: 10–31 are reserved
+    let err = edit(Encoding::COMPACT, &|b| b[13] = 0x04);
     assert!(matches!(err, TableError::BadField { field: "encoding", .. }) && err.to_string().contains("reserved"), "{err}");
     // The shard flag on a whole table: its first section is no shard section
     let err = edit(Encoding::COMPACT, &|b| b[13] = 0x01);
@@ -255,4 +256,84 @@ fn bad_fields_behind_a_valid_checksum_are_named() {
     let mut b = table.encode(Encoding::COMPACT);
     b.extend_from_slice(&[0; 4]);
     assert!(matches!(Table::from_bytes("t.mbt", &b), Err(TableError::BadField { field: "payload_bytes", .. })));
+}
+
+/// Masks shaped like a real mesh's: most sides empty or full, a few distinct partial masks
+/// shared by several sides.
+fn synthetic_masks(triangles: usize) -> DirectionMasks {
+    let partial: Vec<Mask> = (0..5u32).map(|i| std::array::from_fn(|w| (0x9e37_79b9u32.wrapping_mul(i * 8 + w as u32 + 1)) | 1)).collect();
+    let sides: Vec<Mask> = (0..2 * triangles)
+        .map(|i| match i % 7 {
+            0 | 3 => [0; 8],
+            1 | 5 => [u32::MAX; 8],
+            _ => partial[i % partial.len()],
+        })
+        .collect();
+    DirectionMasks::from_masks(&sides)
+}
+
+#[test]
+fn direction_masks_round_trip_in_every_encoding() {
+    let mut table = synthetic(20);
+    let masks = synthetic_masks(table.header.triangle_count as usize);
+    assert!(masks.entries() > 2 && masks.entries() < 2 * 40 + 2);
+    table.masks = Some(masks.clone());
+    for enc in all_encodings() {
+        let t = with_encoding(&table, enc);
+        assert_eq!(t.masks.as_ref(), Some(&masks), "{enc}: to_flag_only keeps the masks");
+        let bytes = t.to_bytes();
+        assert_eq!(bytes.len(), t.encoded_len(), "{enc}");
+        assert_eq!(bytes[13] & 0x02, 0x02, "{enc}: the masks flag is set");
+        let back = Table::from_bytes("m.mbt", &bytes).unwrap_or_else(|e| panic!("{enc}: {e}"));
+        assert_eq!(back.masks.as_ref(), Some(&masks), "{enc}");
+        assert_eq!(back.k, t.k, "{enc}");
+        // Re-encoding what was read gives the same bytes (octahedral exits come back re-quantised
+        // to the lat-long grid, so only lat-long ones); without masks the file is smaller.
+        if enc.exits == ExitEncoding::LatLong16 {
+            assert!(back.to_bytes() == bytes, "{enc}: re-encoded bytes differ");
+        }
+        let plain = Table { masks: None, ..t.clone() }.to_bytes();
+        assert!(plain.len() < bytes.len(), "{enc}");
+        assert_eq!(plain[13] & 0x02, 0, "{enc}");
+        assert_eq!(Table::from_bytes("p.mbt", &plain).unwrap().masks, None, "{enc}");
+    }
+    // The sections come after the encoding's own, in this order
+    let (_, parts) = table.encode_with_parts(Encoding::FLAGS);
+    let names: Vec<_> = parts.iter().map(|p| p.name).collect();
+    assert_eq!(names, ["header", "directory", "mask", "masks_index", "masks_words", "checksum"]);
+}
+
+#[test]
+fn bad_direction_masks_are_named() {
+    let table = synthetic(10);
+    let t = table.header.triangle_count as usize;
+    let with = |m: DirectionMasks| {
+        let bytes = Table { masks: Some(m), ..table.clone() }.encode(Encoding::FLAGS);
+        Table::from_bytes("bad.mbt", &bytes).unwrap_err()
+    };
+    let good = synthetic_masks(t);
+    // An index past the pool
+    let mut m = good.clone();
+    m.index[7] = m.entries() as u32;
+    let err = with(m);
+    assert!(matches!(err, TableError::BadSection { section: "masks_index", .. }) && err.to_string().contains("bad.mbt") && err.to_string().contains("triangle 3 side 1"), "{err}");
+    // Pool entries 0 and 1 must be the empty and the full mask
+    let mut m = good.clone();
+    m.words[3] = 1;
+    let err = with(m);
+    assert!(matches!(err, TableError::BadSection { section: "masks_index", .. }) && err.to_string().contains("empty"), "{err}");
+    // A pool of a partial mask, or larger than one mask per triangle side
+    let mut m = good.clone();
+    m.words.truncate(8 + 4);
+    let err = with(m);
+    assert!(matches!(err, TableError::BadSection { section: "masks_words", .. }), "{err}");
+    let mut m = good.clone();
+    m.words.resize(8 * (2 * t + 3), 7);
+    let err = with(m);
+    assert!(matches!(err, TableError::BadSection { section: "masks_words", .. }), "{err}");
+    // The masks flag with the sections missing: a truncated or foreign file
+    let mut b = table.encode(Encoding::FLAGS);
+    b[13] |= 0x02;
+    fix_crc(&mut b);
+    assert!(Table::from_bytes("nf.mbt", &b).is_err());
 }
