@@ -19,7 +19,7 @@ pub enum GpuError {
     TableMismatch { mesh: String, reason: String },
     #[error("direction masks do not fit this mesh: {0}")]
     Masks(String),
-    #[error("mode {0} needs a baked table, but the renderer was created without one")]
+    #[error("mode {mode} needs a baked table{hint}, but the renderer was created without one", mode = .0, hint = no_table_hint(*.0))]
     NoTable(Mode),
     #[error("mode {0} needs exit directions, but this is a flag-only table (it can only drive hybrid): bake with --preset paper or compact")]
     FlagOnly(Mode),
@@ -51,4 +51,13 @@ pub enum GpuError {
     Io { path: String, reason: String },
     #[error("bad viewer option: {0}")]
     BadOption(String),
+}
+
+/// What else serves a mode that needs a table: hybrid runs on direction masks alone.
+fn no_table_hint(mode: Mode) -> &'static str {
+    if mode == Mode::Hybrid {
+        " or direction masks (GpuRenderer::set_direction_masks)"
+    } else {
+        ""
+    }
 }

@@ -55,7 +55,7 @@ fn modes_without_a_table_are_refused_with_a_message() {
     let e = renderer.render(Mode::TablePixel, &view).unwrap_err().to_string();
     assert!(e.contains("table-pixel") && e.contains("table"), "{e}");
     let e = renderer.render(Mode::Hybrid, &view).unwrap_err().to_string();
-    assert!(e.contains("hybrid") && e.contains("table"), "{e}");
+    assert!(e.contains("hybrid") && e.contains("table") && e.contains("masks"), "{e}");
     // raytrace needs no table
     assert!(renderer.render(Mode::Envmap, &view).is_ok());
     assert!(renderer.render(Mode::Raytrace, &view).is_ok());

@@ -1,11 +1,13 @@
 //! Headless GPU renders against mirrorbake-render's CPU renderer (`Scene::render`) on the
 //! built-in teapot with a real bake and the built-in `city` environment, rotated: masked PSNR
-//! (mirrorbake-render's `compare`, tone-mapped 8-bit) ≥ 40 dB per GPU mode, the SPEC's bar.
+//! (mirrorbake-render's `compare`, tone-mapped 8-bit) ≥ 40 dB per GPU mode, the SPEC's bar;
+//! hybrid with both flags, and the WGSL direction-mask test against the CPU's query by query.
 
 mod common;
 
 use mirrorbake_bake::{bake, BakeOptions};
-use mirrorbake_core::{dirs::SampleLayout, env::EnvMap, mesh::Mesh, mode::Mode, table::BakeParams, table::Table, view::View};
+use mirrorbake_core::{dirs::SampleLayout, env::EnvMap, glam::Vec3, mesh::Mesh, mode::Mode, table::BakeParams, table::Table, view::View, visibility::DirectionMasks};
+use mirrorbake_render::modes::hybrid::HybridFlag;
 use std::sync::OnceLock;
 
 /// The teapot baked once per test binary. A coarse 8 × 8 sample layout keeps the bake to
@@ -21,13 +23,33 @@ fn scene() -> &'static (Mesh, Table, EnvMap) {
     })
 }
 
+/// The teapot's direction masks, computed once by the CPU (mirrorbake-bake's visibility pass).
+fn masks() -> &'static DirectionMasks {
+    static MASKS: OnceLock<DirectionMasks> = OnceLock::new();
+    MASKS.get_or_init(|| {
+        let (mesh, _, env) = scene();
+        mirrorbake_render::Scene::new(mesh.clone(), None, env.clone()).expect("scene").direction_masks().clone()
+    })
+}
+
 fn check(mode: Mode, spp: u32) {
-    let name = format!("teapot_{}_{spp}spp_matches_cpu_renderer", mode.name().replace('-', "_"));
+    check_flag(mode, spp, HybridFlag::Conservative);
+}
+
+/// `flag` picks hybrid's flag on both renderers: the GPU one is handed the CPU's masks for the
+/// conservative flag, none for the table flag (it then reads the table).
+fn check_flag(mode: Mode, spp: u32, flag: HybridFlag) {
+    let flag_name = if flag == HybridFlag::TableSamples { "_table_flag" } else { "" };
+    let name = format!("teapot_{}{flag_name}_{spp}spp_matches_cpu_renderer", mode.name().replace('-', "_"));
     let (mesh, table, env) = scene();
-    let Some(gpu) = common::renderer_or_skip(&name, mesh, Some(table), env) else {
+    let Some(mut gpu) = common::renderer_or_skip(&name, mesh, Some(table), env) else {
         return;
     };
-    let cpu = mirrorbake_render::Scene::new(mesh.clone(), Some(table.clone()), env.clone()).expect("scene");
+    let mut cpu = mirrorbake_render::Scene::new(mesh.clone(), Some(table.clone()), env.clone()).expect("scene");
+    cpu.hybrid_flag = flag;
+    if mode == Mode::Hybrid && flag == HybridFlag::Conservative {
+        gpu.set_direction_masks(masks()).expect("masks fit the mesh");
+    }
     let view = View {
         camera: mirrorbake_render::auto_camera(mesh, 40.0),
         width: 128,
@@ -88,9 +110,58 @@ fn table_pixel_with_3_spp_matches_cpu_renderer_on_the_teapot() {
 
 #[test]
 fn hybrid_matches_cpu_renderer_on_the_teapot() {
-    // The flag (back face, r below the triangle, any corner cell with k ≠ 1) and the mirror
-    // paths through the WGSL BVH against mirrorbake-render's Hybrid, and the same share traced
+    // The conservative flag (the triangle side's direction mask at the mirror direction) and
+    // the mirror paths through the WGSL BVH against mirrorbake-render's Hybrid, and the same
+    // share traced
     check(Mode::Hybrid, 1);
+}
+
+#[test]
+fn hybrid_with_the_table_flag_matches_cpu_renderer_on_the_teapot() {
+    // Round one's flag (back face, r below the triangle, any corner cell with k ≠ 1)
+    check_flag(Mode::Hybrid, 1, HybridFlag::TableSamples);
+}
+
+#[test]
+fn the_wgsl_direction_mask_test_equals_the_cpu_query_for_query() {
+    // The flag itself, away from rasterization: 40,000 (triangle, side, direction) queries,
+    // directions spread over the sphere and concentrated in each side's hemisphere, where the
+    // masks have their partial cells. GPU and CPU must agree on every one.
+    let (mesh, table, env) = scene();
+    let Some(mut gpu) = common::renderer_or_skip("the_wgsl_direction_mask_test_equals_the_cpu_query_for_query", mesh, Some(table), env) else {
+        return;
+    };
+    assert!(!gpu.has_direction_masks());
+    gpu.set_direction_masks(masks()).expect("masks fit the mesh");
+    assert!(gpu.has_direction_masks() && gpu.direction_mask_bytes() as usize == masks().bytes());
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut unit = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let queries: Vec<(usize, usize, Vec3)> = (0..40_000)
+        .map(|_| {
+            let t = (unit() * mesh.triangle_count() as f64) as usize;
+            let side = (unit() * 2.0) as usize;
+            let n = mesh.face_normal(t) * if side == 1 { -1.0 } else { 1.0 };
+            let z = 2.0 * unit() - 1.0;
+            let phi = std::f64::consts::TAU * unit();
+            let s = (1.0 - z * z).sqrt();
+            let d = Vec3::new((s * phi.cos()) as f32, (s * phi.sin()) as f32, z as f32);
+            // Half the queries into the side's hemisphere
+            let d = if unit() < 0.5 && d.dot(n) < 0.0 { d - 2.0 * d.dot(n) * n } else { d };
+            (t, side, d.normalize())
+        })
+        .collect();
+    let on_gpu = gpu.probe_direction_masks(mesh, &queries).expect("probe");
+    let on_cpu: Vec<bool> = queries.iter().map(|&(t, side, r)| masks().may_hit(mesh, t, side, r)).collect();
+    let hits = on_cpu.iter().filter(|&&h| h).count();
+    let differ: Vec<usize> = (0..queries.len()).filter(|&i| on_gpu[i] != on_cpu[i]).collect();
+    println!("mask probe: {} queries, {hits} may hit on the CPU, {} differ", queries.len(), differ.len());
+    assert!(hits > 2_000 && hits < 38_000, "the queries must exercise both answers: {hits}");
+    assert!(differ.is_empty(), "{} queries differ, first: {:?}", differ.len(), differ.iter().take(5).map(|&i| (queries[i], on_cpu[i])).collect::<Vec<_>>());
 }
 
 #[test]

@@ -220,7 +220,7 @@ pub fn run(a: Args) -> Result<()> {
     if conservative && !scene.has_direction_masks() {
         let start = std::time::Instant::now();
         scene.direction_masks();
-        eprintln!("computed the direction masks in {:.2} s (bake with --masks to store them in the table)", start.elapsed().as_secs_f64());
+        eprintln!("computed hybrid's direction masks in {:.2} s (bake with --masks to store them in the table)", start.elapsed().as_secs_f64());
     }
     let pb = progress::bar(view.height as u64, mode.name());
     let pb2 = pb.clone();
@@ -261,11 +261,7 @@ fn render_gpu(
 ) -> Result<(mirrorbake_core::image::RgbImage, mirrorbake_gpu::TraceCounts), mirrorbake_gpu::GpuError> {
     let mut renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
     if conservative && !renderer.has_direction_masks() {
-        let start = std::time::Instant::now();
-        let bvh = mirrorbake_bake::bvh::Bvh::build(mesh);
-        let offset_scale = table.map_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE, |t| t.header.params.offset_scale);
-        renderer.set_direction_masks(&mirrorbake_bake::visibility::direction_masks(mesh, &bvh, offset_scale))?;
-        eprintln!("computed the direction masks in {:.2} s (bake with --masks to store them in the table)", start.elapsed().as_secs_f64());
+        renderer.set_direction_masks(&super::inputs::compute_direction_masks(mesh, table))?;
     }
     renderer.render_counted(mode, view)
 }

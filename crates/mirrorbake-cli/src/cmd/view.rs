@@ -34,7 +34,11 @@ pub fn run(a: Args) -> Result<()> {
     let names = if a.env.is_empty() { mirrorbake_assets::BUILTIN_ENVS.iter().map(|s| s.to_string()).collect() } else { a.env.clone() };
     let envs = names.iter().map(|n| Ok((n.clone(), inputs::load_env(Some(n))?))).collect::<Result<Vec<_>>>()?;
     let table_path = a.table.clone().or_else(|| inputs::embedded_table(&a.mesh));
-    let (table, _) = inputs::table_for(&mesh, table_path.as_deref(), 8, None)?;
+    let (mut table, _) = inputs::table_for(&mesh, table_path.as_deref(), 8, None)?;
+    // Hybrid's conservative flag (docs/hybrid.md): the table's masks, else computed now
+    if table.masks.is_none() {
+        table.masks = Some(inputs::compute_direction_masks(&mesh, Some(&table)));
+    }
     let mode = a.mode.as_deref().map(str::parse::<Mode>).transpose().map_err(anyhow::Error::msg)?;
     let screenshot = match a.screenshot {
         Some(v) => Some((PathBuf::from(&v[0]), v[1].parse::<u32>().map_err(|_| anyhow::anyhow!("--screenshot: '{}' is not a frame count", v[1]))?)),
