@@ -330,7 +330,7 @@ fn failed_render_leaves_an_existing_output_untouched() {
     std::fs::write(p.join("k4.mbt"), std::fs::read(&f.corner_k4).unwrap()).unwrap();
     let before = listing(p);
     // Fails late, after loading everything: the table's K differs from the render's.
-    let o = run_in(p, &["render", "corner", "--table", "k4.mbt", "--mode", "hybrid", "--size", "8x8", "-o", "o.png"]);
+    let o = run_in(p, &["render", "corner", "--table", "k4.mbt", "--mode", "table-pixel", "--size", "8x8", "-o", "o.png"]);
     assert_rejected(&o, "render with a K = 4 table at K = 8", "K = 4");
     // Fails early: a bad camera.
     let o = run_in(p, &["render", "corner", "--mode", "envmap", "--origin", "1,1,1", "--target", "1,1,1", "--size", "8x8", "-o", "o.png"]);
@@ -459,4 +459,35 @@ fn conservative_hybrid_needs_no_table_and_audits_zero_misses() {
     assert!(String::from_utf8_lossy(&cmp.stdout).contains("\"psnr_db\":100.0"), "{}", String::from_utf8_lossy(&cmp.stdout));
     let bad = run_in(dir.path(), &[&args[..], &["--hybrid-flag", "sometimes", "-o", "x.png"]].concat());
     assert_rejected(&bad, "an unknown flag", "sometimes");
+}
+
+#[test]
+fn bake_stores_the_direction_masks_that_hybrid_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "--masks", "-o", "m.mbt"]), "bake --masks");
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "-o", "plain.mbt"]), "bake");
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "--preset", "flags", "-o", "f.mbt"]), "bake --preset flags");
+    let info = |f: &str| String::from_utf8_lossy(&run_in(p, &["info", f]).stdout).into_owned();
+    assert!(info("m.mbt").contains("masks_index") && info("m.mbt").contains("hybrid masks   20 distinct"), "{}", info("m.mbt"));
+    assert!(info("f.mbt").contains("masks_words"), "the flags preset carries the masks: {}", info("f.mbt"));
+    assert!(info("plain.mbt").contains("hybrid masks   none") && !info("plain.mbt").contains("masks_index"), "{}", info("plain.mbt"));
+    // The same table with and without masks: the masks add bytes, the rest is unchanged
+    let (m, plain) = (std::fs::read(p.join("m.mbt")).unwrap(), std::fs::read(p.join("plain.mbt")).unwrap());
+    assert!(m.len() > plain.len());
+    // hybrid reads the stored masks (no "computed" line) and renders what it renders with masks
+    // computed on the spot, byte for byte; the flag-only table alone drives it too
+    let render = |table: &str, out: &str| run_in(p, &["render", "corner", "--table", table, "--size", "40x40", "--mode", "hybrid", "--json", "-o", out]);
+    let (a, b, c) = (render("m.mbt", "a.png"), render("plain.mbt", "b.png"), render("f.mbt", "c.png"));
+    for o in [&a, &b, &c] {
+        assert_ok(o, "render hybrid");
+    }
+    assert!(!stderr(&a).contains("computed hybrid's direction masks") && !stderr(&c).contains("computed"), "{}", stderr(&a));
+    assert!(stderr(&b).contains("computed hybrid's direction masks"), "{}", stderr(&b));
+    let png = |f: &str| std::fs::read(p.join(f)).unwrap();
+    assert!(png("a.png") == png("b.png") && png("a.png") == png("c.png"), "stored and computed masks must give the same image");
+    // A shard cannot carry them
+    let o = run_in(p, &["bake", "corner", "--masks", "--vertices", "0..10", "-o", "s.mbt"]);
+    assert_rejected(&o, "bake --masks --vertices", "shard cannot carry direction masks");
+    assert!(!p.join("s.mbt").exists());
 }

@@ -80,7 +80,7 @@ pub fn run(a: Args) -> Result<()> {
     // A shard of a flags table has none: `merge` gives a table without, which `hybrid` computes
     let masks = a.masks || (encoding.contents == mirrorbake_core::table::Contents::FlagOnly && a.vertices.is_none());
     if a.masks && a.vertices.is_some() {
-        anyhow::bail!("--vertices: a shard cannot carry direction masks (they are per triangle, the shard per vertex); bake the shards without --masks, or use a full-table --encoding");
+        anyhow::bail!("--vertices: a shard cannot carry direction masks (they are per triangle, the shard per vertex); bake the shards without --masks (render computes them when hybrid starts)");
     }
     let mesh = inputs::load_mesh(&a.mesh)?;
     let params = inputs::bake_params(&a.samples, a.max_bounces)?;

@@ -37,6 +37,11 @@ pub fn run(a: Args) -> Result<()> {
             Contents::FlagOnly => "flag-only: 1 bit per sample, k ≠ 1 (hybrid only)",
         }
     );
+    match (&table.masks, &shard) {
+        (Some(m), _) => println!("hybrid masks   {} distinct of {} triangle sides, {} bytes (docs/hybrid.md)", m.entries(), 2 * m.triangle_count(), m.bytes()),
+        (None, None) => println!("hybrid masks   none: `render --mode hybrid` computes them when it starts (bake --masks stores them)"),
+        (None, Some(_)) => {}
+    }
     match &shard {
         Some((range, mesh_vertices)) => {
             println!("shard          vertices {}..{} of {mesh_vertices} (join the shards with `mirrorbake merge`)", range.start, range.end);
