@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The figures of docs/hybrid.md: hybrid with each flag on the study's three scenes, 256², 4 spp,
 # audited for misses, and compared with raytrace on the same pixel samples.
-# Usage: bash scripts/hybrid-figures.sh [OUT_DIR]   (needs target/debug/mirrorbake and ../shared)
+# Usage: bash scripts/hybrid-figures.sh [OUT_DIR]   (needs target/debug/mirrorbake, or MIRRORBAKE=path, and ../shared)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-B=$root/target/debug/mirrorbake
+B=${MIRRORBAKE:-$root/target/debug/mirrorbake}
 out=${1:-$root/out/hybrid-figures}
 mkdir -p "$out" && cd "$out"
 bunny=$root/../shared/assets/mesh/bunny.obj

@@ -98,6 +98,7 @@ def bake(
     progress: Progress = True,
     vertices: Union[range, Tuple[int, int], None] = None,
     encoding: Optional[str] = None,
+    masks: Optional[bool] = None,
 ) -> Table:
     """Bakes the self-reflection table of ``mesh`` (the paper's precomputation).
 
@@ -122,13 +123,17 @@ def bake(
             for ``Table.merge``.
         encoding: storage overriding the preset's, as ``mirrorbake bake --encoding``
             (e.g. ``"sparse+oct16+zstd"``).
+        masks: also compute hybrid's direction masks (its conservative flag, docs/hybrid.md)
+            into the table, as ``mirrorbake bake --masks``; None: only for the ``"flags"``
+            preset of a whole bake. Seconds on a 25 k-triangle mesh; without them a hybrid
+            render computes them when it starts.
 
     Returns:
         The table (a shard when ``vertices`` is given), with its ``report``.
 
     Raises:
         ValueError: an unknown preset, sample layout or encoding, K outside 1..255, an empty
-            vertex range or one past the mesh.
+            vertex range or one past the mesh, masks=True with vertices.
         KeyboardInterrupt: Ctrl-C during the bake (it stops within a few milliseconds).
     """
     span = _vertex_span(vertices)
@@ -151,6 +156,7 @@ def bake(
             vertices=span,
             encoding=encoding,
             progress=callback,
+            masks=masks,
         )
     finally:
         if bar is not None:

@@ -114,6 +114,8 @@ class Table:
     @property
     def is_flag_only(self) -> bool: ...
     @property
+    def has_direction_masks(self) -> bool: ...
+    @property
     def rays_traced(self) -> int: ...
     @property
     def source(self) -> str: ...
@@ -195,6 +197,7 @@ def bake(
     vertices: Optional[Tuple[int, int]] = None,
     encoding: Optional[str] = None,
     progress: Optional[Callable[[int, int], object]] = None,
+    masks: Optional[bool] = None,
 ) -> Table: ...
 def render(
     mesh: Mesh,

@@ -226,6 +226,12 @@ impl PyTable {
     fn is_flag_only(&self) -> bool {
         self.table.is_flag_only()
     }
+    /// True when the table carries hybrid's direction masks (`bake(masks=True)`, the flags
+    /// preset); without them a hybrid render computes them when it starts.
+    #[getter]
+    fn has_direction_masks(&self) -> bool {
+        self.table.masks.is_some()
+    }
     #[getter]
     fn rays_traced(&self) -> u64 {
         self.table.header.rays_traced
@@ -280,7 +286,7 @@ pub fn _table_from_pickle(data: &[u8], source: &str, report: Option<&str>) -> Py
 /// 50 ms to call `progress(done, total)` (vertices) and to check for signals, so Ctrl-C stops
 /// the bake with KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (mesh, preset = "compact", samples = "paper", max_bounces = 8, threads = None, vertices = None, encoding = None, progress = None))]
+#[pyo3(signature = (mesh, preset = "compact", samples = "paper", max_bounces = 8, threads = None, vertices = None, encoding = None, progress = None, masks = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn bake(
     py: Python<'_>,
@@ -292,6 +298,7 @@ pub fn bake(
     vertices: Option<(usize, usize)>,
     encoding: Option<&str>,
     progress: Option<Bound<'_, PyAny>>,
+    masks: Option<bool>,
 ) -> PyResult<PyTable> {
     // Parameters, as `mirrorbake bake` takes them
     let mut enc = Encoding::preset(preset).map_err(errors::value)?;
@@ -301,6 +308,12 @@ pub fn bake(
     let params = BakeParams::try_new(samples, max_bounces).map_err(errors::value)?;
     let mesh = &mesh.get().mesh;
     let whole = vertices.is_none();
+    // As `mirrorbake bake`: the flags preset carries hybrid's direction masks unless asked
+    // not to; a shard never does (they are per triangle)
+    let masks = masks.unwrap_or(whole && enc.contents == mirrorbake_core::table::Contents::FlagOnly);
+    if masks && !whole {
+        return Err(errors::value("masks=True with vertices: a shard cannot carry direction masks (they are per triangle, the shard per vertex)"));
+    }
     let range = match vertices {
         Some((a, b)) => a..b,
         None => 0..mesh.vertex_count(),
@@ -317,6 +330,7 @@ pub fn bake(
             done2.fetch_max(d, Ordering::Relaxed);
         })),
         cancel: Some(cancel.clone()),
+        direction_masks: masks,
     };
     let (tx, rx) = mpsc::channel::<()>();
     let rx = Mutex::new(rx);

@@ -198,3 +198,21 @@ def test13_the_progress_bar_draws_only_on_a_terminal() -> None:
     assert "baking teapot [==============>               ] 50/100" in s.getvalue() and "50/100" in s.getvalue() and "100/100" in s.getvalue()
     bar.close()
     assert s.getvalue().endswith("\r")  # cleared
+
+
+def test14_direction_masks_follow_the_cli(cli, tmp_path: Path, corner: mb.Mesh) -> None:
+    # bake(masks=True) is `bake --masks` byte for byte; the flags preset carries them by default
+    out = tmp_path / "m.mbt"
+    cli("bake", "corner", "--samples", "coarse", "--masks", "-o", str(out))
+    with_masks = mb.bake(corner, samples="coarse", masks=True, progress=False)
+    assert with_masks.has_direction_masks and with_masks.to_bytes() == out.read_bytes()
+    plain = mb.bake(corner, samples="coarse", progress=False)
+    assert not plain.has_direction_masks and len(plain.to_bytes()) < len(with_masks.to_bytes())
+    assert mb.bake(corner, preset="flags", samples="coarse", progress=False).has_direction_masks
+    assert not mb.bake(corner, preset="flags", samples="coarse", masks=False, progress=False).has_direction_masks
+    assert mb.Table.from_bytes(with_masks.to_bytes()).has_direction_masks
+    # Hybrid renders the same image from stored masks and from masks computed on the spot
+    view = dict(size=(24, 24), spp=1)
+    np.testing.assert_array_equal(mb.render(corner, with_masks, mode="hybrid", **view), mb.render(corner, plain, mode="hybrid", **view))
+    with pytest.raises(ValueError, match="shard cannot carry direction masks"):
+        mb.bake(corner, samples="coarse", masks=True, vertices=(0, 10), progress=False)

@@ -9,7 +9,8 @@ use super::inputs;
 use anyhow::{Context, Result};
 use mirrorbake_bake::{bake, BakeOptions};
 use mirrorbake_core::mode::Mode;
-use mirrorbake_core::table::BakeParams;
+use mirrorbake_core::table::{BakeParams, Table};
+use mirrorbake_render::modes::hybrid::HybridFlag;
 use mirrorbake_render::Scene;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -138,14 +139,23 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
     if view_args.scene.is_none() && mesh.source() == "teapot" {
         view.camera = super::demo::demo_camera();
     }
-    let table = bake(&mesh, &BakeParams { max_bounces: view.max_bounces, ..BakeParams::paper() }, &BakeOptions::default())?.table;
-    let scene = Scene::new(mesh, Some(table), env)?;
-    let modes = [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace];
+    let table = bake(&mesh, &BakeParams { max_bounces: view.max_bounces, ..BakeParams::paper() }, &BakeOptions { direction_masks: true, ..Default::default() })?.table;
+    let mut scene = Scene::new(mesh, Some(table), env)?;
+    // Hybrid with each flag (docs/hybrid.md): the conservative masks (the default) and the table's
+    let rows = [
+        ("envmap", Mode::Envmap, HybridFlag::Conservative),
+        ("table-vertex", Mode::TableVertex, HybridFlag::Conservative),
+        ("table-pixel", Mode::TablePixel, HybridFlag::Conservative),
+        ("hybrid", Mode::Hybrid, HybridFlag::Conservative),
+        ("hybrid (table flag)", Mode::Hybrid, HybridFlag::TableSamples),
+        ("raytrace", Mode::Raytrace, HybridFlag::Conservative),
+    ];
     // Interleave modes within each repetition so load changes hit all of them alike
-    let mut times: Vec<Vec<f64>> = vec![vec![]; modes.len()];
-    let mut traced = vec![0.0; modes.len()];
+    let mut times: Vec<Vec<f64>> = vec![vec![]; rows.len()];
+    let mut traced = vec![0.0; rows.len()];
     for _ in 0..repeat {
-        for (i, &m) in modes.iter().enumerate() {
+        for (i, &(_, m, flag)) in rows.iter().enumerate() {
+            scene.hybrid_flag = flag;
             let out = scene.render(m, &view)?;
             times[i].push(out.stats.render_ms);
             traced[i] = out.stats.traced_share();
@@ -153,10 +163,10 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
     }
     let medians: Vec<f64> = times.into_iter().map(median).collect();
     println!("{} {}×{} at 1 spp, median of {repeat}:\n", scene.mesh().source(), size.0, size.1);
-    let raytrace = modes.iter().position(|&m| m == Mode::Raytrace).map_or(f64::NAN, |i| medians[i]);
+    let raytrace = medians[rows.len() - 1];
     println!("| mode | ms | × envmap | × raytrace | traced share |\n|---|---|---|---|---|");
-    for (i, m) in modes.iter().enumerate() {
-        println!("| {} | {:.1} | {:.2} | {:.2} | {:.1} % |", m.name(), medians[i], medians[i] / medians[0], medians[i] / raytrace, 100.0 * traced[i]);
+    for (i, (name, _, _)) in rows.iter().enumerate() {
+        println!("| {name} | {:.1} | {:.2} | {:.2} | {:.1} % |", medians[i], medians[i] / medians[0], medians[i] / raytrace, 100.0 * traced[i]);
     }
     Ok(())
 }
@@ -164,15 +174,24 @@ fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, 
 fn bench_gpu(mesh: &str, env: Option<&str>, frames: usize) -> Result<()> {
     let mesh = inputs::load_mesh(mesh)?;
     let env = inputs::load_env(env)?;
-    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions::default())?.table;
+    let table = bake(&mesh, &BakeParams::paper(), &BakeOptions { direction_masks: true, ..Default::default() })?.table;
     println!("adapter: {}", mirrorbake_gpu::adapter_info()?);
-    let rows = mirrorbake_gpu::bench(&mesh, Some(&table), &env, &[(512, 512), (1920, 1080)], frames)?;
+    let sizes = [(512, 512), (1920, 1080)];
+    let mut rows = mirrorbake_gpu::bench(&mesh, Some(&table), &env, &sizes, frames)?;
+    // Hybrid with round one's table flag: the same table without its masks
+    let table_flag = Table { masks: None, ..table };
+    let again = mirrorbake_gpu::bench(&mesh, Some(&table_flag), &env, &sizes, frames)?;
+    let mut named: Vec<(String, mirrorbake_gpu::BenchRow)> = rows.drain(..).map(|r| (r.mode.name().to_string(), r)).collect();
+    for r in again.into_iter().filter(|r| r.mode == Mode::Hybrid) {
+        let at = named.iter().position(|(_, q)| q.mode == Mode::Hybrid && (q.width, q.height) == (r.width, r.height)).map_or(named.len(), |i| i + 1);
+        named.insert(at, ("hybrid (table flag)".into(), r));
+    }
     println!("{} on the GPU, median of {frames} frames:\n", mesh.source());
     println!("| mode | size | ms per frame | × envmap | × raytrace | traced share |\n|---|---|---|---|---|---|");
-    for r in &rows {
-        let raytrace = rows.iter().find(|q| q.mode == Mode::Raytrace && (q.width, q.height) == (r.width, r.height)).map_or(f64::NAN, |q| q.median_ms);
+    for (name, r) in &named {
+        let raytrace = named.iter().find(|(_, q)| q.mode == Mode::Raytrace && (q.width, q.height) == (r.width, r.height)).map_or(f64::NAN, |(_, q)| q.median_ms);
         let traced = r.traced_share.map_or(String::new(), |s| format!("{:.1} %", 100.0 * s));
-        println!("| {} | {}×{} | {:.3} | {:.2} | {:.2} | {traced} |", r.mode.name(), r.width, r.height, r.median_ms, r.ratio_to_envmap, r.median_ms / raytrace);
+        println!("| {name} | {}×{} | {:.3} | {:.2} | {:.2} | {traced} |", r.width, r.height, r.median_ms, r.ratio_to_envmap, r.median_ms / raytrace);
     }
     Ok(())
 }
