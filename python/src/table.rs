@@ -6,7 +6,7 @@
 use crate::arrays::view;
 use crate::errors;
 use crate::mesh::PyMesh;
-use mirrorbake_bake::{bake_shard, BakeOptions};
+use mirrorbake_bake::{bake_shard, BakeOptions, ShardOutput};
 use mirrorbake_core::table::shard::is_shard_file;
 use mirrorbake_core::table::{merge, BakeParams, Encoding, Shard, Table};
 use numpy::{PyArray2, PyArrayMethods};
@@ -336,7 +336,13 @@ pub fn bake(
     let rx = Mutex::new(rx);
     let result = std::thread::scope(|scope| -> PyResult<_> {
         let worker = scope.spawn(|| {
-            let out = bake_shard(mesh, &params, range.clone(), &options);
+            // A whole bake goes through `bake` (which alone computes the masks); its table is
+            // the one-shard case of a shard bake, byte for byte
+            let out = if whole {
+                mirrorbake_bake::bake(mesh, &params, &options).map(|o| ShardOutput { shard: Shard { table: o.table, first_vertex: 0, mesh_vertex_count: mesh.vertex_count() as u32 }, report: o.report })
+            } else {
+                bake_shard(mesh, &params, range.clone(), &options)
+            };
             drop(tx);
             out
         });
