@@ -389,7 +389,9 @@ impl GpuRenderer {
         if view.spp == 0 || view.spp > 65_536 {
             return Err(GpuError::Spp(view.spp));
         }
-        if mode.needs_table() && view.max_bounces != self.table_max_bounces {
+        // hybrid with direction masks reads no table, so its K does not matter
+        let reads_table = mode.needs_table() && !(mode == Mode::Hybrid && self.has_masks);
+        if reads_table && view.max_bounces != self.table_max_bounces {
             return Err(GpuError::BounceMismatch { table: self.table_max_bounces, view: view.max_bounces });
         }
         view.camera.try_build(view.width, view.height)?;
