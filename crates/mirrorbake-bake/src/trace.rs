@@ -83,7 +83,15 @@ impl<'a> Tracer<'a> {
 
     /// As [`Tracer::follow`], the first ray not testing the leaves in `first_skip` (which it
     /// cannot hit: see [`Bvh::leaves_below`]); the later rays test everything.
-    pub fn follow_skipping(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip) -> PathEnd {
+    pub fn follow_skipping(&self, origin: Vec3, dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip) -> PathEnd {
+        self.follow_with(origin, dir, max_bounces, rays, first_skip, |_, _| {})
+    }
+
+    /// As [`Tracer::follow_skipping`], calling `on_reflection(sp, dir)` at every later
+    /// reflection on the object (the 2nd, 3rd, …; not at a hit past the K-th), `dir` the ray
+    /// arriving there: what a material's Fresnel term needs (|dir · sp.n| is the cosine).
+    #[inline]
+    pub fn follow_with(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip, mut on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
         let mut k = 1u8;
         let none = LeafSkip::default();
         let mut skip = first_skip;
@@ -95,6 +103,7 @@ impl<'a> Tracer<'a> {
             if k >= max_bounces {
                 return PathEnd::Trapped;
             }
+            on_reflection(&sp, dir);
             // Reflect about the shading normal, used even when r points below the surface.
             let r = reflect(dir, sp.n).normalize();
             origin = self.offset_origin(sp.p, sp.ng, r);

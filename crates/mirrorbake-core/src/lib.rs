@@ -23,6 +23,7 @@ pub mod env;
 pub mod frame;
 pub mod image;
 pub mod limits;
+pub mod material;
 pub mod mesh;
 pub mod mode;
 pub mod output;

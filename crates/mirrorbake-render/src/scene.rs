@@ -32,6 +32,8 @@ pub enum RenderError {
     ZeroBounces,
     #[error("mode {0} needs exit directions, but this is a flag-only table (it can only drive hybrid): bake with --preset paper or compact")]
     FlagOnly(Mode),
+    #[error("the chained-table experiment renders the mirror only (material {0})")]
+    ChainMaterial(mirrorbake_core::material::Material),
 }
 
 /// Per-render counts: how much work each mode did.
@@ -104,6 +106,8 @@ pub struct Scene {
     pub audit_misses: bool,
     /// Hybrid's flag: the conservative masks (the default), or round one's table flag.
     pub hybrid_flag: modes::hybrid::HybridFlag,
+    /// The object's material (SPEC.md, "Metals"): the mirror by default.
+    pub material: mirrorbake_core::material::Material,
     pub progress: Option<RowProgress>,
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
@@ -145,6 +149,7 @@ impl Scene {
             masks,
             audit_misses: false,
             hybrid_flag: Default::default(),
+            material: Default::default(),
             progress: None,
             threads: None,
             table_name: table_name.to_string(),
@@ -251,11 +256,13 @@ impl Scene {
             env: &env,
             baked,
             max_bounces: view.max_bounces,
+            material: self.material,
         };
         let shader: Box<dyn PixelShader + '_> = match mode {
             Mode::Envmap => Box::new(modes::envmap::Envmap { s: &shading }),
             Mode::Raytrace => Box::new(modes::raytrace::Raytrace { s: &shading }),
             Mode::TablePixel => match &self.first_hits {
+                Some(_) if !self.material.is_mirror() => return Err(RenderError::ChainMaterial(self.material)),
                 Some(first_hit) => Box::new(modes::table_chain::TableChain {
                     s: &shading,
                     first_hit,

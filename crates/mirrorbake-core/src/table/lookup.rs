@@ -41,6 +41,13 @@ impl Lookup {
     pub fn radiance(&self, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
         self.groups().iter().filter(|g| g.k != TRAPPED).map(|g| g.weight * env(g.dir_world)).sum()
     }
+
+    /// As [`Lookup::radiance`], each group's light also scaled by `later(k)`: the RGB
+    /// throughput of the reflections after the first (a metal's; `Vec3::ONE` for the mirror).
+    #[inline]
+    pub fn radiance_with(&self, env: impl Fn(Vec3) -> Vec3, later: impl Fn(u8) -> Vec3) -> Vec3 {
+        self.groups().iter().filter(|g| g.k != TRAPPED).map(|g| g.weight * later(g.k) * env(g.dir_world)).sum()
+    }
 }
 
 /// A mesh with its table, checked to belong together, and the per-vertex frames the lookup needs.
@@ -166,6 +173,13 @@ impl BakedMesh {
     /// summed first and the environment is read once for all of them: where no corner
     /// self-reflects this costs one lookup, like `envmap`.
     pub fn blend_radiance(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
+        self.blend_radiance_with(corners, wo_world, k1_dir_world, env, |_| Vec3::ONE)
+    }
+
+    /// As [`BakedMesh::blend_radiance`], the light of each k ≥ 2 group scaled by `later(k)`
+    /// (the throughput of the reflections after the first).
+    #[inline]
+    pub fn blend_radiance_with(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3, later: impl Fn(u8) -> Vec3) -> Vec3 {
         let mut k1_weight = 0.0;
         let mut sum = Vec3::ZERO;
         for &(v, w) in corners {
@@ -177,7 +191,7 @@ impl BakedMesh {
                 match g.k {
                     1 => k1_weight += w * g.weight,
                     TRAPPED => {}
-                    _ => sum += (w * g.weight) * env(g.dir_world),
+                    _ => sum += (w * g.weight) * later(g.k) * env(g.dir_world),
                 }
             }
         }

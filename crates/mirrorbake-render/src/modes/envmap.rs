@@ -12,6 +12,6 @@ pub struct Envmap<'a> {
 impl PixelShader for Envmap<'_> {
     #[inline]
     fn shade(&self, hit: &SurfaceHit, _: &mut Counts) -> Vec3 {
-        self.s.env.radiance(hit.r)
+        self.s.first_reflectance(hit) * self.s.env.radiance(hit.r)
     }
 }

@@ -72,6 +72,6 @@ impl PixelShader for Hybrid<'_> {
                 counts.missed_samples += 1;
             }
         }
-        self.s.env.radiance(hit.r)
+        self.s.first_reflectance(hit) * self.s.env.radiance(hit.r)
     }
 }

@@ -12,6 +12,7 @@ use mirrorbake_bake::{SurfacePoint, Tracer};
 use mirrorbake_core::env::EnvMap;
 use mirrorbake_core::frame::reflect;
 use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::material::Material;
 use mirrorbake_core::table::BakedMesh;
 
 /// What every mode shades with.
@@ -21,6 +22,8 @@ pub struct Shading<'a> {
     pub env: &'a EnvMap,
     pub baked: Option<&'a BakedMesh>,
     pub max_bounces: u8,
+    /// The object's material: its Fresnel term multiplies every reflection on the object.
+    pub material: Material,
 }
 
 /// A camera sample on the object: the surface point (normals facing the camera), the incoming
@@ -57,13 +60,41 @@ impl Shading<'_> {
         Some(SurfaceHit { sp, d, r, back_facing })
     }
 
-    /// The ray-traced radiance of a camera hit: Whitted mirror recursion up to K reflections.
+    /// The ray-traced radiance of a camera hit: Whitted mirror recursion up to K reflections,
+    /// each reflection's Fresnel term exact (at its own angle) for a metal.
     #[inline]
     pub fn trace(&self, hit: &SurfaceHit, rays: &mut u64) -> Vec3 {
         let origin = self.tracer.offset_origin(hit.sp.p, hit.sp.ng, hit.r);
-        match self.tracer.follow(origin, hit.r, self.max_bounces, rays) {
-            mirrorbake_bake::PathEnd::Exit { dir, .. } => self.env.radiance(dir),
+        if self.material.is_mirror() {
+            return match self.tracer.follow(origin, hit.r, self.max_bounces, rays) {
+                mirrorbake_bake::PathEnd::Exit { dir, .. } => self.env.radiance(dir),
+                mirrorbake_bake::PathEnd::Trapped => Vec3::ZERO,
+            };
+        }
+        let mut throughput = self.first_reflectance(hit);
+        let end = self.tracer.follow_with(origin, hit.r, self.max_bounces, rays, &Default::default(), |sp, dir| {
+            throughput *= self.material.reflectance(dir.dot(sp.n).abs());
+        });
+        match end {
+            mirrorbake_bake::PathEnd::Exit { dir, .. } => throughput * self.env.radiance(dir),
             mirrorbake_bake::PathEnd::Trapped => Vec3::ZERO,
         }
+    }
+
+    /// The material's reflectance at the camera hit (the first reflection), exact per pixel.
+    #[inline]
+    pub fn first_reflectance(&self, hit: &SurfaceHit) -> Vec3 {
+        self.material.reflectance(hit.d.dot(hit.sp.n).abs())
+    }
+
+    /// The throughput the table modes give the reflections after the first of a k-bounce
+    /// sample, whose angles the table does not keep: F0^(k − 1) (reflectance at normal
+    /// incidence; exact for the mirror, 1). docs/metals.md compares it with the exact one.
+    #[inline]
+    pub fn later_reflectance(&self, k: u8) -> Vec3 {
+        if self.material.is_mirror() || k <= 1 {
+            return Vec3::ONE;
+        }
+        self.material.f0().powf(f32::from(k - 1))
     }
 }

@@ -17,8 +17,8 @@ impl PixelShader for TablePixel<'_> {
         let baked = self.s.baked.expect("table-pixel renders need a table");
         if hit.back_facing {
             // The tables hold the front hemisphere only: the back of a surface gets envmap.
-            return self.s.env.radiance(hit.r);
+            return self.s.first_reflectance(hit) * self.s.env.radiance(hit.r);
         }
-        baked.blend_radiance(&hit.corners(baked), -hit.d, hit.r, |d| self.s.env.radiance(d))
+        self.s.first_reflectance(hit) * baked.blend_radiance_with(&hit.corners(baked), -hit.d, hit.r, |d| self.s.env.radiance(d), |k| self.s.later_reflectance(k))
     }
 }

@@ -28,7 +28,7 @@ impl<'a> TableVertex<'a> {
             .into_par_iter()
             .map(|v| baked.lookup(v, (eye - positions[v]).normalize_or(baked.frame(v).n)))
             .collect();
-        let radiance = lookups.par_iter().map(|l| l.radiance(|d| s.env.radiance(d))).collect();
+        let radiance = lookups.par_iter().map(|l| l.radiance_with(|d| s.env.radiance(d), |k| s.later_reflectance(k))).collect();
         TableVertex { s, interp, lookups, radiance }
     }
 }
@@ -37,8 +37,11 @@ impl PixelShader for TableVertex<'_> {
     #[inline]
     fn shade(&self, hit: &SurfaceHit, _: &mut Counts) -> Vec3 {
         let baked = self.s.baked.expect("table-vertex renders need a table");
+        // The first reflection's Fresnel term is exact at the pixel; the table's later ones
+        // (F0^(k − 1)) are in the per-vertex radiance
+        let first = self.s.first_reflectance(hit);
         if hit.back_facing {
-            return self.s.env.radiance(hit.r);
+            return first * self.s.env.radiance(hit.r);
         }
         let corners = hit.corners(baked);
         if self.interp == VertexInterp::Direction {
@@ -47,15 +50,15 @@ impl PixelShader for TableVertex<'_> {
             if single && groups.iter().all(|g| g[0].k == groups[0][0].k) {
                 return match groups[0][0].k {
                     // All three corners leave after one reflection: the exact per-pixel mirror.
-                    1 => self.s.env.radiance(hit.r),
+                    1 => first * self.s.env.radiance(hit.r),
                     mirrorbake_core::table::TRAPPED => Vec3::ZERO,
-                    _ => {
+                    k => {
                         let d: Vec3 = corners.iter().zip(&groups).map(|(&(_, w), g)| w * g[0].dir_world).sum();
-                        self.s.env.radiance(d.normalize_or(hit.r))
+                        first * self.s.later_reflectance(k) * self.s.env.radiance(d.normalize_or(hit.r))
                     }
                 };
             }
         }
-        corners.iter().map(|&(v, w)| w * self.radiance[v]).sum()
+        first * corners.iter().map(|&(v, w)| w * self.radiance[v]).sum::<Vec3>()
     }
 }
