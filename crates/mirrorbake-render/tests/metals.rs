@@ -1,0 +1,163 @@
+//! Metals in the CPU renderer: every reflection on the object multiplies by the conductor's
+//! Fresnel term at its own angle. Two parallel plates (every bounce at the same angle) must give
+//! F(cos)^n exactly, n read off mirror renders at K = 1, 2, …; the gold teapot against the
+//! independent renderer (Mitsuba 3); hybrid equals raytrace for a metal too; the mirror's
+//! images are unchanged by the material code.
+
+use mirrorbake_core::camera::Camera;
+use mirrorbake_core::env::EnvMap;
+use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::material::Material;
+use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::mode::Mode;
+use mirrorbake_core::view::View;
+use mirrorbake_render::Scene;
+use std::path::PathBuf;
+
+/// Two 4 × 4 plates at y = 0 and y = 0.2 facing each other: every path between them keeps
+/// |d · n| = |d_y|.
+fn plates() -> Mesh {
+    let (a, h) = (2.0f32, 0.2f32);
+    let p = vec![
+        Vec3::new(-a, 0.0, -a),
+        Vec3::new(a, 0.0, -a),
+        Vec3::new(a, 0.0, a),
+        Vec3::new(-a, 0.0, a),
+        Vec3::new(-a, h, -a),
+        Vec3::new(a, h, -a),
+        Vec3::new(a, h, a),
+        Vec3::new(-a, h, a),
+    ];
+    let n = vec![Vec3::Y, Vec3::Y, Vec3::Y, Vec3::Y, -Vec3::Y, -Vec3::Y, -Vec3::Y, -Vec3::Y];
+    let t = vec![[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7]];
+    Mesh::new("plates", p, Some(n), t).unwrap()
+}
+
+fn white_env() -> EnvMap {
+    EnvMap::new("white", 8, 4, vec![Vec3::ONE; 32]).unwrap()
+}
+
+fn plates_view(max_bounces: u8) -> View {
+    View {
+        camera: Camera { origin: Vec3::new(-1.9, 0.1, 0.0), target: Vec3::new(0.0, 0.1, 0.0), up: Vec3::Y, fov_y_deg: 40.0 },
+        width: 40,
+        height: 40,
+        spp: 1,
+        max_bounces,
+        exposure: 0.0,
+        env_rotate_deg: 0.0,
+    }
+}
+
+#[test]
+fn parallel_plates_reflect_fresnel_to_the_power_of_the_bounce_count() {
+    let gold = Material::preset("gold").unwrap();
+    let mut scene = Scene::new(plates(), None, white_env()).unwrap();
+    // n per pixel: the smallest K at which the mirror's path leaves (white), from mirror renders
+    let kmax = 8u8;
+    let mirror: Vec<_> = (1..=kmax).map(|k| scene.render(Mode::Raytrace, &plates_view(k)).unwrap()).collect();
+    scene.material = gold;
+    let metal = scene.render(Mode::Raytrace, &plates_view(kmax)).unwrap();
+    let rays = plates_view(kmax).camera.try_build(40, 40).unwrap();
+    let mut seen = [0u32; 9];
+    for i in 0..40 * 40 {
+        if mirror[0].mask[i] == 0.0 {
+            assert_eq!(metal.image.pixels[i], Vec3::ONE, "pixel {i} misses the plates: the environment");
+            continue;
+        }
+        let Some(n) = (1..=kmax).find(|&k| mirror[k as usize - 1].image.pixels[i] == Vec3::ONE) else {
+            assert_eq!(metal.image.pixels[i], Vec3::ZERO, "pixel {i}: trapped past K is black");
+            continue;
+        };
+        seen[n as usize] += 1;
+        let d = rays.direction((i % 40) as f32 + 0.5, (i / 40) as f32 + 0.5);
+        let expected = gold.reflectance(d.y.abs()).powf(n as f32);
+        let got = metal.image.pixels[i];
+        assert!((got - expected).abs().max_element() < 2e-5 * n as f32, "pixel {i}, {n} bounces at cos {}: {got} vs {expected}", d.y.abs());
+    }
+    assert!(seen[1] > 20 && seen[2..].iter().filter(|&&c| c > 0).count() >= 3, "the view must see several bounce counts: {seen:?}");
+}
+
+#[test]
+fn hybrid_is_raytrace_and_the_mirror_is_unchanged() {
+    let mesh = mirrorbake_assets::builtin_mesh("corner").unwrap();
+    let env = mirrorbake_assets::load_env("city").unwrap();
+    let table = mirrorbake_bake::bake(&mesh, &mirrorbake_core::table::BakeParams::try_new("coarse", 8).unwrap(), &Default::default()).unwrap().table;
+    let mut scene = Scene::new(mesh.clone(), Some(table), env).unwrap();
+    let view = View { camera: mirrorbake_render::auto_camera(&mesh, 40.0), width: 48, height: 48, spp: 2, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
+    let mirror: Vec<_> = [Mode::Envmap, Mode::TablePixel, Mode::Raytrace].iter().map(|&m| scene.render(m, &view).unwrap().image).collect();
+    scene.material = Material::preset("copper").unwrap();
+    let h = scene.render(Mode::Hybrid, &view).unwrap();
+    let r = scene.render(Mode::Raytrace, &view).unwrap();
+    assert!(h.image.pixels == r.image.pixels, "hybrid with copper differs from raytrace");
+    // The metal darkens and colours: every object pixel's green and blue fall below the mirror's
+    let covered: Vec<usize> = (0..r.mask.len()).filter(|&i| r.mask[i] == 1.0 && mirror[2].pixels[i].max_element() > 0.05).collect();
+    assert!(covered.len() > 200);
+    for &i in &covered {
+        let (m, c) = (mirror[2].pixels[i], r.image.pixels[i]);
+        assert!(c.z < m.z && c.y < m.y && c.max_element() <= m.max_element() + 1e-6, "pixel {i}: mirror {m}, copper {c}");
+    }
+    // Back to the mirror: bit for bit what the mirror rendered before
+    scene.material = Material::Mirror;
+    for (j, &m) in [Mode::Envmap, Mode::TablePixel, Mode::Raytrace].iter().enumerate() {
+        assert!(scene.render(m, &view).unwrap().image.pixels == mirror[j].pixels, "{m:?}");
+    }
+}
+
+fn shared() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared");
+    if p.join("reference/metal_scenes.json").exists() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} not found", p.join("reference/metal_scenes.json").display());
+        None
+    }
+}
+
+/// `raytrace` with gold against Mitsuba 3 (4096 spp) on teapot_gold_city_k8, as the mirror
+/// scenes are checked (`reference.rs`: half resolution, 64 spp, 2 × 2 box), and every CPU mode's
+/// figure printed for docs/metals.md.
+#[test]
+fn gold_raytrace_matches_the_independent_reference() {
+    let Some(root) = shared() else { return };
+    let scenes: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.join("reference/metal_scenes.json")).unwrap()).unwrap();
+    for s in scenes["scenes"].as_array().unwrap() {
+        let v3 = |v: &serde_json::Value| Vec3::new(v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32, v[2].as_f64().unwrap() as f32);
+        let cam = &s["camera"];
+        let camera = Camera { origin: v3(&cam["origin"]), target: v3(&cam["target"]), up: v3(&cam["up"]), fov_y_deg: cam["vfov"].as_f64().unwrap() as f32 };
+        let (w, h) = (s["width"].as_u64().unwrap() as u32, s["height"].as_u64().unwrap() as u32);
+        let view = View { camera, width: w / 2, height: h / 2, spp: 64, max_bounces: s["max_reflections"].as_u64().unwrap() as u8, exposure: 0.0, env_rotate_deg: 0.0 };
+        let mesh = mirrorbake_assets::load_mesh(root.join(s["mesh"].as_str().unwrap()).to_str().unwrap()).unwrap();
+        let env = mirrorbake_assets::load_env(root.join(s["env"].as_str().unwrap()).to_str().unwrap()).unwrap();
+        let mut scene = Scene::new(mesh, None, env).unwrap();
+        scene.material = Material::conductor(v3(&s["metal"]["eta"]), v3(&s["metal"]["k"])).unwrap();
+        let out = scene.render(Mode::Raytrace, &view).unwrap();
+        let reference = mirrorbake_assets::read_image(&root.join(s["image"].as_str().unwrap())).unwrap();
+        let reference = downsample2(&reference);
+        let (_, _, mask) = mirrorbake_assets::read_mask(&root.join(s["mask"].as_str().unwrap())).unwrap();
+        let mask_img = mirrorbake_core::image::RgbImage { width: w, height: h, pixels: mask.iter().map(|&m| Vec3::splat(m)).collect() };
+        let mask: Vec<f32> = downsample2(&mask_img).pixels.iter().map(|p| p.x).collect();
+        let m = mirrorbake_render::compare::compare(&out.image, &reference, Some(&mask), 0.0).unwrap();
+        let psnr = m.psnr_masked_db.unwrap();
+        // The mirror teapot × city scenes reach 46 dB (bound 43) at this sampling; gold is darker
+        // and smoother, so the same bound holds
+        println!("{}: gold raytrace masked PSNR {psnr:.2} dB, FLIP {:.4}", s["name"], m.flip_masked.unwrap());
+        assert!(psnr >= 43.0, "{}: {psnr:.2} dB", s["name"]);
+        // A mirror render of the same view is far from the gold reference: the test can fail
+        scene.material = Material::Mirror;
+        let mirror = scene.render(Mode::Raytrace, &View { spp: 4, ..view }).unwrap();
+        let mm = mirrorbake_render::compare::compare(&mirror.image, &reference, Some(&mask), 0.0).unwrap();
+        assert!(mm.psnr_masked_db.unwrap() < psnr - 10.0, "mirror {:.2} dB", mm.psnr_masked_db.unwrap());
+    }
+}
+
+fn downsample2(img: &mirrorbake_core::image::RgbImage) -> mirrorbake_core::image::RgbImage {
+    let mut out = mirrorbake_core::image::RgbImage::new(img.width / 2, img.height / 2);
+    for y in 0..out.height {
+        for x in 0..out.width {
+            let s = img.get(2 * x, 2 * y) + img.get(2 * x + 1, 2 * y) + img.get(2 * x, 2 * y + 1) + img.get(2 * x + 1, 2 * y + 1);
+            out.set(x, y, s * 0.25);
+        }
+    }
+    out
+}
