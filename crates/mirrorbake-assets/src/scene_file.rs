@@ -39,12 +39,42 @@ pub struct SceneFile {
     pub max_bounces: Option<u32>,
     pub exposure: Option<f32>,
     pub env_rotate: Option<f32>,
+    /// The object's material: a preset name (`"gold"`), or `{ eta = [..], k = [..] }` (a
+    /// `metal_scenes.json` entry's object, whose `name` is then ignored).
+    pub metal: Option<SceneMetal>,
     /// Ignored, with `image`, `mask` and `preview` (the reference render's files): lets a
     /// `../shared/reference/scenes.json` entry be used as is.
     pub name: Option<String>,
     pub image: Option<String>,
     pub mask: Option<String>,
     pub preview: Option<String>,
+}
+
+/// A scene file's `metal`.
+#[derive(Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum SceneMetal {
+    Preset(String),
+    Conductor {
+        #[serde(default)]
+        name: Option<String>,
+        eta: [f32; 3],
+        k: [f32; 3],
+    },
+}
+
+impl SceneMetal {
+    /// The material it names.
+    ///
+    /// # Errors
+    /// An unknown preset (with the list) or a bad η / k.
+    pub fn material(&self) -> Result<mirrorbake_core::material::Material, String> {
+        use mirrorbake_core::material::Material;
+        match self {
+            SceneMetal::Preset(name) => Material::preset(name),
+            SceneMetal::Conductor { eta, k, .. } => Material::conductor((*eta).into(), (*k).into()),
+        }
+    }
 }
 
 /// A `scenes.json`-style camera object; the top-level `origin`, `target`, `up` and `fov` win

@@ -491,3 +491,30 @@ fn bake_stores_the_direction_masks_that_hybrid_reads() {
     assert_rejected(&o, "bake --masks --vertices", "shard cannot carry direction masks");
     assert!(!p.join("s.mbt").exists());
 }
+
+#[test]
+fn metals_are_chosen_by_flag_or_scene_file_and_bad_ones_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let base = ["render", "corner", "--size", "24x24", "--mode", "raytrace"];
+    let render = |extra: &[&str]| run_in(p, &[&base[..], extra].concat());
+    for (extra, out) in [(&["--metal", "gold"][..], "g.png"), (&["--eta", "0.183,0.421,1.373", "--k", "3.424,2.346,1.770"], "e.png"), (&["--metal", "mirror"], "m.png"), (&[], "d.png")] {
+        assert_ok(&render(&[extra, &["-o", out]].concat()), out);
+    }
+    std::fs::write(p.join("gold.json"), r#"{"metal": {"name": "gold", "eta": [0.183, 0.421, 1.373], "k": [3.424, 2.346, 1.770]}}"#).unwrap();
+    std::fs::write(p.join("copper.toml"), "metal = \"copper\"\n").unwrap();
+    assert_ok(&render(&["--scene", "gold.json", "-o", "s.png"]), "scene file metal object");
+    assert_ok(&render(&["--scene", "copper.toml", "-o", "c.png"]), "scene file metal name");
+    assert_ok(&render(&["--scene", "copper.toml", "--metal", "gold", "-o", "o.png"]), "the flag wins over the file");
+    let png = |f: &str| std::fs::read(p.join(f)).unwrap();
+    // The preset is its eta and k; the mirror is the default; the flag wins over the file
+    assert!(png("g.png") == png("e.png") && png("g.png") == png("s.png") && png("o.png") == png("g.png"));
+    assert!(png("m.png") == png("d.png") && png("g.png") != png("m.png") && png("c.png") != png("g.png"));
+    assert_rejected(&render(&["--metal", "unobtainium", "-o", "x.png"]), "an unknown metal", "gold, copper, silver, aluminium, chrome");
+    assert_rejected(&render(&["--eta", "0.2,-1,0.3", "--k", "1,1,1", "-o", "x.png"]), "a negative eta", "green channel");
+    assert_rejected(&render(&["--eta", "0.2,nan,0.3", "--k", "1,1,1", "-o", "x.png"]), "a NaN eta", "not finite");
+    assert_rejected(&render(&["--eta", "1,1,1", "-o", "x.png"]), "eta without k", "--k");
+    std::fs::write(p.join("bad.json"), r#"{"metal": "brass"}"#).unwrap();
+    assert_rejected(&render(&["--scene", "bad.json", "-o", "x.png"]), "an unknown metal in a scene file", "brass");
+    assert!(!p.join("x.png").exists());
+}

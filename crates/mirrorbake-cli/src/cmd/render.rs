@@ -34,6 +34,8 @@ pub struct Args {
     pub table: Option<PathBuf>,
     #[command(flatten)]
     pub view: ViewArgs,
+    #[command(flatten)]
+    pub material: MaterialArgs,
     /// Also write the coverage mask (1 where a camera ray hits the object) as PNG.
     #[arg(long)]
     pub mask: Option<PathBuf>,
@@ -55,6 +57,34 @@ pub struct Args {
     /// hybrid (CPU): also trace the samples the flag leaves untraced and report how many would have reflected on the object ("missed"). The image is unchanged.
     #[arg(long)]
     pub audit_misses: bool,
+}
+
+/// The object's material (docs/metals.md), shared by the commands that render.
+#[derive(clap::Args, Clone, Default)]
+pub struct MaterialArgs {
+    /// The object's material: mirror (the default: reflectance 1), gold, copper, silver, aluminium or chrome (a conductor's Fresnel term at every reflection on the object). Overrides the scene file's "metal".
+    #[arg(long, conflicts_with_all = ["eta", "k"])]
+    pub metal: Option<String>,
+    /// Any conductor instead of a preset: the real part n of its complex index of refraction, R,G,B (with --k).
+    #[arg(long, value_parser = parse_vec3, requires = "k")]
+    pub eta: Option<Vec3>,
+    /// Any conductor: the imaginary part k (extinction) of its index of refraction, R,G,B (with --eta).
+    #[arg(long, value_parser = parse_vec3, requires = "eta")]
+    pub k: Option<Vec3>,
+}
+
+impl MaterialArgs {
+    /// Flags over the scene file's `metal` over the mirror.
+    pub fn resolve(&self, file: &SceneFile) -> Result<mirrorbake_core::material::Material> {
+        use mirrorbake_core::material::Material;
+        let m = match (&self.metal, self.eta, self.k, &file.metal) {
+            (Some(name), ..) => Material::preset(name).map_err(|e| anyhow::anyhow!("--metal: {e}"))?,
+            (None, Some(eta), Some(k), _) => Material::conductor(eta, k).map_err(|e| anyhow::anyhow!("--eta/--k: {e}"))?,
+            (None, _, _, Some(m)) => m.material().map_err(|e| anyhow::anyhow!("the scene file's metal: {e}"))?,
+            _ => Material::Mirror,
+        };
+        Ok(m)
+    }
 }
 
 /// Camera and image flags, shared by the commands that render.
@@ -163,6 +193,7 @@ pub fn run(a: Args) -> Result<()> {
     let mesh = inputs::load_mesh(mesh_spec)?;
     let env = inputs::load_env(a.env.as_deref().or(file.env.as_deref()))?;
     let view = a.view.resolve(&file, &mesh)?;
+    let material = a.material.resolve(&file)?;
     let table_path = a.table.clone().or(file.table.clone()).or_else(|| inputs::embedded_table(mesh_spec));
     let conservative = mode == Mode::Hybrid && a.hybrid_flag == "conservative";
     // The conservative hybrid needs no table, but reads its masks from one when it is given
@@ -184,6 +215,8 @@ pub fn run(a: Args) -> Result<()> {
     };
     if a.gpu && mode == Mode::Hybrid && a.audit_misses {
         eprintln!("note: --audit-misses runs on the CPU only; rendering on the CPU instead");
+    } else if a.gpu && !material.is_mirror() {
+        eprintln!("note: the GPU renderer draws the mirror only so far ({material}); rendering on the CPU instead");
     } else if a.gpu {
         match render_gpu(&mesh, table.as_ref(), &env, mode, &view, conservative) {
             Ok((image, counts)) => {
@@ -217,6 +250,7 @@ pub fn run(a: Args) -> Result<()> {
     scene.vertex_interp = if a.vertex_interp == "radiance" { VertexInterp::Radiance } else { VertexInterp::Direction };
     scene.audit_misses = a.audit_misses && mode == Mode::Hybrid;
     scene.hybrid_flag = if conservative { HybridFlag::Conservative } else { HybridFlag::TableSamples };
+    scene.material = material;
     if conservative && !scene.has_direction_masks() {
         let start = std::time::Instant::now();
         scene.direction_masks();
