@@ -16,6 +16,7 @@
 pub mod bake;
 pub mod bvh;
 pub mod first_hit;
+pub mod later;
 pub mod report;
 pub mod trace;
 pub mod visibility;

@@ -108,6 +108,8 @@ pub struct Scene {
     pub hybrid_flag: modes::hybrid::HybridFlag,
     /// The object's material (SPEC.md, "Metals"): the mirror by default.
     pub material: mirrorbake_core::material::Material,
+    /// How `table-pixel` weighs a metal's later reflections (`table-vertex` uses F0^(k − 1)).
+    pub later_bounces: modes::LaterBounces,
     pub progress: Option<RowProgress>,
     /// Worker threads; `None` uses all cores.
     pub threads: Option<usize>,
@@ -150,6 +152,7 @@ impl Scene {
             audit_misses: false,
             hybrid_flag: Default::default(),
             material: Default::default(),
+            later_bounces: Default::default(),
             progress: None,
             threads: None,
             table_name: table_name.to_string(),
@@ -257,6 +260,7 @@ impl Scene {
             baked,
             max_bounces: view.max_bounces,
             material: self.material,
+            later: &self.later_bounces,
         };
         let shader: Box<dyn PixelShader + '_> = match mode {
             Mode::Envmap => Box::new(modes::envmap::Envmap { s: &shading }),

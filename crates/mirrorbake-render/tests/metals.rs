@@ -151,6 +151,70 @@ fn gold_raytrace_matches_the_independent_reference() {
     }
 }
 
+/// The table modes' later reflections with gold, three ways (docs/metals.md): (a) the exact RGB
+/// throughput per k ≥ 2 sample (rebaked per material), (b) the material-independent mean cosine
+/// of the later reflections (one byte per k ≥ 2 sample), (c) F0^(k − 1) (no data), each in
+/// `table-pixel` against Mitsuba 3's gold teapot. Prints the figures of docs/metals.md:
+/// `cargo test -p mirrorbake-render --test metals -- --nocapture later`.
+#[test]
+fn later_bounce_representations_on_the_gold_teapot() {
+    use mirrorbake_render::modes::LaterBounces;
+    let Some(root) = shared() else { return };
+    let scenes: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.join("reference/metal_scenes.json")).unwrap()).unwrap();
+    let s = &scenes["scenes"][0];
+    let v3 = |v: &serde_json::Value| Vec3::new(v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32, v[2].as_f64().unwrap() as f32);
+    let cam = &s["camera"];
+    let camera = Camera { origin: v3(&cam["origin"]), target: v3(&cam["target"]), up: v3(&cam["up"]), fov_y_deg: cam["vfov"].as_f64().unwrap() as f32 };
+    let (w, h) = (s["width"].as_u64().unwrap() as u32, s["height"].as_u64().unwrap() as u32);
+    let view = View { camera, width: w / 2, height: h / 2, spp: 16, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
+    let mesh = mirrorbake_assets::load_mesh(root.join(s["mesh"].as_str().unwrap()).to_str().unwrap()).unwrap();
+    let env = mirrorbake_assets::load_env(root.join(s["env"].as_str().unwrap()).to_str().unwrap()).unwrap();
+    let gold = Material::conductor(v3(&s["metal"]["eta"]), v3(&s["metal"]["k"])).unwrap();
+    let table = mirrorbake_bake::bake(&mesh, &mirrorbake_core::table::BakeParams::paper(), &Default::default()).unwrap().table;
+    let later = mirrorbake_bake::later::later_bounces(&mesh, &table, &gold);
+    let compact = table.encode(mirrorbake_core::table::Encoding::COMPACT).len();
+    let mut scene = Scene::new(mesh, Some(table.clone()), env).unwrap();
+    scene.material = gold;
+    let reference = downsample2(&mirrorbake_assets::read_image(&root.join(s["image"].as_str().unwrap())).unwrap());
+    let (_, _, mask) = mirrorbake_assets::read_mask(&root.join(s["mask"].as_str().unwrap())).unwrap();
+    let mask_img = mirrorbake_core::image::RgbImage { width: w, height: h, pixels: mask.iter().map(|&m| Vec3::splat(m)).collect() };
+    let mask: Vec<f32> = downsample2(&mask_img).pixels.iter().map(|p| p.x).collect();
+    let db = |scene: &Scene, mode: Mode| {
+        let out = scene.render(mode, &view).unwrap();
+        let m = mirrorbake_render::compare::compare(&out.image, &reference, Some(&mask), 0.0).unwrap();
+        (m.psnr_masked_db.unwrap(), m.flip_masked.unwrap(), out.image)
+    };
+    let envmap = db(&scene, Mode::Envmap).0;
+    // The bytes (b) adds: one per k ≥ 2 sample, in sample order, zstd level 9 as the table's sections
+    let kept: Vec<u8> = table.k.iter().zip(&later.mean_cos).filter(|(&k, _)| k >= 2).map(|(_, &c)| (c.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+    let b_bytes = zstd::encode_all(&kept[..], 9).unwrap().len();
+    let mut results = vec![];
+    for (name, model) in [
+        ("(a) exact throughput", LaterBounces::Throughput(std::sync::Arc::new(later.throughput.clone()))),
+        ("(b) mean cosine", LaterBounces::mean_cosine(&later.mean_cos)),
+        ("(c) F0^(k-1)", LaterBounces::F0Power),
+    ] {
+        scene.later_bounces = model;
+        let (psnr, flip, image) = db(&scene, Mode::TablePixel);
+        println!("gold table-pixel {name}: masked PSNR {psnr:.2} dB, FLIP {flip:.4}");
+        results.push((psnr, image));
+    }
+    println!("gold envmap {envmap:.2} dB; compact table {compact} bytes; (a) 6 bytes (3 × f16) per k ≥ 2 sample per material = {} raw; (b) {} bytes raw, {b_bytes} zstd (+{:.1} %)", 6 * kept.len(), kept.len(), 100.0 * b_bytes as f64 / compact as f64);
+    // Each against (a) itself: the error of the throughput alone, the lookup's shared
+    for (name, i) in [("(b)", 1), ("(c)", 2)] {
+        let m = mirrorbake_render::compare::compare(&results[i].1, &results[0].1, Some(&mask), 0.0).unwrap();
+        println!("gold table-pixel {name} against (a): masked PSNR {:.2} dB, FLIP {:.4}", m.psnr_masked_db.unwrap(), m.flip_masked.unwrap());
+    }
+    // Every representation beats environment mapping; the exact one differs from the others
+    for (psnr, _) in &results {
+        assert!(*psnr > envmap + 3.0, "{psnr:.2} vs envmap {envmap:.2}");
+    }
+    assert!(results[0].1.pixels != results[2].1.pixels);
+    // The goal that picked the default: F0^(k − 1), material independent and free, within
+    // 0.5 dB of the exact throughput against the reference
+    assert!(results[2].0 >= results[0].0 - 0.5, "(c) {:.2} dB vs (a) {:.2} dB", results[2].0, results[0].0);
+}
+
 fn downsample2(img: &mirrorbake_core::image::RgbImage) -> mirrorbake_core::image::RgbImage {
     let mut out = mirrorbake_core::image::RgbImage::new(img.width / 2, img.height / 2);
     for y in 0..out.height {

@@ -106,6 +106,15 @@ impl BakedMesh {
     /// As [`BakedMesh::lookup`], with the k = 1 direction given by the caller (per-pixel
     /// evaluation uses the pixel's own reflection, SPEC `table-pixel`).
     pub fn lookup_with_k1(&self, vertex: usize, wo_world: Vec3, k1_dir_world: Vec3) -> Lookup {
+        self.lookup_weighing(vertex, wo_world, k1_dir_world, |_| Vec3::ZERO).0
+    }
+
+    /// As [`BakedMesh::lookup_with_k1`], also summing `value(sample)` (the index into the
+    /// table's samples, `v · S + s`) weighted by the bilinear weights, per group: Σ w_i value_i.
+    #[inline]
+    pub fn lookup_weighing(&self, vertex: usize, wo_world: Vec3, k1_dir_world: Vec3, value: impl Fn(usize) -> Vec3) -> (Lookup, [Vec3; 4]) {
+        let row = vertex * self.table.header.params.layout.count();
+        let mut sums = [Vec3::ZERO; 4];
         let frame = &self.frames[vertex];
         let corners = self.table.header.params.layout.cell(frame.to_local(wo_world));
         let k = self.table.k_of(vertex);
@@ -123,13 +132,15 @@ impl BakedMesh {
                 1 => k1_dir_world,
                 _ => self.exit_dirs[exit[s as usize] as usize],
             };
-            match groups[..len].iter_mut().find(|g| g.k == ks) {
-                Some(g) => {
-                    g.weight += w;
-                    g.dir_world += w * d;
+            match groups[..len].iter().position(|g| g.k == ks) {
+                Some(i) => {
+                    groups[i].weight += w;
+                    groups[i].dir_world += w * d;
+                    sums[i] += w * value(row + s as usize);
                 }
                 None => {
                     groups[len] = Group { weight: w, k: ks, dir_world: w * d };
+                    sums[len] = w * value(row + s as usize);
                     len += 1;
                 }
             }
@@ -144,7 +155,7 @@ impl BakedMesh {
                 g.dir_world = k1_dir_world;
             }
         }
-        Lookup { groups, len: len as u8 }
+        (Lookup { groups, len: len as u8 }, sums)
     }
 
     /// True when any of `vertex`'s corner samples for `wo_world` has k ≠ 1: self-reflection is
@@ -174,6 +185,33 @@ impl BakedMesh {
     /// self-reflects this costs one lookup, like `envmap`.
     pub fn blend_radiance(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3) -> Vec3 {
         self.blend_radiance_with(corners, wo_world, k1_dir_world, env, |_| Vec3::ONE)
+    }
+
+    /// As [`BakedMesh::blend_radiance`], the light of each k ≥ 2 group scaled by the bilinear
+    /// mean of `later(sample)` over the group's samples (`v · S + s`): per-sample throughputs
+    /// of the reflections after the first (docs/metals.md compares the representations).
+    pub fn blend_radiance_per_sample(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3, later: impl Fn(usize) -> Vec3) -> Vec3 {
+        let mut k1_weight = 0.0;
+        let mut sum = Vec3::ZERO;
+        for &(v, w) in corners {
+            if self.never_self_reflects[v] {
+                k1_weight += w;
+                continue;
+            }
+            let (lookup, sums) = self.lookup_weighing(v, wo_world, k1_dir_world, &later);
+            for (g, t) in lookup.groups().iter().zip(sums) {
+                match g.k {
+                    1 => k1_weight += w * g.weight,
+                    TRAPPED => {}
+                    // Σ_i w_i T_i · L(d_g): the group's light times its samples' mean throughput
+                    _ => sum += w * t * env(g.dir_world),
+                }
+            }
+        }
+        if k1_weight > 0.0 {
+            sum += k1_weight * env(k1_dir_world);
+        }
+        sum
     }
 
     /// As [`BakedMesh::blend_radiance`], the light of each k ≥ 2 group scaled by `later(k)`

@@ -15,6 +15,29 @@ use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::material::Material;
 use mirrorbake_core::table::BakedMesh;
 
+/// How the table modes weigh a metal's reflections after the first, whose angles the table
+/// does not keep (docs/metals.md compares them).
+#[derive(Clone, Debug, Default)]
+pub enum LaterBounces {
+    /// F0^(k − 1): the reflectance at normal incidence per later reflection. No data, any
+    /// material: the default.
+    #[default]
+    F0Power,
+    /// The exact RGB throughput of the later reflections per table sample (`v · S + s`), for
+    /// the one material it was computed with (`mirrorbake_bake::later`).
+    Throughput(std::sync::Arc<Vec<Vec3>>),
+    /// The mean cosine of the later reflections per table sample, quantised to a byte
+    /// (c̄ = q / 255): F(c̄)^(k − 1), for any material.
+    MeanCosine(std::sync::Arc<Vec<u8>>),
+}
+
+impl LaterBounces {
+    /// The byte per sample of [`LaterBounces::MeanCosine`], from the re-traced cosines.
+    pub fn mean_cosine(mean_cos: &[f32]) -> LaterBounces {
+        LaterBounces::MeanCosine(std::sync::Arc::new(mean_cos.iter().map(|&c| (c.clamp(0.0, 1.0) * 255.0).round() as u8).collect()))
+    }
+}
+
 /// What every mode shades with.
 pub struct Shading<'a> {
     pub tracer: Tracer<'a>,
@@ -24,6 +47,8 @@ pub struct Shading<'a> {
     pub max_bounces: u8,
     /// The object's material: its Fresnel term multiplies every reflection on the object.
     pub material: Material,
+    /// The table modes' model of a metal's later reflections.
+    pub later: &'a LaterBounces,
 }
 
 /// A camera sample on the object: the surface point (normals facing the camera), the incoming
