@@ -122,6 +122,9 @@ pub struct GpuRenderer {
     stats: SceneStats,
     /// How `table-vertex` interpolates (default as the CPU renderer's).
     pub vertex_interp: VertexInterp,
+    /// The object's material (docs/metals.md): the mirror by default; set it any time, the next
+    /// frame uses it (the viewer's material picker).
+    pub material: mirrorbake_core::material::Material,
     pub(crate) headless: Mutex<Option<crate::headless::Offscreen>>,
 }
 
@@ -304,6 +307,7 @@ impl GpuRenderer {
             bounds_radius: (hi - lo).length() * 0.5,
             stats,
             vertex_interp: VertexInterp::default(),
+            material: Default::default(),
             headless: Mutex::new(None),
             ctx,
         };
@@ -416,6 +420,7 @@ impl GpuRenderer {
         // The mirror paths of hybrid and raytrace: K and the origin offset
         u.options[1] = view.max_bounces as u32;
         u.env[2] = self.trace_offset;
+        u.set_material(&self.material);
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         Ok(())
     }

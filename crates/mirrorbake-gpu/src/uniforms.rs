@@ -27,6 +27,21 @@ pub struct FrameUniforms {
     pub table: [u32; 4],
     /// x: `table-vertex` interpolation (0 [`VertexInterp::Radiance`], 1 [`VertexInterp::Direction`]).
     pub options: [u32; 4],
+    /// The object's material (`mirrorbake_core::material`): xyz the conductor's η per RGB, w 1
+    /// for a conductor, 0 for the mirror.
+    pub metal_eta: [f32; 4],
+    /// xyz the conductor's k per RGB.
+    pub metal_k: [f32; 4],
+}
+
+impl FrameUniforms {
+    /// Sets the material the shaders' `reflectance` evaluates.
+    pub fn set_material(&mut self, material: &mirrorbake_core::material::Material) {
+        (self.metal_eta, self.metal_k) = match *material {
+            mirrorbake_core::material::Material::Mirror => ([0.0; 4], [0.0; 4]),
+            mirrorbake_core::material::Material::Conductor { eta, k } => ([eta.x, eta.y, eta.z, 1.0], [k.x, k.y, k.z, 0.0]),
+        };
+    }
 }
 
 /// How `table-vertex` interpolates across a triangle; the same choice as mirrorbake-render's
@@ -128,6 +143,8 @@ impl FrameUniforms {
             env: [env_rotation_rad.cos(), env_rotation_rad.sin(), 0.0, 0.0],
             table,
             options: [(vertex_interp == VertexInterp::Direction) as u32, 0, 0, 0],
+            metal_eta: [0.0; 4],
+            metal_k: [0.0; 4],
         }
     }
 }

@@ -7,6 +7,7 @@ mod common;
 
 use mirrorbake_bake::{bake, BakeOptions};
 use mirrorbake_core::{dirs::SampleLayout, env::EnvMap, glam::Vec3, mesh::Mesh, mode::Mode, table::BakeParams, table::Table, view::View, visibility::DirectionMasks};
+use mirrorbake_core::material::Material;
 use mirrorbake_render::modes::hybrid::HybridFlag;
 use std::sync::OnceLock;
 
@@ -39,14 +40,22 @@ fn check(mode: Mode, spp: u32) {
 /// `flag` picks hybrid's flag on both renderers: the GPU one is handed the CPU's masks for the
 /// conservative flag, none for the table flag (it then reads the table).
 fn check_flag(mode: Mode, spp: u32, flag: HybridFlag) {
+    check_with(mode, spp, flag, Material::Mirror);
+}
+
+/// As [`check_flag`], the object `material` on both renderers (docs/metals.md).
+fn check_with(mode: Mode, spp: u32, flag: HybridFlag, material: Material) {
     let flag_name = if flag == HybridFlag::TableSamples { "_table_flag" } else { "" };
-    let name = format!("teapot_{}{flag_name}_{spp}spp_matches_cpu_renderer", mode.name().replace('-', "_"));
+    let metal = if material.is_mirror() { String::new() } else { format!("_{material}") };
+    let name = format!("teapot_{}{flag_name}{metal}_{spp}spp_matches_cpu_renderer", mode.name().replace('-', "_"));
     let (mesh, table, env) = scene();
     let Some(mut gpu) = common::renderer_or_skip(&name, mesh, Some(table), env) else {
         return;
     };
     let mut cpu = mirrorbake_render::Scene::new(mesh.clone(), Some(table.clone()), env.clone()).expect("scene");
     cpu.hybrid_flag = flag;
+    cpu.material = material;
+    gpu.material = material;
     if mode == Mode::Hybrid && flag == HybridFlag::Conservative {
         gpu.set_direction_masks(masks()).expect("masks fit the mesh");
     }
@@ -213,4 +222,42 @@ fn a_flag_only_table_drives_hybrid_alone() {
         let e = flag_only.render(mode, &view).unwrap_err().to_string();
         assert!(e.contains("flag-only") && e.contains(mode.name()), "{e}");
     }
+}
+
+#[test]
+fn every_mode_with_gold_matches_cpu_renderer_on_the_teapot() {
+    // The Fresnel term in every pass: envmap's one reflection, the table modes' first at the
+    // fragment and F0^(k − 1) after it, every reflection of hybrid's and raytrace's paths
+    let gold = Material::preset("gold").unwrap();
+    for mode in [Mode::Envmap, Mode::TableVertex, Mode::TablePixel, Mode::Hybrid, Mode::Raytrace] {
+        check_with(mode, 1, HybridFlag::Conservative, gold);
+    }
+}
+
+#[test]
+fn the_material_changes_between_frames() {
+    // One renderer, the material switched live: copper, then the mirror again, bit for bit
+    let (mesh, table, env) = scene();
+    let Some(mut gpu) = common::renderer_or_skip("the_material_changes_between_frames", mesh, Some(table), env) else {
+        return;
+    };
+    let view = View { camera: mirrorbake_render::auto_camera(mesh, 40.0), width: 64, height: 64, spp: 1, max_bounces: table.header.params.max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };
+    let mirror = gpu.render(Mode::TablePixel, &view).unwrap();
+    gpu.material = Material::preset("copper").unwrap();
+    let copper = gpu.render(Mode::TablePixel, &view).unwrap();
+    gpu.material = Material::Mirror;
+    let again = gpu.render(Mode::TablePixel, &view).unwrap();
+    assert!(mirror.pixels == again.pixels && mirror.pixels != copper.pixels);
+    // A reflectance in [0, 1] per channel: no pixel brightens; the object's pixels darken, blue
+    // (copper's lowest reflectance) most
+    let (mut darker, mut blue_ratio) = (0, 0.0f64);
+    for (m, c) in mirror.pixels.iter().zip(&copper.pixels) {
+        assert!(c.cmple(*m + 1e-5).all(), "mirror {m}, copper {c}");
+        if c.max_element() < m.max_element() - 1e-4 {
+            darker += 1;
+            blue_ratio += (c.z / m.z.max(1e-6)) as f64;
+        }
+    }
+    assert!(darker > 300, "{darker} object pixels darkened");
+    assert!(blue_ratio / (darker as f64) < 0.75, "blue keeps {:.2} of the mirror's", blue_ratio / darker as f64);
 }

@@ -29,6 +29,10 @@ struct FrameUniforms {
     table: vec4<u32>,
     // x: table-vertex interpolation (0 radiance, 1 direction)
     options: vec4<u32>,
+    // The object's material: xyz η per RGB, w 1 for a conductor (0: the mirror)
+    metal_eta: vec4<f32>,
+    // xyz k per RGB
+    metal_k: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -87,6 +91,42 @@ fn acos_precise(x: f32) -> f32 {
 // Mirror reflection r = d − 2 (d·n) n; d travels along the ray.
 fn reflect_dir(d: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return d - 2.0 * dot(d, n) * n;
+}
+
+// mirrorbake_core::material::fresnel_conductor (SPEC "Metals"), in f32: the full unpolarised
+// conductor Fresnel reflectance of one channel at cos θ = c.
+fn fresnel_conductor(c_in: f32, n: f32, k: f32) -> f32 {
+    let c = clamp(c_in, 0.0, 1.0);
+    let c2 = c * c;
+    let s2 = 1.0 - c2;
+    let t = n * n - k * k - s2;
+    let a2b2 = sqrt(t * t + 4.0 * n * n * k * k);
+    let a = sqrt(max((a2b2 + t) * 0.5, 0.0));
+    let rs = (a2b2 + c2 - 2.0 * a * c) / (a2b2 + c2 + 2.0 * a * c);
+    let ac_s2 = 2.0 * a * c * s2;
+    let rp = rs * (a2b2 * c2 + s2 * s2 - ac_s2) / (a2b2 * c2 + s2 * s2 + ac_s2);
+    let f = 0.5 * (rs + rp);
+    // 0 / 0 only at grazing incidence on a degenerate index: the limit is 1
+    return select(1.0, f, f == f && abs(f) <= 1.0e30);
+}
+
+// Material::reflectance: the object's RGB reflectance at cos θ = |d · n| (1 for the mirror).
+fn reflectance(cos_theta: f32) -> vec3<f32> {
+    if (frame.metal_eta.w == 0.0) {
+        return vec3<f32>(1.0);
+    }
+    let e = frame.metal_eta.xyz;
+    let k = frame.metal_k.xyz;
+    return vec3<f32>(fresnel_conductor(cos_theta, e.x, k.x), fresnel_conductor(cos_theta, e.y, k.y), fresnel_conductor(cos_theta, e.z, k.z));
+}
+
+// Shading::later_reflectance: the table modes' reflections after the first of a k-bounce
+// sample, F0^(k − 1) (docs/metals.md).
+fn later_reflectance(k: u32) -> vec3<f32> {
+    if (frame.metal_eta.w == 0.0 || k <= 1u || k == TRAPPED_K) {
+        return vec3<f32>(1.0);
+    }
+    return pow(reflectance(1.0), vec3<f32>(f32(k - 1u)));
 }
 
 // Direction toward the environment → (u, v): u = fract(atan2(x, −z) / 2π), v = acos(y) / π.

@@ -5,5 +5,5 @@
 fn fs_envmap(in: MeshVarying, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
     let d = fragment_dir(in.clip_position);
     let n = shading_normal(in.normal_world, front_facing);
-    return encode_output(env_radiance(reflect_dir(d, n)));
+    return encode_output(reflectance(abs(dot(d, n))) * env_radiance(reflect_dir(d, n)));
 }

@@ -60,7 +60,7 @@ fn hybrid_fragment(in: MeshVarying, trace_all: bool) -> HybridOutput {
         out.color = vec4<f32>(0.0, 0.0, 0.0, 1.0);
         out.visibility = vec4<u32>(in.leaf + 1u, bitcast<vec3<u32>>(in.bary));
     } else {
-        out.color = encode_output(env_radiance(r));
+        out.color = encode_output(reflectance(abs(dot(d, n))) * env_radiance(r));
         out.visibility = vec4<u32>(0u, 1u, 0u, 0u);
     }
     return out;

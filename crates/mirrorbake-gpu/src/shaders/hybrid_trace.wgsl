@@ -79,7 +79,7 @@ fn cs_hybrid_trace(@builtin(global_invocation_id) id: vec3<u32>) {
     atomicAdd(&hybrid_counts.rays, end.rays);
     var radiance = vec3<f32>(0.0);
     if (end.k != TRAPPED_K) {
-        radiance = env_radiance(end.dir);
+        radiance = reflectance(abs(dot(d, n))) * end.throughput * env_radiance(end.dir);
     }
     hybrid_traced[pixel] = encode_output(radiance);
 }

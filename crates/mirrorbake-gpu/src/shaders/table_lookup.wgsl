@@ -139,7 +139,7 @@ fn lookup_radiance(l: Lookup) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
     for (var g = 0u; g < groups.len; g = g + 1u) {
         if (groups.k[g] != TRAPPED_K) {
-            sum = sum + groups.weight[g] * env_radiance(groups.dir[g]);
+            sum = sum + groups.weight[g] * later_reflectance(groups.k[g]) * env_radiance(groups.dir[g]);
         }
     }
     return sum;

@@ -8,9 +8,11 @@ fn fs_table_pixel(in: MeshVarying, @builtin(front_facing) front_facing: bool) ->
     let wo = -d;
     let n = shading_normal(in.normal_world, front_facing);
     let k1 = reflect_dir(d, n);
+    // The first reflection's Fresnel term at the fragment; the later ones F0^(k − 1)
+    let first = reflectance(abs(dot(d, n)));
     if (!front_facing) {
         // The tables hold the front hemisphere only: the back of a surface gets envmap (as the CPU)
-        return encode_output(env_radiance(k1));
+        return encode_output(first * env_radiance(k1));
     }
     // Σ_v b_v Σ_g W_g L(d_g) (BakedMesh::blend_radiance): every k = 1 group points along k1,
     // so their weights are summed and the environment read once, as envmap does
@@ -27,12 +29,12 @@ fn fs_table_pixel(in: MeshVarying, @builtin(front_facing) front_facing: bool) ->
             if (l.k[g] == 1u) {
                 k1_weight = k1_weight + w;
             } else if (l.k[g] != TRAPPED_K) {
-                sum = sum + w * env_radiance(l.dir[g]);
+                sum = sum + w * later_reflectance(l.k[g]) * env_radiance(l.dir[g]);
             }
         }
     }
     if (k1_weight > 0.0) {
         sum = sum + k1_weight * env_radiance(k1);
     }
-    return encode_output(sum);
+    return encode_output(first * sum);
 }

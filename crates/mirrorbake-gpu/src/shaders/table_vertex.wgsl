@@ -17,9 +17,13 @@ const MULTI_GROUP: u32 = 0xffffu;
 @fragment
 fn fs_table_vertex(in: MeshVarying, @builtin(front_facing) front_facing: bool) -> @location(0) vec4<f32> {
     let d = fragment_dir(in.clip_position);
-    let r = reflect_dir(d, shading_normal(in.normal_world, front_facing));
+    let n = shading_normal(in.normal_world, front_facing);
+    let r = reflect_dir(d, n);
+    // The first reflection's Fresnel term at the fragment; the later ones are in the per-vertex
+    // radiance (F0^(k − 1))
+    let first = reflectance(abs(dot(d, n)));
     if (!front_facing) {
-        return encode_output(env_radiance(r));
+        return encode_output(first * env_radiance(r));
     }
     var radiance = vec3<f32>(0.0);
     var dir = vec3<f32>(0.0);
@@ -33,12 +37,12 @@ fn fs_table_vertex(in: MeshVarying, @builtin(front_facing) front_facing: bool) -
     }
     if (frame.options.x == 1u && same) {
         if (k0 == 1u) {
-            return encode_output(env_radiance(r));
+            return encode_output(first * env_radiance(r));
         }
         if (k0 == TRAPPED_K) {
             return encode_output(vec3<f32>(0.0));
         }
-        return encode_output(env_radiance(normalize_or(dir, r)));
+        return encode_output(first * later_reflectance(k0) * env_radiance(normalize_or(dir, r)));
     }
-    return encode_output(radiance);
+    return encode_output(first * radiance);
 }

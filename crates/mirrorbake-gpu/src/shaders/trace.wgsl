@@ -147,6 +147,8 @@ struct PathEnd {
     k: u32,
     // rays traced
     rays: u32,
+    // the material's reflectance over the reflections after the first, each at its own angle
+    throughput: vec3<f32>,
 }
 
 // Tracer::follow after the first reflection (origin already offset): reflect about the
@@ -159,6 +161,7 @@ fn follow_path(origin_in: vec3<f32>, dir_in: vec3<f32>) -> PathEnd {
     let max_bounces = frame.options.y;
     var end: PathEnd;
     end.rays = 0u;
+    end.throughput = vec3<f32>(1.0);
     loop {
         let h = trace_closest(o, d);
         end.rays = end.rays + 1u;
@@ -185,6 +188,7 @@ fn follow_path(origin_in: vec3<f32>, dir_in: vec3<f32>) -> PathEnd {
             ng = -ng;
             n = -n;
         }
+        end.throughput = end.throughput * reflectance(abs(dot(d, n)));
         let r = normalize(reflect_dir(d, n));
         o = offset_origin(p, ng, r);
         d = r;
