@@ -133,13 +133,13 @@ fn render_writes_a_decodable_png_in_every_mode() {
 #[test]
 fn gpu_render_matches_the_cpu_in_every_mode() {
     // `render --gpu` on the corner (three mirrors that reflect each other): the same image as the
-    // CPU in every mode; hybrid and raytrace report what they traced. Without an adapter the
+    // CPU in every mode, mirror and gold; hybrid and raytrace report what they traced. Without an adapter the
     // command falls back to the CPU and says so (under CI=true an adapter is required).
     let f = fixtures();
     let dir = tempfile::tempdir().unwrap();
-    for mode in ["envmap", "table-vertex", "table-pixel", "raytrace", "hybrid"] {
-        let (cpu, gpu) = (dir.path().join(format!("{mode}-cpu.exr")), dir.path().join(format!("{mode}-gpu.exr")));
-        let base = ["render", "corner", "--table", s(&f.corner), "--mode", mode, "--size", "48x40"];
+    for (metal, mode) in ["mirror", "gold"].into_iter().flat_map(|m| ["envmap", "table-vertex", "table-pixel", "raytrace", "hybrid"].map(|mode| (m, mode))) {
+        let (cpu, gpu) = (dir.path().join(format!("{mode}-{metal}-cpu.exr")), dir.path().join(format!("{mode}-{metal}-gpu.exr")));
+        let base = ["render", "corner", "--table", s(&f.corner), "--mode", mode, "--metal", metal, "--size", "48x40"];
         assert_ok(&bin().args(base).args(["-o", s(&cpu)]).output().unwrap(), &format!("render --mode {mode}"));
         let o = bin().args(base).args(["--gpu", "-o", s(&gpu)]).output().unwrap();
         assert_ok(&o, &format!("render --gpu --mode {mode}"));

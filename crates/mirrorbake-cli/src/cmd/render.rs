@@ -215,10 +215,8 @@ pub fn run(a: Args) -> Result<()> {
     };
     if a.gpu && mode == Mode::Hybrid && a.audit_misses {
         eprintln!("note: --audit-misses runs on the CPU only; rendering on the CPU instead");
-    } else if a.gpu && !material.is_mirror() {
-        eprintln!("note: the GPU renderer draws the mirror only so far ({material}); rendering on the CPU instead");
     } else if a.gpu {
-        match render_gpu(&mesh, table.as_ref(), &env, mode, &view, conservative) {
+        match render_gpu(&mesh, table.as_ref(), &env, mode, &view, conservative, material) {
             Ok((image, counts)) => {
                 mirrorbake_assets::write_image(&a.output, &image, view.exposure)?;
                 if let Some(mask) = &a.mask {
@@ -292,8 +290,10 @@ fn render_gpu(
     mode: Mode,
     view: &View,
     conservative: bool,
+    material: mirrorbake_core::material::Material,
 ) -> Result<(mirrorbake_core::image::RgbImage, mirrorbake_gpu::TraceCounts), mirrorbake_gpu::GpuError> {
     let mut renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
+    renderer.material = material;
     if conservative && !renderer.has_direction_masks() {
         renderer.set_direction_masks(&super::inputs::compute_direction_masks(mesh, table))?;
     }
