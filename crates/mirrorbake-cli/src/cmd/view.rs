@@ -24,6 +24,8 @@ pub struct Args {
     /// Start in the split view (envmap left, the mode right).
     #[arg(long)]
     pub split: bool,
+    #[command(flatten)]
+    pub material: super::render::MaterialArgs,
     /// Render this many frames, write the last to PNG, and exit (for tests and figures).
     #[arg(long, value_names = ["PNG", "FRAMES"], num_args = 2)]
     pub screenshot: Option<Vec<String>>,
@@ -44,7 +46,8 @@ pub fn run(a: Args) -> Result<()> {
         Some(v) => Some((PathBuf::from(&v[0]), v[1].parse::<u32>().map_err(|_| anyhow::anyhow!("--screenshot: '{}' is not a frame count", v[1]))?)),
         None => None,
     };
-    let options = mirrorbake_gpu::ViewerOptions { mode, split: a.split, screenshot, ..Default::default() };
+    let material = a.material.resolve(&Default::default())?;
+    let options = mirrorbake_gpu::ViewerOptions { mode, split: a.split, screenshot, material, ..Default::default() };
     mirrorbake_gpu::run_viewer(mesh, Some(table), envs, options)?;
     Ok(())
 }

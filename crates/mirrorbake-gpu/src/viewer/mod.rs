@@ -47,11 +47,13 @@ pub struct ViewerOptions {
     pub screenshot: Option<(PathBuf, u32)>,
     /// Window title. Default "mirrorbake".
     pub title: String,
+    /// The object's material at start (the panel's picker changes it live). Default the mirror.
+    pub material: mirrorbake_core::material::Material,
 }
 
 impl Default for ViewerOptions {
     fn default() -> ViewerOptions {
-        ViewerOptions { view: None, mode: None, show_panel: true, split: false, screenshot: None, title: "mirrorbake".into() }
+        ViewerOptions { view: None, mode: None, show_panel: true, split: false, screenshot: None, title: "mirrorbake".into(), material: Default::default() }
     }
 }
 
@@ -190,7 +192,8 @@ impl App {
 
         // Renderer and egui
         let (_, env) = &self.envs[0];
-        let renderer = GpuRenderer::with_context(ctx, &self.mesh, self.table.as_ref(), env)?;
+        let mut renderer = GpuRenderer::with_context(ctx, &self.mesh, self.table.as_ref(), env)?;
+        renderer.material = self.options.material;
         let device = &renderer.context().device;
         let depth_view = depth_view(device, config.width, config.height);
         let egui_ctx = egui::Context::default();
@@ -384,6 +387,7 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     let show_panel = run.show_panel;
     let (env_name, frame_ms, split, message, traced_share) = (&envs[run.env_index].0, run.frame_ms, run.split, &run.message, run.traced_share);
     let adapter = run.renderer.context().adapter.get_info().name;
+    let mut material = run.renderer.material;
     let full = run.egui_state.egui_ctx().run_pass(raw_input, |ctx| {
         if !show_panel {
             return;
@@ -402,6 +406,8 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
             ui.label(format!("environment: {env_name} ({:+.0}°)", frame_view.env_rotate_deg));
             ui.label(format!("adapter: {adapter}"));
             ui.separator();
+            material_picker(ui, &mut material);
+            ui.separator();
             ui.small("drag: orbit · wheel: zoom · right drag: pan");
             ui.small("1-4 / M: mode · E: env · R / Shift+R: rotate · S: split · Tab: panel · Esc: quit");
             if !message.is_empty() {
@@ -409,6 +415,8 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
             }
         });
     });
+    // The next frame renders the picked material (docs/metals.md)
+    run.renderer.material = material;
     let mut full = full;
     run.egui_state.handle_platform_output(&run.window, std::mem::take(&mut full.platform_output));
     // Drain the texture changes now (egui asserts that none is dropped unapplied)
@@ -533,4 +541,32 @@ fn panel_fonts() -> egui::FontDefinitions {
     fonts.families.insert(egui::FontFamily::Proportional, vec!["ubuntu-light".into(), "hack".into()]);
     fonts.families.insert(egui::FontFamily::Monospace, vec!["hack".into(), "ubuntu-light".into()]);
     fonts
+}
+
+/// The panel's material picker: a preset, then η and k per channel as sliders (any conductor).
+fn material_picker(ui: &mut egui::Ui, material: &mut mirrorbake_core::material::Material) {
+    use mirrorbake_core::material::{Material, PRESETS};
+    let name = material.to_string();
+    let shown = if PRESETS.iter().any(|p| p.name == name) { name } else { "custom".to_string() };
+    egui::ComboBox::from_label("material").selected_text(shown.as_str()).show_ui(ui, |ui| {
+        for p in PRESETS {
+            if ui.selectable_label(shown == p.name, p.name).clicked() {
+                *material = Material::preset(p.name).unwrap_or_default();
+            }
+        }
+    });
+    if let Material::Conductor { eta, k } = material {
+        for (c, channel) in ["R", "G", "B"].iter().enumerate() {
+            ui.add(egui::Slider::new(&mut eta[c], 0.0..=4.0).text(format!("η {channel}")));
+        }
+        for (c, channel) in ["R", "G", "B"].iter().enumerate() {
+            ui.add(egui::Slider::new(&mut k[c], 0.0..=8.0).text(format!("k {channel}")));
+        }
+        // η = k = 0 is no conductor (Material::conductor refuses it): keep a channel just above
+        for c in 0..3 {
+            if eta[c] == 0.0 && k[c] == 0.0 {
+                eta[c] = 1e-3;
+            }
+        }
+    }
 }
