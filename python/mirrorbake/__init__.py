@@ -39,7 +39,7 @@ A bake is independent per vertex: ``bake(mesh, vertices=range(a, b))`` bakes a s
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Callable, Optional, Tuple, Union
+from typing import TYPE_CHECKING, Callable, Optional, Sequence, Tuple, Union
 
 if TYPE_CHECKING:
     import numpy as np
@@ -175,6 +175,7 @@ def render(
     exposure: float = 0.0,
     env_rotate: float = 0.0,
     threads: Optional[int] = None,
+    metal: Union[str, Tuple[Sequence[float], Sequence[float]], None] = None,
 ) -> "npt.NDArray[np.float32]":
     """Renders ``mesh`` in ``mode``: the image ``mirrorbake render ... -o out.exr`` writes.
 
@@ -193,13 +194,17 @@ def render(
         exposure: the result is linear radiance x 2^exposure (0: as the CLI's EXR).
         env_rotate: rotates the environment about +Y, degrees.
         threads: worker threads; None uses all cores.
+        metal: the object's material: None (the perfect mirror), a preset (``"gold"``,
+            ``"copper"``, ``"silver"``, ``"aluminium"``, ``"chrome"``, ``"mirror"``) or
+            ``(eta, k)``, each three floats R, G, B: a conductor whose Fresnel term multiplies
+            every reflection (docs/metals.md), as ``mirrorbake render --metal``.
 
     Returns:
         (height, width, 3) float32 linear RGB, row 0 at the top.
 
     Raises:
         ValueError: an unknown mode, a table mode without a table, a table baked with
-            another K, a bad camera or size. TableError: a table of another mesh, or a shard.
+            another K, a bad camera or size, an unknown metal or a bad eta / k. TableError: a table of another mesh, or a shard.
     """
     return _mirrorbake.render(
         mesh,
@@ -213,6 +218,7 @@ def render(
         exposure=exposure,
         env_rotate=env_rotate,
         threads=threads,
+        metal=metal,
     )
 
 

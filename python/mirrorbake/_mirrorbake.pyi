@@ -184,6 +184,7 @@ class Scene:
         max_bounces: Optional[int] = None,
         exposure: float = 0.0,
         env_rotate: float = 0.0,
+        metal: Union[str, Tuple[Sequence[float], Sequence[float]], None] = None,
     ) -> npt.NDArray[np.float32]: ...
 
 def load_mesh(path: _Path) -> Mesh: ...
@@ -211,6 +212,7 @@ def render(
     exposure: float = 0.0,
     env_rotate: float = 0.0,
     threads: Optional[int] = None,
+    metal: Union[str, Tuple[Sequence[float], Sequence[float]], None] = None,
 ) -> npt.NDArray[np.float32]: ...
 def compare(
     a: _Image,

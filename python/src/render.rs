@@ -229,8 +229,9 @@ impl PyScene {
     #[allow(clippy::too_many_arguments)]
     /// `max_bounces` None: `table_k` (the table's K), else 8.
     #[allow(clippy::too_many_arguments)]
-    fn render_view<'py>(&self, py: Python<'py>, mode: &str, camera: Option<&Bound<'py, PyCamera>>, size: (u32, u32), spp: u32, max_bounces: Option<u32>, exposure: f32, env_rotate: f32, table_k: Option<u8>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    fn render_view<'py>(&self, py: Python<'py>, mode: &str, camera: Option<&Bound<'py, PyCamera>>, size: (u32, u32), spp: u32, max_bounces: Option<u32>, exposure: f32, env_rotate: f32, table_k: Option<u8>, metal: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let mode: Mode = mode.parse().map_err(errors::value)?;
+        let material = material_of(metal)?;
         // The table's K unless given: a table answers for the K it was baked with only
         let max_bounces = max_bounces.unwrap_or_else(|| table_k.map_or(8, u32::from));
         if max_bounces == 0 || max_bounces > 255 {
@@ -243,7 +244,7 @@ impl PyScene {
         }
         let view = View { camera, width, height, spp, max_bounces: max_bounces as u8, exposure, env_rotate_deg: env_rotate };
         let image = py.detach(|| {
-            let mut image = self.scene.render(mode, &view).map_err(errors::render)?.image;
+            let mut image = self.scene.render_with(mode, &view, material).map_err(errors::render)?.image;
             if exposure != 0.0 {
                 let scale = exposure.exp2();
                 image.pixels.iter_mut().for_each(|p| *p *= scale);
@@ -264,12 +265,12 @@ impl PyScene {
 
     /// One view: as the module's ``render``, (H, W, 3) float32 linear × 2^exposure.
     #[pyo3(
-        signature = (mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0),
-        text_signature = "(self, mode='table-pixel', camera=None, size=(512, 512), spp=4, max_bounces=None, exposure=0.0, env_rotate=0.0)"
+        signature = (mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0, metal = None),
+        text_signature = "(self, mode='table-pixel', camera=None, size=(512, 512), spp=4, max_bounces=None, exposure=0.0, env_rotate=0.0, metal=None)"
     )]
     #[allow(clippy::too_many_arguments)]
-    fn render<'py>(&self, py: Python<'py>, mode: &str, camera: Option<&Bound<'py, PyCamera>>, size: (u32, u32), spp: u32, max_bounces: Option<u32>, exposure: f32, env_rotate: f32) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        self.render_view(py, mode, camera, size, spp, max_bounces, exposure, env_rotate, self.table_k)
+    fn render<'py>(&self, py: Python<'py>, mode: &str, camera: Option<&Bound<'py, PyCamera>>, size: (u32, u32), spp: u32, max_bounces: Option<u32>, exposure: f32, env_rotate: f32, metal: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        self.render_view(py, mode, camera, size, spp, max_bounces, exposure, env_rotate, self.table_k, metal)
     }
 
     fn __repr__(&self) -> String {
@@ -277,12 +278,23 @@ impl PyScene {
     }
 }
 
+/// `metal`: None (the mirror), a preset name ("gold", …), or (eta, k), each 3 floats R, G, B.
+fn material_of(metal: Option<&Bound<'_, PyAny>>) -> PyResult<mirrorbake_core::material::Material> {
+    use mirrorbake_core::material::Material;
+    let Some(m) = metal.filter(|m| !m.is_none()) else { return Ok(Material::Mirror) };
+    if let Ok(name) = m.extract::<String>() {
+        return Material::preset(&name).map_err(errors::value);
+    }
+    let (eta, k): ([f32; 3], [f32; 3]) = m.extract().map_err(|_| errors::value("metal: a preset name (\"gold\", …) or (eta, k), each 3 floats R, G, B"))?;
+    Material::conductor(eta.into(), k.into()).map_err(|e| errors::value(format!("metal: {e}")))
+}
+
 /// Renders `mesh` in `mode` and returns the linear radiance × 2^exposure, (H, W, 3) float32,
 /// row 0 at the top: the image `mirrorbake render … -o out.exr` writes at exposure 0.
 #[pyfunction]
 #[pyo3(
-    signature = (mesh, table = None, env = None, mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0, threads = None),
-    text_signature = "(mesh, table=None, env=None, mode='table-pixel', camera=None, size=(512, 512), spp=4, max_bounces=None, exposure=0.0, env_rotate=0.0, threads=None)"
+    signature = (mesh, table = None, env = None, mode = "table-pixel", camera = None, size = (512, 512), spp = 4, max_bounces = None, exposure = 0.0, env_rotate = 0.0, threads = None, metal = None),
+    text_signature = "(mesh, table=None, env=None, mode='table-pixel', camera=None, size=(512, 512), spp=4, max_bounces=None, exposure=0.0, env_rotate=0.0, threads=None, metal=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
@@ -298,12 +310,13 @@ pub fn render<'py>(
     exposure: f32,
     env_rotate: f32,
     threads: Option<usize>,
+    metal: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let parsed: Mode = mode.parse().map_err(errors::value)?;
     let table_k = table.map(|t| t.get().table.header.params.max_bounces);
     // Only the table modes read the table (the CLI loads none for the others)
     let scene = PyScene::build(py, mesh, if parsed.needs_table() { table } else { None }, env, threads)?;
-    scene.render_view(py, mode, camera, size, spp, max_bounces, exposure, env_rotate, table_k)
+    scene.render_view(py, mode, camera, size, spp, max_bounces, exposure, env_rotate, table_k, metal)
 }
 
 /// How far image `a` is from the reference `b` (arrays (H, W, 3) linear, or image files): the

@@ -132,3 +132,23 @@ def test08_a_scene_renders_what_render_renders(teapot: mb.Mesh, teapot_coarse: m
         mb.Scene(mb.load_mesh("corner"), teapot_coarse)
     with pytest.raises(ValueError, match="needs a baked table"):
         mb.Scene(teapot).render("table-pixel", size=(8, 8))
+
+
+def test09_metals_render_as_the_cli(cli, tmp_path: Path, corner: mb.Mesh) -> None:
+    # metal="gold" is `render --metal gold`, and (eta, k) of gold is gold; Scene.render takes it
+    # per call; bad metals are ValueErrors naming the presets or the channel
+    out = tmp_path / "gold.exr"
+    cli("render", "corner", "--mode", "raytrace", "--metal", "gold", "--size", "24x16", "--spp", "1", "-o", str(out))
+    gold = mb.render(corner, mode="raytrace", size=(24, 16), spp=1, metal="gold")
+    np.testing.assert_array_equal(gold, mb.read_image(out))
+    eta_k = ((0.183, 0.421, 1.373), (3.424, 2.346, 1.770))
+    np.testing.assert_array_equal(gold, mb.render(corner, mode="raytrace", size=(24, 16), spp=1, metal=eta_k))
+    scene = mb.Scene(corner)
+    mirror = scene.render("envmap", size=(24, 16), spp=1)
+    np.testing.assert_array_equal(mirror, mb.render(corner, mode="envmap", size=(24, 16), spp=1))
+    copper = scene.render("envmap", size=(24, 16), spp=1, metal="copper")
+    assert (copper <= mirror + 1e-6).all() and (copper < mirror - 1e-4).any()
+    with pytest.raises(ValueError, match="gold, copper"):
+        mb.render(corner, mode="envmap", size=(8, 8), metal="brass")
+    with pytest.raises(ValueError, match="green"):
+        mb.render(corner, mode="envmap", size=(8, 8), metal=((1, -1, 1), (1, 1, 1)))

@@ -31,7 +31,7 @@ pub mod uniforms;
 #[cfg(feature = "viewer")]
 pub mod viewer;
 
-pub use bench::{bench, BenchRow};
+pub use bench::{bench, bench_with, framing_camera, BenchRow};
 pub use context::{adapter_info, GpuContext};
 pub use error::GpuError;
 pub use hybrid::TraceCounts;

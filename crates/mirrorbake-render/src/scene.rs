@@ -226,6 +226,15 @@ impl Scene {
     /// A [`RenderError`] for a bad camera or image size, a table mode without a table, or a table
     /// baked for another K.
     pub fn render(&self, mode: Mode, view: &View) -> Result<RenderOutput, RenderError> {
+        self.render_with(mode, view, self.material)
+    }
+
+    /// As [`Scene::render`] with `material` instead of [`Scene::material`] (a shared scene,
+    /// rendered with several materials at once).
+    ///
+    /// # Errors
+    /// As [`Scene::render`].
+    pub fn render_with(&self, mode: Mode, view: &View, material: mirrorbake_core::material::Material) -> Result<RenderOutput, RenderError> {
         let start = Instant::now();
         let rays = view.camera.try_build(view.width, view.height)?;
         if view.spp == 0 || view.spp > 65_536 {
@@ -259,14 +268,14 @@ impl Scene {
             env: &env,
             baked,
             max_bounces: view.max_bounces,
-            material: self.material,
+            material,
             later: &self.later_bounces,
         };
         let shader: Box<dyn PixelShader + '_> = match mode {
             Mode::Envmap => Box::new(modes::envmap::Envmap { s: &shading }),
             Mode::Raytrace => Box::new(modes::raytrace::Raytrace { s: &shading }),
             Mode::TablePixel => match &self.first_hits {
-                Some(_) if !self.material.is_mirror() => return Err(RenderError::ChainMaterial(self.material)),
+                Some(_) if !material.is_mirror() => return Err(RenderError::ChainMaterial(material)),
                 Some(first_hit) => Box::new(modes::table_chain::TableChain {
                     s: &shading,
                     first_hit,
