@@ -518,3 +518,20 @@ fn metals_are_chosen_by_flag_or_scene_file_and_bad_ones_refused() {
     assert_rejected(&render(&["--scene", "bad.json", "-o", "x.png"]), "an unknown metal in a scene file", "brass");
     assert!(!p.join("x.png").exists());
 }
+
+#[test]
+fn study_with_a_metal_measures_it_against_raytrace_with_the_same_metal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let o = run_in(dir.path(), &["study", "--scenes", "teapot_studio", "--size", "32x24", "--spp", "1", "--layouts", "coarse", "--encodings", "compact", "--metal", "gold", "--out", out.to_str().unwrap()]);
+    assert_ok(&o, "study --metal gold");
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let rows = file["rows"].as_array().unwrap();
+    let of = |scene: &str, mode: &str| rows.iter().find(|r| r["scene"] == scene && r["mode"] == mode).unwrap_or_else(|| panic!("no {scene} {mode} row"));
+    for scene in ["teapot_studio", "teapot_studio_gold"] {
+        // hybrid is raytrace for the mirror and for gold alike; the table modes are not
+        assert_eq!(of(scene, "hybrid conservative")["psnr_masked_db"], 100.0, "{scene}");
+        assert!(of(scene, "table-pixel")["psnr_masked_db"].as_f64().unwrap() < 60.0, "{scene}");
+    }
+    assert!(std::fs::read_to_string(out.join("study.md")).unwrap().contains("teapot_studio_gold"));
+}

@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use mirrorbake_core::camera::Camera;
 use mirrorbake_core::dirs::SampleLayout;
 use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::material::Material;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::table::encoding::Encoding;
 use mirrorbake_core::table::{BakeParams, Table};
@@ -55,9 +56,15 @@ pub struct Args {
     /// Only these scenes (teapot_studio, teapot_spout_city, bunny_city). Default: all.
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
+    /// Also run every scene with this metal (a preset of `render --metal`, docs/metals.md), each
+    /// mode against `raytrace` with the same metal: its rows and plots are the scene's name with
+    /// `_METAL`.
+    #[arg(long)]
+    pub metal: Option<String>,
 }
 
 /// One study scene: the shared reference scenes' cameras (`../shared/reference/scenes.json`).
+#[derive(Clone)]
 struct StudyScene {
     name: &'static str,
     mesh: &'static str,
@@ -168,11 +175,18 @@ pub fn run(a: Args) -> Result<()> {
         .iter()
         .map(|l| SampleLayout::parse(l).map_err(anyhow::Error::msg))
         .collect::<Result<_>>()?;
+    let mut materials = vec![Material::Mirror];
+    if let Some(m) = &a.metal {
+        materials.push(Material::preset(m).map_err(|e| anyhow::anyhow!("--metal: {e}"))?);
+    }
     let mut rows: Vec<Row> = vec![];
-    for sc in study_scenes()
+    for (sc, material) in study_scenes()
         .into_iter()
         .filter(|s| a.scenes.is_empty() || a.scenes.iter().any(|n| n == s.name))
+        .flat_map(|s| materials.iter().map(move |&m| (s.clone(), m)))
     {
+        // Rows, plots and heatmaps of a metal go under the scene's name with its own
+        let name = if material.is_mirror() { sc.name.to_string() } else { format!("{}_{material}", sc.name) };
         let mesh = inputs::load_mesh(sc.mesh)?;
         let env = inputs::load_env(Some(sc.env))?;
         let view = View {
@@ -185,6 +199,7 @@ pub fn run(a: Args) -> Result<()> {
             env_rotate_deg: 0.0,
         };
         let mut scene = Scene::new(mesh.clone(), None, env.clone())?;
+        scene.material = material;
         let pb = progress::bar(view.height as u64, "raytrace");
         let pb2 = pb.clone();
         scene.progress = Some(std::sync::Arc::new(move |d, _| pb2.set_position(d as u64)));
@@ -194,12 +209,12 @@ pub fn run(a: Args) -> Result<()> {
         let m = compare(&envmap.image, &truth.image, Some(&truth.mask), 0.0)?;
         eprintln!(
             "{}: raytrace {:.0} ms, envmap {:.2} dB",
-            sc.name,
+            name.as_str(),
             truth.stats.render_ms,
             m.psnr_masked_db.unwrap_or(f64::NAN)
         );
         let base = |mode: &str, layout: &str, encoding: &str| Row {
-            scene: sc.name.into(),
+            scene: name.clone(),
             mode: mode.into(),
             layout: layout.into(),
             encoding: encoding.into(),
@@ -226,7 +241,7 @@ pub fn run(a: Args) -> Result<()> {
             flip_masked: m.flip_masked.unwrap_or(f64::NAN),
             ..base("envmap", "-", "-")
         });
-        heatmap(&a.out, sc.name, "envmap", &envmap.image, &truth.image)?;
+        heatmap(&a.out, name.as_str(), "envmap", &envmap.image, &truth.image)?;
         // hybrid with the conservative flag: no table; its bytes are the direction masks'
         scene.audit_misses = true;
         scene.hybrid_flag = HybridFlag::Conservative;
@@ -244,7 +259,7 @@ pub fn run(a: Args) -> Result<()> {
             100.0 * hybrid.stats.traced_share(),
             100.0 * missed
         );
-        heatmap(&a.out, sc.name, "hybrid", &hybrid.image, &truth.image)?;
+        heatmap(&a.out, name.as_str(), "hybrid", &hybrid.image, &truth.image)?;
         rows.push(Row {
             table_bytes: mask_bytes,
             bake_secs: mask_secs,
@@ -270,6 +285,7 @@ pub fn run(a: Args) -> Result<()> {
                 let bytes = baked.table.encode(*enc);
                 let table = Table::from_bytes(enc_name, &bytes)?;
                 let mut scene = Scene::new(mesh.clone(), Some(table.clone()), env.clone())?;
+                scene.material = material;
                 // One row of this table: compared with the truth, printed as it comes
                 let measured = |label: &str,
                                 image: &mirrorbake_core::image::RgbImage,
@@ -302,7 +318,8 @@ pub fn run(a: Args) -> Result<()> {
                 let mut runs: Vec<Run> = vec![];
                 if !table.is_flag_only() {
                     runs.extend([Run::Table(Mode::TableVertex), Run::Table(Mode::TablePixel)]);
-                    if a.chain {
+                    // The chained-table experiment renders the mirror only
+                    if a.chain && material.is_mirror() {
                         runs.push(Run::Chained);
                     }
                 }
@@ -326,7 +343,7 @@ pub fn run(a: Args) -> Result<()> {
                     if *layout == SampleLayout::PAPER && enc_name == "paper" {
                         heatmap(
                             &a.out,
-                            sc.name,
+                            name.as_str(),
                             &label.replace([' ', '='], ""),
                             &out.image,
                             &truth.image,
@@ -346,7 +363,8 @@ pub fn run(a: Args) -> Result<()> {
                     )?);
                 }
                 if a.gpu {
-                    let gpu = mirrorbake_gpu::GpuRenderer::new(&mesh, Some(&table), &env)?;
+                    let mut gpu = mirrorbake_gpu::GpuRenderer::new(&mesh, Some(&table), &env)?;
+                    gpu.material = material;
                     // Warm-up (pipeline compilation), then the timed render
                     gpu.render(Mode::Hybrid, &View { spp: 1, ..view })?;
                     let start = std::time::Instant::now();
