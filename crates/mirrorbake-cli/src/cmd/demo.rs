@@ -37,6 +37,8 @@ pub struct Args {
     /// Worker threads. Default: all cores.
     #[arg(long)]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub material: super::render::MaterialArgs,
 }
 
 /// The demo view: the teapot from the front-right, the spout and the lid knob reflected in the body.
@@ -68,6 +70,10 @@ pub fn run(a: Args) -> Result<()> {
     // Render every mode with the same pixel samples
     let mut scene = Scene::new(mesh, Some(baked.table), env)?;
     scene.threads = a.threads;
+    scene.material = a.material.resolve(&Default::default())?;
+    if !scene.material.is_mirror() {
+        eprintln!("material     {}", scene.material);
+    }
     let view = View { camera: demo_camera(), width: a.size.0, height: a.size.1, spp: a.spp, max_bounces: params.max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };
     let truth = scene.render(Mode::Raytrace, &view)?;
     eprintln!("raytrace     {:8.1} ms", truth.stats.render_ms);
