@@ -7,6 +7,7 @@ import {
 import { MeshBVH, MeshBVHUniformStruct } from 'three-mesh-bvh';
 import { vertexShader, fragmentShader, depthFragmentShader } from './shaders/modes.glsl.js';
 import { VertexLookupPass } from './VertexLookupPass.js';
+import { resolveMetal } from './MirrorBakeMetals.js';
 
 /** The rendering modes (SPEC "Modes every renderer offers"). */
 export const MODES = Object.freeze( [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid', 'raytrace' ] );
@@ -82,8 +83,10 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	 * @param {string} [parameters.mode] one of MODES; default `table-pixel` (`envmap` without a table)
 	 * @param {number} [parameters.exposure] stops: the output is radiance × 2^exposure
 	 * @param {number} [parameters.envRotation] degrees about +Y
+	 * @param {string|{eta: number[], k: number[]}|null} [parameters.metal] the object's material:
+	 *   null (the perfect mirror), a preset of METALS (`'gold'`, …) or `{ eta, k }` per RGB
 	 */
-	constructor( { geometry, table = null, tableError = null, envMap = null, mode, exposure = 0, envRotation = 0 } = {} ) {
+	constructor( { geometry, table = null, tableError = null, envMap = null, mode, exposure = 0, envRotation = 0, metal = null } = {} ) {
 
 		super( {
 			glslVersion: GLSL3,
@@ -115,6 +118,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 				mbVertexRadiance: { value: null },
 				mbVertexDirection: { value: null },
 				mbTracedTint: { value: new Color( 1, 0, 0 ) },
+				mbMetal: { value: new Matrix3().set( 0, 0, 0, 0, 0, 0, 0, 0, 0 ) },
 			},
 		} );
 		if ( ! geometry?.attributes?.position || ! geometry.attributes.normal ) throw new Error( 'MirrorBakeMaterial: the geometry needs position and normal attributes' );
@@ -141,6 +145,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		this._passes = null;
 		this._stencilPath = false;
 		this.tableError = tableError;
+		this.metal = metal;
 		this._warned = new Set();
 		this._setupVertexData();
 		this.mode = mode ?? ( table && ! table.flagOnly ? 'table-pixel' : 'envmap' );
@@ -180,6 +185,26 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	set outputSRGB( value ) {
 
 		this.uniforms.outputSRGB.value = value;
+
+	}
+
+	/**
+	 * The object's material: null for the perfect mirror (reflectance 1), else `{ eta, k }` per
+	 * RGB, whose conductor Fresnel term multiplies every reflection (docs/metals.md). Set a preset
+	 * name (`'gold'`, `'copper'`, …; see METALS) or `{ eta, k }`; it changes live, no rebake.
+	 */
+	get metal() {
+
+		return this._metal;
+
+	}
+
+	set metal( metal ) {
+
+		this._metal = resolveMetal( metal );
+		const m = this._metal;
+		// Column-major: columns η, k and (1 for a conductor, 0, 0), as common.glsl.js reads them
+		this.uniforms.mbMetal.value.fromArray( m ? [ ...m.eta, ...m.k, 1, 0, 0 ] : [ 0, 0, 0, 0, 0, 0, 0, 0, 0 ] );
 
 	}
 

@@ -12,7 +12,7 @@ export class MirrorBakeMesh extends Mesh {
 	/**
 	 * @param {import('three').BufferGeometry} geometry
 	 * @param {import('./MirrorBakeTable.js').MirrorBakeTable|null} table
-	 * @param {object} [parameters] MirrorBakeMaterial's parameters (envMap, mode, exposure, envRotation)
+	 * @param {object} [parameters] MirrorBakeMaterial's parameters (envMap, mode, exposure, envRotation, metal)
 	 */
 	constructor( geometry, table, parameters = {} ) {
 

@@ -77,7 +77,25 @@ export interface MirrorBakeMaterialParameters {
 	exposure?: number;
 	/** Degrees about +Y. Default 0. */
 	envRotation?: number;
+	/** The object's material: null (the perfect mirror, the default), a preset name or a conductor. */
+	metal?: MirrorBakeMetalName | MirrorBakeMetal | null;
 }
+
+/** A conductor: the complex index of refraction η + i·k per R, G, B channel. */
+export interface MirrorBakeMetal {
+	eta: [number, number, number];
+	k: [number, number, number];
+}
+
+/** The presets of `mirrorbake render --metal`. */
+export type MirrorBakeMetalName = 'mirror' | 'gold' | 'copper' | 'silver' | 'aluminium' | 'chrome';
+
+/** The presets: η and k per RGB (null for the mirror). */
+export const METALS: Readonly<Record<MirrorBakeMetalName, MirrorBakeMetal | null>>;
+/** A preset name or `{ eta, k }` checked (finite, ≥ 0) into `{ eta, k }`, or null for the mirror; throws with the reason. */
+export function resolveMetal( metal: MirrorBakeMetalName | string | MirrorBakeMetal | null | undefined ): MirrorBakeMetal | null;
+/** The unpolarised conductor Fresnel reflectance of one channel at cos θ = c. */
+export function fresnelConductor( c: number, eta: number, k: number ): number;
 
 /** Every mode of mirrorbake as a three.js material (WebGL2). */
 export class MirrorBakeMaterial extends ShaderMaterial {
@@ -94,6 +112,9 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	envMap: Texture | null;
 	exposure: number;
 	envRotation: number;
+	/** The object's material: set a preset name or `{ eta, k }`; reads back `{ eta, k }`, or null for the mirror. Changes live. */
+	get metal(): MirrorBakeMetal | null;
+	set metal( metal: MirrorBakeMetalName | string | MirrorBakeMetal | null );
 	/** Clamp and sRGB-encode (an 8-bit canvas, the default) or write linear radiance. */
 	outputSRGB: boolean;
 	/** K: the table's, else 8. */

@@ -10,6 +10,7 @@ import path from 'node:path';
 import { mirrorbake, REPO_ROOT, SHARED, WEB_ROOT } from './helpers/cli.mjs';
 import { chromiumPath, openHarness } from './helpers/browser.mjs';
 import { encodePng } from './helpers/png.mjs';
+import { fresnelConductor, resolveMetal } from '../src/MirrorBakeMetals.js';
 
 const OUT = path.join( WEB_ROOT, 'test/out/browser' );
 const ENV = path.join( REPO_ROOT, 'crates/mirrorbake-assets/data/env' );
@@ -168,6 +169,48 @@ test( 'exposure and environment rotation match the CPU\'s --exposure and --env-r
 		assert.ok( metrics.psnr_masked_db >= MIN_PSNR_DB, `${r.mode}, exposure 1, rotation 90°: ${metrics.psnr_masked_db.toFixed( 2 )} dB` );
 
 	}
+
+} );
+
+test( 'a metal renders as the CPU\'s --metal in every mode, and changes live', { skip, timeout: 300_000 }, async () => {
+
+	const scene = scenes[ 0 ];
+	const glb = path.join( OUT, `${scene.name}.glb` );
+	if ( ! fs.existsSync( glb ) ) mirrorbake( 'export', scene.mesh, '-o', glb );
+	const size = SIZE;
+	const mask = path.join( OUT, 'gold_mask.png' );
+	const view = [ '--env', scene.env, ...cameraArgs( scene.camera ), '--size', `${size}x${size}`, '--spp', 1, '--metal', 'gold' ];
+	for ( const mode of WEB_MODES ) mirrorbake( 'render', glb, '--table', glb, '--mode', CPU_MODE[ mode ], ...view, '-o', path.join( OUT, `gold_cpu_${mode}.png` ), '--mask', mask );
+	const base = { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: WEB_MODES, camera: scene.camera, width: size, height: size };
+	const gold = await harness.render( { ...base, metal: 'gold' } );
+	const mirror = await harness.render( { ...base, metal: null } );
+	for ( const [ i, r ] of gold.results.entries() ) {
+
+		const web = path.join( OUT, `gold_web_${r.mode}.png` );
+		savePixels( web, r.pixels );
+		const metrics = JSON.parse( mirrorbake( 'compare', web, path.join( OUT, `gold_cpu_${r.mode}.png` ), '--mask', mask ) );
+		assert.ok( metrics.psnr_masked_db >= MIN_PSNR_DB, `gold ${r.mode}: ${metrics.psnr_masked_db.toFixed( 2 )} dB against the CPU's ${CPU_MODE[ r.mode ]}` );
+		// The same material object, switched back to the mirror: a different, colourless image
+		assert.notDeepEqual( r.pixels, mirror.results[ i ].pixels, r.mode );
+
+	}
+
+} );
+
+test( 'metals: presets, eta and k are checked', () => {
+
+	assert.deepEqual( resolveMetal( 'gold' ), { eta: [ 0.183, 0.421, 1.373 ], k: [ 3.424, 2.346, 1.770 ] } );
+	assert.equal( resolveMetal( 'mirror' ), null );
+	assert.deepEqual( resolveMetal( 'Aluminum' ), resolveMetal( 'aluminium' ) );
+	assert.throws( () => resolveMetal( 'brass' ), /unknown metal 'brass': the presets are mirror, gold, copper/ );
+	assert.throws( () => resolveMetal( { eta: [ 1, - 1, 1 ], k: [ 1, 1, 1 ] } ), /green channel/ );
+	assert.throws( () => resolveMetal( { eta: [ 1, 1 ], k: [ 1, 1, 1 ] } ), /three numbers/ );
+	assert.throws( () => resolveMetal( { eta: [ 1, 0, 1 ], k: [ 1, 0, 1 ] } ), /both 0/ );
+	// Normal incidence: ((n − 1)² + k²) / ((n + 1)² + k²); vacuum reflects nothing; grazing 1
+	const [ n, k ] = [ 0.183, 3.424 ];
+	assert.ok( Math.abs( fresnelConductor( 1, n, k ) - ( ( n - 1 ) ** 2 + k * k ) / ( ( n + 1 ) ** 2 + k * k ) ) < 1e-12 );
+	assert.ok( Math.abs( fresnelConductor( 0.6, 1, 0 ) ) < 1e-12 );
+	assert.equal( fresnelConductor( 0, n, k ), 1 );
 
 } );
 

@@ -18,6 +18,9 @@ export async function show( renderer: THREE.WebGLRenderer, envMap: THREE.Texture
 			const mode: MirrorBakeMode = MODES[ 2 ];
 			o.material.mode = mode;
 			o.material.exposure = 0.5;
+			o.material.metal = 'gold';
+			const gold = o.material.metal;
+			if ( gold ) o.material.metal = { eta: gold.eta, k: [ 3, 2, 1 ] };
 			share = o.material.measureTracedShare( renderer, o, camera ).share;
 
 		}

@@ -55,6 +55,38 @@ float acosPrecise( float x ) {
 	return atan2Precise( sqrt( max( ( 1.0 - x ) * ( 1.0 + x ), 0.0 ) ), x );
 }
 
+// The object's material (docs/metals.md; mirrorbake_core::material): columns η and k per RGB,
+// and x of the third 1 for a conductor, 0 for the perfect mirror. A matrix, as mbObjectToEnv:
+// SwiftShader loses vector uniforms next to three-mesh-bvh's traversal loop.
+uniform mat3 mbMetal;
+
+// fresnel_conductor: the full unpolarised conductor Fresnel reflectance of one channel (SPEC
+// "Metals", Mitsuba 3's formula) at cos θ = c
+float mbFresnelConductor( float cIn, float n, float k ) {
+	float c = clamp( cIn, 0.0, 1.0 );
+	float c2 = c * c, s2 = 1.0 - c2;
+	float t = n * n - k * k - s2;
+	float a2b2 = sqrt( t * t + 4.0 * n * n * k * k );
+	float a = sqrt( max( ( a2b2 + t ) * 0.5, 0.0 ) );
+	float rs = ( a2b2 + c2 - 2.0 * a * c ) / ( a2b2 + c2 + 2.0 * a * c );
+	float acS2 = 2.0 * a * c * s2;
+	float rp = rs * ( a2b2 * c2 + s2 * s2 - acS2 ) / ( a2b2 * c2 + s2 * s2 + acS2 );
+	float f = 0.5 * ( rs + rp );
+	return ( f == f && abs( f ) <= 1.0e30 ) ? f : 1.0;
+}
+
+// Material::reflectance at cos θ = |d · n|: 1 for the mirror
+vec3 mbReflectance( float c ) {
+	if ( mbMetal[ 2 ].x == 0.0 ) return vec3( 1.0 );
+	return vec3( mbFresnelConductor( c, mbMetal[ 0 ].x, mbMetal[ 1 ].x ), mbFresnelConductor( c, mbMetal[ 0 ].y, mbMetal[ 1 ].y ), mbFresnelConductor( c, mbMetal[ 0 ].z, mbMetal[ 1 ].z ) );
+}
+
+// The table modes' reflections after the first of a k-bounce sample: F0^(k − 1)
+vec3 mbLaterReflectance( uint k ) {
+	if ( mbMetal[ 2 ].x == 0.0 || k <= 1u ) return vec3( 1.0 );
+	return pow( mbReflectance( 1.0 ), vec3( float( k - 1u ) ) );
+}
+
 vec3 reflectDir( vec3 d, vec3 n ) {
 	return d - 2.0 * dot( d, n ) * n;
 }

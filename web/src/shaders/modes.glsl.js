@@ -54,15 +54,18 @@ uniform float mbOffset;
 vec3 mbTrace( vec3 p, vec3 ng, vec3 r ) {
 	vec3 origin = p + ( dot( r, ng ) >= 0.0 ? mbOffset : - mbOffset ) * ng;
 	vec3 dir = r;
+	// The material's reflectance over the reflections after the first, each at its own angle
+	vec3 throughput = vec3( 1.0 );
 	for ( int k = 1; k <= MB_MAX_BOUNCES; k ++ ) {
 		uvec4 faceIndices;
 		vec3 faceNormal, bary;
 		float side, dist;
-		if ( ! _bvhIntersectFirstHit( mbBVHPosition, mbBVHIndex, mbBVHBounds, mbBVHContents, origin, dir, faceIndices, faceNormal, bary, side, dist ) ) return envObject( dir );
+		if ( ! _bvhIntersectFirstHit( mbBVHPosition, mbBVHIndex, mbBVHBounds, mbBVHContents, origin, dir, faceIndices, faceNormal, bary, side, dist ) ) return throughput * envObject( dir );
 		if ( k >= MB_MAX_BOUNCES ) return vec3( 0.0 );
 		// faceNormal already faces the ray; the shading normal turns with it (two-sided mirror)
 		vec3 hitP = textureSampleBarycoord( mbBVHPosition, bary, faceIndices.xyz ).xyz;
 		vec3 n = side * normalize( textureSampleBarycoord( mbNormals, bary, faceIndices.xyz ).xyz );
+		throughput *= mbReflectance( abs( dot( dir, n ) ) );
 		vec3 rNext = normalize( reflectDir( dir, n ) );
 		origin = hitP + ( dot( rNext, faceNormal ) >= 0.0 ? mbOffset : - mbOffset ) * faceNormal;
 		dir = rNext;
@@ -181,7 +184,7 @@ void main() {
 			for ( int g = 0; g < 4; g ++ ) {
 				if ( g >= l.len ) continue;
 				if ( l.k[ g ] == 1u ) k1Weight += w * l.weight[ g ];
-				else if ( l.k[ g ] != MB_TRAPPED ) radiance += ( w * l.weight[ g ] ) * envObject( l.dir[ g ] );
+				else if ( l.k[ g ] != MB_TRAPPED ) radiance += ( w * l.weight[ g ] ) * mbLaterReflectance( l.k[ g ] ) * envObject( l.dir[ g ] );
 			}
 		}
 		if ( k1Weight > 0.0 ) radiance += k1Weight * envObject( r );
@@ -201,7 +204,7 @@ void main() {
 			radiance = vec3( 0.0 );
 		} else if ( single ) {
 			vec3 dir = bary.x * mbFetchF( mbVertexDirection, vCorners.x ).xyz + bary.y * mbFetchF( mbVertexDirection, vCorners.y ).xyz + bary.z * mbFetchF( mbVertexDirection, vCorners.z ).xyz;
-			radiance = envObject( normalizeOr( dir, r ) );
+			radiance = mbLaterReflectance( uint( a0.w ) ) * envObject( normalizeOr( dir, r ) );
 		} else {
 			radiance = bary.x * a0.rgb + bary.y * a1.rgb + bary.z * a2.rgb;
 		}
@@ -229,6 +232,8 @@ void main() {
 #endif
 #endif
 
+	// The first reflection's Fresnel term, exact at the fragment, in every mode
+	radiance *= mbReflectance( abs( dot( d, n ) ) );
 	mbColor = encodeOutput( radiance );
 #ifdef MB_SHOW_TRACED
 	// Debug view: traced samples tinted, for the traced-share readout

@@ -148,7 +148,7 @@ MBLookup mbLookup( uint v, vec3 wo, vec3 k1Dir ) {
 vec3 mbLookupRadiance( MBLookup l ) {
 	vec3 sum = vec3( 0.0 );
 	for ( int g = 0; g < 4; g ++ ) {
-		if ( g < l.len && l.k[ g ] != MB_TRAPPED ) sum += l.weight[ g ] * envObject( l.dir[ g ] );
+		if ( g < l.len && l.k[ g ] != MB_TRAPPED ) sum += l.weight[ g ] * mbLaterReflectance( l.k[ g ] ) * envObject( l.dir[ g ] );
 	}
 	return sum;
 }
