@@ -78,6 +78,50 @@ fn parallel_plates_reflect_fresnel_to_the_power_of_the_bounce_count() {
     assert!(seen[1] > 20 && seen[2..].iter().filter(|&&c| c > 0).count() >= 3, "the view must see several bounce counts: {seen:?}");
 }
 
+/// The unit sphere in gold against its analytic image: every pixel ray meets the exact sphere,
+/// reflects once about the exact normal (a convex object), and carries F(|d · n|) · L(r). The
+/// renderer's tessellated sphere must agree; the same analytic image with F0 at every angle (a
+/// wrong angle) must agree less, so the test sees where the Fresnel term is evaluated. The bound
+/// is the mirror's own agreement with its analytic image (the tessellation's error), less 1 dB.
+#[test]
+fn a_gold_sphere_is_its_analytic_image() {
+    let gold = Material::preset("gold").unwrap();
+    let env = mirrorbake_assets::load_env("city").unwrap();
+    let mut scene = Scene::new(mirrorbake_assets::builtin_mesh("sphere").unwrap(), None, env.clone()).unwrap();
+    scene.material = gold;
+    let view = View { camera: Camera { origin: Vec3::new(0.3, 0.8, 3.2), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0 }, width: 96, height: 96, spp: 1, max_bounces: 8, exposure: 0.0, env_rotate_deg: 0.0 };
+    let rays = view.camera.try_build(96, 96).unwrap();
+    let blank = scene.render(Mode::Envmap, &view).unwrap().image;
+    let (mut exact, mut f0_only, mut mirror) = (blank.clone(), blank.clone(), blank);
+    let mut mask = vec![0.0f32; 96 * 96];
+    for (i, m) in mask.iter_mut().enumerate() {
+        let d = rays.direction((i % 96) as f32 + 0.5, (i / 96) as f32 + 0.5);
+        let (o, b) = (rays.origin, rays.origin.dot(d));
+        let disc = b * b - (o.length_squared() - 1.0);
+        if disc <= 0.0 {
+            continue;
+        }
+        let n = (o + (-b - disc.sqrt()) * d).normalize();
+        let r = d - 2.0 * d.dot(n) * n;
+        // Away from the silhouette, where the tessellation decides coverage
+        *m = if d.dot(n).abs() > 0.05 { 1.0 } else { 0.0 };
+        exact.pixels[i] = gold.reflectance(d.dot(n).abs()) * env.radiance(r);
+        f0_only.pixels[i] = gold.f0() * env.radiance(r);
+        mirror.pixels[i] = env.radiance(r);
+    }
+    let floor = {
+        let out = scene.render_with(Mode::Envmap, &view, Material::Mirror).unwrap();
+        mirrorbake_render::compare::compare(&out.image, &mirror, Some(&mask), 0.0).unwrap().psnr_masked_db.unwrap()
+    };
+    for mode in [Mode::Envmap, Mode::Raytrace, Mode::Hybrid] {
+        let out = scene.render(mode, &view).unwrap();
+        let good = mirrorbake_render::compare::compare(&out.image, &exact, Some(&mask), 0.0).unwrap().psnr_masked_db.unwrap();
+        let wrong = mirrorbake_render::compare::compare(&out.image, &f0_only, Some(&mask), 0.0).unwrap().psnr_masked_db.unwrap();
+        println!("gold sphere {mode:?}: {good:.2} dB against the analytic image, {wrong:.2} dB against F0 everywhere (the mirror: {floor:.2} dB)");
+        assert!(good >= floor - 1.0 && good > wrong + 3.0, "{mode:?}: {good:.2} dB (F0 everywhere: {wrong:.2} dB, the mirror's floor {floor:.2} dB)");
+    }
+}
+
 #[test]
 fn hybrid_is_raytrace_and_the_mirror_is_unchanged() {
     let mesh = mirrorbake_assets::builtin_mesh("corner").unwrap();
