@@ -12,7 +12,9 @@ use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::mode::Mode;
 use mirrorbake_core::view::View;
 use mirrorbake_render::Scene;
-use std::path::PathBuf;
+
+mod common;
+use common::downsample2;
 
 /// Two 4 × 4 plates at y = 0 and y = 0.2 facing each other: every path between them keeps
 /// |d · n| = |d_y|.
@@ -148,22 +150,12 @@ fn hybrid_is_raytrace_and_the_mirror_is_unchanged() {
     }
 }
 
-fn shared() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared");
-    if p.join("reference/metal_scenes.json").exists() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} not found", p.join("reference/metal_scenes.json").display());
-        None
-    }
-}
-
 /// `raytrace` with gold against Mitsuba 3 (4096 spp) on teapot_gold_city_k8, as the mirror
 /// scenes are checked (`reference.rs`: half resolution, 64 spp, 2 × 2 box), and every CPU mode's
 /// figure printed for docs/metals.md.
 #[test]
 fn gold_raytrace_matches_the_independent_reference() {
-    let Some(root) = shared() else { return };
+    let Some(root) = common::shared("metal_scenes.json") else { return };
     let scenes: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.join("reference/metal_scenes.json")).unwrap()).unwrap();
     for s in scenes["scenes"].as_array().unwrap() {
         let v3 = |v: &serde_json::Value| Vec3::new(v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32, v[2].as_f64().unwrap() as f32);
@@ -203,7 +195,7 @@ fn gold_raytrace_matches_the_independent_reference() {
 #[test]
 fn later_bounce_representations_on_the_gold_teapot() {
     use mirrorbake_render::modes::LaterBounces;
-    let Some(root) = shared() else { return };
+    let Some(root) = common::shared("metal_scenes.json") else { return };
     let scenes: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.join("reference/metal_scenes.json")).unwrap()).unwrap();
     let s = &scenes["scenes"][0];
     let v3 = |v: &serde_json::Value| Vec3::new(v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32, v[2].as_f64().unwrap() as f32);
@@ -259,13 +251,3 @@ fn later_bounce_representations_on_the_gold_teapot() {
     assert!(results[2].0 >= results[0].0 - 0.5, "(c) {:.2} dB vs (a) {:.2} dB", results[2].0, results[0].0);
 }
 
-fn downsample2(img: &mirrorbake_core::image::RgbImage) -> mirrorbake_core::image::RgbImage {
-    let mut out = mirrorbake_core::image::RgbImage::new(img.width / 2, img.height / 2);
-    for y in 0..out.height {
-        for x in 0..out.width {
-            let s = img.get(2 * x, 2 * y) + img.get(2 * x + 1, 2 * y) + img.get(2 * x, 2 * y + 1) + img.get(2 * x + 1, 2 * y + 1);
-            out.set(x, y, s * 0.25);
-        }
-    }
-    out
-}

@@ -11,26 +11,8 @@ use mirrorbake_core::view::View;
 use mirrorbake_render::{compare::compare, Scene};
 use std::path::PathBuf;
 
-fn shared() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared");
-    if p.join("reference/scenes.json").exists() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} not found (the shared reference renders)", p.join("reference/scenes.json").display());
-        None
-    }
-}
-
-fn downsample2(img: &RgbImage) -> RgbImage {
-    let mut out = RgbImage::new(img.width / 2, img.height / 2);
-    for y in 0..out.height {
-        for x in 0..out.width {
-            let s = img.get(2 * x, 2 * y) + img.get(2 * x + 1, 2 * y) + img.get(2 * x, 2 * y + 1) + img.get(2 * x + 1, 2 * y + 1);
-            out.set(x, y, s * 0.25);
-        }
-    }
-    out
-}
+mod common;
+use common::downsample2;
 
 /// One scene of `scenes.json`: its name, mesh, environment and camera at `width` × `height`.
 struct RefScene {
@@ -73,7 +55,7 @@ fn reference_scenes(root: &std::path::Path) -> Vec<RefScene> {
 
 #[test]
 fn raytrace_matches_the_independent_reference_renders() {
-    let Some(root) = shared() else { return };
+    let Some(root) = common::shared("scenes.json") else { return };
     let mut failures = vec![];
     for s in reference_scenes(&root) {
         let name = s.name.as_str();
@@ -112,7 +94,7 @@ fn raytrace_matches_the_independent_reference_renders() {
 /// the object's samples on the teapot.
 #[test]
 fn hybrid_matches_raytrace_on_the_reference_scenes() {
-    let Some(root) = shared() else { return };
+    let Some(root) = common::shared("scenes.json") else { return };
     let mut failures = vec![];
     for s in reference_scenes(&root).into_iter().filter(|s| s.max_bounces >= 2) {
         let view = View { camera: s.camera, width: s.width / 4, height: s.height / 4, spp: 2, max_bounces: s.max_bounces, exposure: 0.0, env_rotate_deg: 0.0 };

@@ -215,27 +215,10 @@ impl BakedMesh {
     }
 
     /// As [`BakedMesh::blend_radiance`], the light of each k ≥ 2 group scaled by `later(k)`
-    /// (the throughput of the reflections after the first).
+    /// (the throughput of the reflections after the first): the per-sample blend with every
+    /// sample's value its own k's (one group has one k, so the mean is `later(k)` itself).
     #[inline]
     pub fn blend_radiance_with(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3, later: impl Fn(u8) -> Vec3) -> Vec3 {
-        let mut k1_weight = 0.0;
-        let mut sum = Vec3::ZERO;
-        for &(v, w) in corners {
-            if self.never_self_reflects[v] {
-                k1_weight += w;
-                continue;
-            }
-            for g in self.lookup_with_k1(v, wo_world, k1_dir_world).groups() {
-                match g.k {
-                    1 => k1_weight += w * g.weight,
-                    TRAPPED => {}
-                    _ => sum += (w * g.weight) * later(g.k) * env(g.dir_world),
-                }
-            }
-        }
-        if k1_weight > 0.0 {
-            sum += k1_weight * env(k1_dir_world);
-        }
-        sum
+        self.blend_radiance_per_sample(corners, wo_world, k1_dir_world, env, |i| later(self.table.k[i]))
     }
 }
