@@ -250,3 +250,22 @@ fn every_builtin_name_loads() {
     let e = load_mesh("kettle").unwrap_err().to_string();
     assert!(e.contains("kettle") && e.contains("teapot"), "{e}");
 }
+
+#[test]
+fn teapot_segments_builds_bigger_teapots_of_the_same_surface() {
+    // 64 n² − 8 n triangles (the pole triangles dropped); n = 20 is the built-in teapot itself
+    for n in [4usize, 10, 33] {
+        let m = load_mesh(&format!("teapot:{n}")).unwrap();
+        assert_eq!(m.triangle_count(), 64 * n * n - 8 * n, "teapot:{n}");
+        assert_eq!(m.source(), format!("teapot:{n}"));
+        // The same surface: the bounding box of the paper's teapot (largest extent 2, centred)
+        let (lo, hi) = m.positions().iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        assert!(((hi - lo).max_element() - 2.0).abs() < 1e-3 && ((hi + lo) * 0.5).abs().max_element() < 1e-3, "teapot:{n}: {lo} .. {hi}");
+    }
+    let paper = load_mesh("teapot:20").unwrap();
+    assert_eq!(paper.fingerprint(), load_mesh("teapot").unwrap().fingerprint());
+    for bad in ["teapot:1", "teapot:401", "teapot:abc", "teapot:"] {
+        let e = load_mesh(bad).unwrap_err().to_string();
+        assert!(e.contains(bad) && e.contains("2..=400"), "{bad}: {e}");
+    }
+}

@@ -5,6 +5,7 @@
 //! | name | what |
 //! | --- | --- |
 //! | `teapot` | [`teapot::teapot`]: Newell's teapot, 12,802 vertices, largest extent 2.0, centred, spout +X |
+//! | `teapot:SEGMENTS` | the same patches at SEGMENTS per patch edge (2..=400): about 32 · SEGMENTS² vertices, for big test meshes (`load_mesh`) |
 //! | `sphere` | [`sphere::sphere`]: icosphere, radius 1, centre at the origin, exact radial normals |
 //! | `mirrors` | [`mirrors::mirrors`]: squares at y = 0 (facing +Y) and y = 1 (facing −Y), side 10 |
 //! | `corner` | [`mirrors::corner`]: three perpendicular squares of side 4 in the positive octant |

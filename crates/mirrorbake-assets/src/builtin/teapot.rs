@@ -21,6 +21,8 @@ use std::sync::OnceLock;
 
 /// Segments per patch edge (the paper's 12,801 vertices come from 20).
 pub const TEAPOT_SEGMENTS: usize = 20;
+/// The most `teapot:SEGMENTS` builds: 32 · 400² ≈ 5 M vertices (about 0.2 GB of mesh).
+pub const MAX_TEAPOT_SEGMENTS: usize = 400;
 
 /// Lid patches (20–27) are scaled in X and Y by this (three.js `fitLid`).
 const FIT_LID_SCALE: f64 = 1.077;
@@ -146,7 +148,8 @@ pub fn teapot_with_segments(segments: usize) -> Mesh {
     let positions: Vec<Vec3> = positions.iter().map(|p| ((*p - centre) * scale).as_vec3()).collect();
 
     // Zero-area pole triangles are dropped by Mesh::new; the pole vertex keeps the ring's normal
-    Mesh::new("teapot", positions, None, out_triangles).expect("the built-in teapot is a valid mesh")
+    let name = if segments == TEAPOT_SEGMENTS { "teapot".to_string() } else { format!("teapot:{segments}") };
+    Mesh::new(&name, positions, None, out_triangles).expect("the built-in teapot is a valid mesh")
 }
 
 /// The built-in teapot (20 segments per patch edge). Built once per process, then cloned.

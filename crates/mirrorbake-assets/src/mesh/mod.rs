@@ -34,6 +34,17 @@ pub fn load_mesh(spec: &str) -> Result<Mesh, AssetError> {
     if let Some(mesh) = builtin_mesh(spec) {
         return Ok(mesh);
     }
+    // `teapot:SEGMENTS`: Newell's patches at any tessellation, for big test meshes (32 · S²
+    // vertices: 200 gives 1.28 M)
+    if let Some(n) = spec.strip_prefix("teapot:") {
+        use crate::builtin::teapot::{teapot_with_segments, MAX_TEAPOT_SEGMENTS};
+        let bad = || AssetError::Parse { file: spec.to_string(), reason: format!("teapot:SEGMENTS takes a whole number of segments per patch edge in 2..={MAX_TEAPOT_SEGMENTS} (20 is the paper's teapot)") };
+        let segments: usize = n.trim().parse().map_err(|_| bad())?;
+        if !(2..=MAX_TEAPOT_SEGMENTS).contains(&segments) {
+            return Err(bad());
+        }
+        return Ok(teapot_with_segments(segments));
+    }
     let path = Path::new(spec);
     let ext = extension(path);
     if ext.is_empty() && !path.exists() {
