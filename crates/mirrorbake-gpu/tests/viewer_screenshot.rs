@@ -79,6 +79,7 @@ fn viewer_screenshot_matches_headless_render() {
         split: true,
         screenshot: Some((shot.clone(), 3)),
         title: "mirrorbake test".into(),
+        material: Default::default(),
     };
     match run_viewer(mesh.clone(), Some(table.clone()), vec![("test".into(), env.clone())], options) {
         Ok(()) => {}
