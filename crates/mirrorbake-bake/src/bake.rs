@@ -94,10 +94,12 @@ pub fn bake_shard(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, opti
     Ok(ShardOutput { shard: Shard { table, first_vertex, mesh_vertex_count: n as u32 }, report })
 }
 
-/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's).
-fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool) -> Result<(Table, BakeReport), BakeError> {
-    let start = Instant::now();
-    // Check parameters and the memory the table needs
+/// Whether `params` can be baked: a valid sample layout, K ≥ 1, an offset scale in (0, 0.1)
+/// and exit indices that fit 16 bits. Every baker (this one, the GPU's) checks it first.
+///
+/// # Errors
+/// [`BakeError::Params`] saying which.
+pub fn check_params(params: &BakeParams) -> Result<(), BakeError> {
     params.layout.validate().map_err(BakeError::Params)?;
     if params.max_bounces == 0 {
         return Err(BakeError::Params("--max-bounces must be at least 1 (K counts reflections on the object)".into()));
@@ -108,16 +110,33 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     if params.quantizer.count() > u16::MAX as u32 + 1 {
         return Err(BakeError::Params(format!("{} exit directions do not fit 16 bits", params.quantizer.count())));
     }
+    Ok(())
+}
+
+/// Whether the dense table of `vertices` vertices (3 bytes per sample, and as much again while
+/// it is encoded) fits in half the machine's memory.
+///
+/// # Errors
+/// [`BakeError::TooLarge`].
+pub fn check_memory(vertices: usize, params: &BakeParams) -> Result<(), BakeError> {
+    let needed = (vertices as u64).saturating_mul(params.layout.count() as u64).saturating_mul(3 + 3);
+    let available = total_memory_bytes();
+    if needed > available / 2 {
+        return Err(BakeError::TooLarge { needed_mib: needed >> 20, available_mib: available >> 20 });
+    }
+    Ok(())
+}
+
+/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's).
+fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool) -> Result<(Table, BakeReport), BakeError> {
+    let start = Instant::now();
+    check_params(params)?;
     if options.threads == Some(0) {
         return Err(BakeError::Params("--threads must be at least 1".into()));
     }
     let s = params.layout.count();
     let v_count = vertices.len();
-    let needed = (v_count as u64).saturating_mul(s as u64).saturating_mul(3 + 3);
-    let available = total_memory_bytes();
-    if needed > available / 2 {
-        return Err(BakeError::TooLarge { needed_mib: needed >> 20, available_mib: available >> 20 });
-    }
+    check_memory(v_count, params)?;
 
     // Build the BVH
     let bvh_start = Instant::now();

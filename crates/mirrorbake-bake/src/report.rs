@@ -30,6 +30,9 @@ pub struct BakeReport {
     /// Seconds spent on the hybrid's direction masks (`bake --masks`); absent without them.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub masks_secs: Option<f64>,
+    /// The GPU that traced the rays (`bake --gpu`); absent for a CPU bake.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub device: Option<String>,
 }
 
 impl BakeReport {
@@ -53,6 +56,7 @@ impl BakeReport {
             k_histogram: table.k_histogram(),
             self_reflecting_share: table.self_reflecting_share(),
             masks_secs: None,
+            device: None,
         }
     }
 }
@@ -64,7 +68,10 @@ impl fmt::Display for BakeReport {
             None => writeln!(f, "mesh           {} ({} vertices, {} triangles, {} degenerate dropped)", self.mesh, self.vertices, self.triangles, self.degenerate_dropped)?,
         }
         writeln!(f, "samples        {} per vertex, {} in all", self.samples_per_vertex, self.samples)?;
-        writeln!(f, "rays traced    {} ({:.2} M rays/s on {} threads)", self.rays_traced, self.rays_per_sec / 1e6, self.threads)?;
+        match &self.device {
+            Some(gpu) => writeln!(f, "rays traced    {} ({:.2} M rays/s on the GPU: {gpu})", self.rays_traced, self.rays_per_sec / 1e6)?,
+            None => writeln!(f, "rays traced    {} ({:.2} M rays/s on {} threads)", self.rays_traced, self.rays_per_sec / 1e6, self.threads)?,
+        }
         writeln!(f, "time           {:.3} s (BVH {:.3} s, trace {:.3} s)", self.bake_secs, self.bvh_secs, self.trace_secs)?;
         writeln!(f, "table          {} bytes ({:.2} MB)", self.table_bytes, self.table_bytes as f64 / 1e6)?;
         if let Some(secs) = self.masks_secs {

@@ -220,6 +220,33 @@ fn bake_is_byte_identical_at_any_thread_count() {
     assert!(!a.is_empty() && a == b, "the 1- and 2-thread bakes differ ({} vs {} bytes)", a.len(), b.len());
 }
 
+#[test]
+fn gpu_bake_writes_a_table_that_info_and_render_accept() {
+    // `bake --gpu` on the corner: a table for the same mesh and parameters, which `info` checks
+    // against the mesh and `render` reads; the report says which GPU traced it. (Sample for
+    // sample against the CPU: mirrorbake-gpu's tests/bake_matches_cpu.rs.)
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let o = run_in(p, &["bake", "corner", "--samples", "coarse", "--gpu", "-o", "g.mbt"]);
+    if !o.status.success() && stderr(&o).contains("no GPU adapter") && std::env::var("CI").map_or(true, |v| v != "true") {
+        eprintln!("SKIP gpu_bake_writes_a_table_that_info_and_render_accept: {}", stderr(&o));
+        return;
+    }
+    assert_ok(&o, "bake --gpu");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("on the GPU"), "{}", String::from_utf8_lossy(&o.stdout));
+    let o = run_in(p, &["info", "g.mbt", "--mesh", "corner"]);
+    assert_ok(&o, "info g.mbt");
+    let out = String::from_utf8_lossy(&o.stdout);
+    for needle in ["75 vertices", "65 per vertex", "corner: matches"] {
+        assert!(out.contains(needle), "info does not say {needle:?}:\n{out}");
+    }
+    assert_ok(&run_in(p, &["render", "corner", "--table", "g.mbt", "--mode", "table-pixel", "--size", "32x32", "-o", "g.png"]), "render with the GPU table");
+    // A shard on the GPU merges with a CPU shard into a whole table
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "--gpu", "--vertices", "0..40", "-o", "a.mbt"]), "bake --gpu --vertices");
+    assert_ok(&run_in(p, &["bake", "corner", "--samples", "coarse", "--vertices", "40..75", "-o", "b.mbt"]), "bake --vertices");
+    assert_ok(&run_in(p, &["merge", "a.mbt", "b.mbt", "-o", "m.mbt"]), "merge");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad input
 

@@ -15,6 +15,8 @@ pub enum GpuError {
     RequestDevice { adapter: String, reason: String },
     #[error("table of {bytes} bytes exceeds this device's max_storage_buffer_binding_size of {limit} bytes (adapter '{adapter}')")]
     TableTooLarge { bytes: u64, limit: u64, adapter: String },
+    #[error("{what} of {bytes} bytes exceeds this device's max_storage_buffer_binding_size of {limit} bytes (adapter '{adapter}'): bake on the CPU, or in shards (--vertices)")]
+    MeshTooLarge { what: String, bytes: u64, limit: u64, adapter: String },
     #[error("table does not belong to mesh '{mesh}': {reason}")]
     TableMismatch { mesh: String, reason: String },
     #[error("direction masks do not fit this mesh: {0}")]
@@ -51,6 +53,8 @@ pub enum GpuError {
     Io { path: String, reason: String },
     #[error("bad viewer option: {0}")]
     BadOption(String),
+    #[error(transparent)]
+    Bake(#[from] mirrorbake_bake::BakeError),
 }
 
 /// What else serves a mode that needs a table: hybrid runs on direction masks alone.

@@ -3,7 +3,7 @@
 //! The GPU renderer of mirrorbake (wgpu): every mode of SPEC "Modes every renderer offers" —
 //! `envmap`, `table-vertex`, `table-pixel`, and `hybrid` and `raytrace` ray tracing in compute
 //! passes through a BVH (`hybrid.rs`) — headless, in an interactive viewer (feature `viewer`),
-//! and a frame-time benchmark. The shaders mirror mirrorbake-core's conventions, lookup and
+//! a frame-time benchmark, and the bake itself in compute passes (`bake.rs`, `bake --gpu`). The shaders mirror mirrorbake-core's conventions, lookup and
 //! mirror paths (`src/shaders/common.wgsl`, `table_lookup.wgsl`, `trace.wgsl`); tests pin them
 //! to the CPU.
 //!
@@ -19,6 +19,7 @@
 //! # Ok::<(), mirrorbake_gpu::GpuError>(())
 //! ```
 
+pub mod bake;
 pub mod bench;
 pub mod bvh;
 pub mod context;

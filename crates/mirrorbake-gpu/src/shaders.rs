@@ -60,6 +60,13 @@ pub const HYBRID: ShaderSource = ShaderSource {
     ),
 };
 
+/// `bake --gpu`: `cs_bake`, the bake's sample rays and mirror paths (the BVH walk of
+/// `trace.wgsl`, group 3) over a batch of vertices.
+pub const BAKE: ShaderSource = ShaderSource {
+    name: "bake",
+    wgsl: concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/trace.wgsl"), include_str!("shaders/bake.wgsl")),
+};
+
 /// `hybrid`'s compute passes: `cs_hybrid_queue`, `cs_hybrid_args`, `cs_hybrid_trace` (the BVH
 /// walk of `trace.wgsl`, group 3, over the flagged pixels only).
 pub const HYBRID_TRACE: ShaderSource = ShaderSource {
@@ -117,8 +124,8 @@ pub const MASK_PROBE: ShaderSource = ShaderSource {
 };
 
 /// Every module, for validation.
-pub const ALL: [ShaderSource; 12] =
-    [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, HYBRID_TRACE, HYBRID_COMPOSITE, ACCUMULATE, LOOKUP_PROBE, TRACE_PROBE, MASK_PROBE];
+pub const ALL: [ShaderSource; 13] =
+    [BACKGROUND, ENVMAP, VERTEX_RADIANCE, TABLE_VERTEX, TABLE_PIXEL, HYBRID, HYBRID_TRACE, HYBRID_COMPOSITE, ACCUMULATE, LOOKUP_PROBE, TRACE_PROBE, MASK_PROBE, BAKE];
 
 impl ShaderSource {
     pub fn create_module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {

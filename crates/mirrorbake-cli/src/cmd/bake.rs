@@ -14,6 +14,9 @@
 //! always has them (they are what `hybrid` reads first). Without them `hybrid` computes them
 //! when it starts.
 //!
+//! `--gpu` bakes in compute passes on the GPU (`mirrorbake_gpu::bake`): the same table but for
+//! f32 round-off in the shader (≥ 99.9 % of samples identical; docs/figures.md).
+//!
 //! `--vertices A..B` bakes only those vertices: a shard, which `mirrorbake merge` joins with the
 //! other shards into the same bytes as one bake (`docs/table-format.md`, "Shards").
 
@@ -51,6 +54,9 @@ pub struct Args {
     /// Also compute the hybrid's direction masks and store them in the table (always on with --preset flags), so `render --mode hybrid` need not compute them when it starts. They take seconds (about 10 s for the teapot on 2 cores).
     #[arg(long)]
     pub masks: bool,
+    /// Bake on the GPU (compute passes with the WGSL mirror paths of `render --gpu --mode hybrid`; WGPU_ADAPTER_NAME picks the adapter). The table equals the CPU's for all but f32 round-off (≥ 99.9 % of samples the same).
+    #[arg(long)]
+    pub gpu: bool,
     /// Bake only vertices A..B (A included, B not): a shard for `mirrorbake merge`. Default: every vertex.
     #[arg(long, value_parser = parse_range)]
     pub vertices: Option<Range<usize>>,
@@ -90,16 +96,17 @@ pub fn run(a: Args) -> Result<()> {
     });
     // Refuse an output we cannot write before the bake, not after it
     mirrorbake_core::output::preflight(&output).with_context(|| format!("writing {}", output.display()))?;
+    let baker = if a.gpu { inputs::Baker::Gpu } else { inputs::Baker::Cpu };
     // Bake (all vertices, or a shard), and store with the chosen encoding
     let (bytes, mut report, encode_secs) = match a.vertices {
         None => {
-            let out = inputs::bake_with_progress(&mesh, &params, a.threads, masks)?;
+            let out = inputs::bake_on(baker, &mesh, &params, a.threads, masks)?;
             let encode_start = std::time::Instant::now();
             let bytes = out.table.with_encoding(encoding).to_bytes();
             (bytes, out.report, encode_start.elapsed().as_secs_f64())
         }
         Some(range) => {
-            let mut out = inputs::bake_shard_with_progress(&mesh, &params, range, a.threads)?;
+            let mut out = inputs::bake_shard_on(baker, &mesh, &params, range, a.threads)?;
             let encode_start = std::time::Instant::now();
             out.shard.table = out.shard.table.with_encoding(encoding);
             let bytes = out.shard.to_bytes();

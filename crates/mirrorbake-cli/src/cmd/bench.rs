@@ -24,17 +24,26 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 pub enum What {
-    /// Bake throughput (rays/s) and the teapot bake's wall time, process start to table written.
+    /// Bake throughput (rays/s): the first rays alone (the rays Embree is given) and whole bakes;
+    /// and `mirrorbake bake teapot`'s wall time, process start to table written.
     Bake {
-        /// Meshes to bake. Default: the built-in teapot and ../shared/assets/mesh/bunny.obj when present.
+        /// Meshes to bake. Default: ../shared/assets/mesh/{teapot,bunny}.obj when present (the
+        /// meshes `embree_rays.py` defaults to), else the built-in teapot.
         #[arg(long)]
         mesh: Vec<String>,
         /// Repetitions; the median is reported.
         #[arg(long, default_value_t = 5)]
         repeat: usize,
-        /// Worker threads. Default: all cores.
+        /// Worker thread counts to measure, e.g. 1,2. Default: 1 and all cores.
+        #[arg(long, value_delimiter = ',')]
+        threads: Vec<usize>,
+        /// Also run ../shared/bench/embree_rays.py with this Python (one with `embreex` and
+        /// numpy) on the same meshes and thread counts, and print our rate over Embree's.
+        #[arg(long, value_name = "PYTHON")]
+        embree: Option<PathBuf>,
+        /// One JSON object per line instead of tables.
         #[arg(long)]
-        threads: Option<usize>,
+        json: bool,
     },
     /// Milliseconds per frame of every CPU mode at 1 spp.
     Render {
@@ -76,7 +85,7 @@ pub enum What {
 
 pub fn run(a: Args) -> Result<()> {
     match a.what {
-        What::Bake { mesh, repeat, threads } => bench_bake(mesh, repeat.max(1), threads),
+        What::Bake { mesh, repeat, threads, embree, json } => bench_bake(mesh, repeat.max(1), threads, embree, json),
         What::Render { mesh, env, size, repeat, scene, metal } => bench_render(&mesh, env.as_deref(), size, repeat.max(1), scene, metal_of(metal.as_deref())?),
         What::Gpu { mesh, env, frames, metal } => bench_gpu(&mesh, env.as_deref(), frames.max(3), metal_of(metal.as_deref())?),
     }
@@ -99,54 +108,113 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Option<usize>) -> Result<()> {
+/// Where `../shared` is for a build of this checkout.
+fn shared_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+}
+
+fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: Option<PathBuf>, json: bool) -> Result<()> {
     let meshes = if meshes.is_empty() {
-        let mut m = vec!["teapot".to_string()];
-        let bunny = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/mesh/bunny.obj");
-        if bunny.exists() {
-            m.push(bunny.display().to_string());
+        let files: Vec<String> = ["teapot.obj", "bunny.obj"].iter().map(|f| shared_dir().join("assets/mesh").join(f)).filter(|p| p.exists()).map(|p| p.display().to_string()).collect();
+        if files.is_empty() {
+            eprintln!("note: ../shared/assets/mesh not found; benchmarking the built-in teapot only");
+            vec!["teapot".to_string()]
         } else {
-            eprintln!("note: {} not found; benchmarking the teapot only", bunny.display());
+            files
         }
-        m
     } else {
         meshes
     };
-    println!("| mesh | vertices | rays | median bake (s) | median rays/s | threads |\n|---|---|---|---|---|---|");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = if threads.is_empty() { if cores > 1 { vec![1, cores] } else { vec![1] } } else { threads };
+    anyhow::ensure!(threads.iter().all(|&t| t > 0), "--threads: every count must be at least 1");
+    let script = shared_dir().join("bench/embree_rays.py");
+    if embree.is_some() {
+        anyhow::ensure!(script.exists(), "--embree: {} not found", script.display());
+    }
+    let params = BakeParams::paper();
+    if !json {
+        println!("Rays/s, median of {repeat}. First rays: each vertex's 257 reflected sample rays, closest hit only (the rays embree_rays.py traces); bake: whole paths, K = 8.\n");
+        println!("| mesh | vertices | threads | first rays/s | bake rays/s | bake (s) | Embree rays/s | first rays × Embree |\n|---|---|---|---|---|---|---|---|");
+    }
     for spec in &meshes {
         let mesh = inputs::load_mesh(spec)?;
-        let mut secs = vec![];
-        let mut rate = vec![];
-        let mut rays = 0;
-        let mut used_threads = 0;
-        for _ in 0..repeat {
-            let out = bake(&mesh, &BakeParams::paper(), &BakeOptions { threads, ..Default::default() })?;
-            secs.push(out.report.bake_secs);
-            rate.push(out.report.rays_per_sec);
-            rays = out.report.rays_traced;
-            used_threads = out.report.threads;
+        let bvh = mirrorbake_bake::Bvh::build(&mesh);
+        let tracer = mirrorbake_bake::Tracer::with_offset_scale(&mesh, &bvh, params.offset_scale);
+        let first_rays = (mesh.vertex_count() * params.layout.count()) as f64;
+        for &t in &threads {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
+            let (mut first, mut baked, mut bake_secs) = (vec![], vec![], vec![]);
+            for _ in 0..repeat {
+                let start = Instant::now();
+                std::hint::black_box(pool.install(|| mirrorbake_bake::first_hit::first_hits(&tracer, &params)));
+                first.push(first_rays / start.elapsed().as_secs_f64());
+                let out = bake(&mesh, &params, &BakeOptions { threads: Some(t), ..Default::default() })?;
+                baked.push(out.report.rays_per_sec);
+                bake_secs.push(out.report.bake_secs);
+            }
+            let embree_rate = match &embree {
+                Some(python) => Some(embree_rays(python, &script, spec, t, repeat)?),
+                None => None,
+            };
+            // Embree's script reports its best run: ours over it is best over best
+            let best = first.iter().copied().fold(0.0, f64::max);
+            let vs_embree = embree_rate.map(|e| best / e);
+            let (first, baked, bake_secs) = (median(first), median(baked), median(bake_secs));
+            let name = std::path::Path::new(spec).file_name().map_or(spec.clone(), |f| f.to_string_lossy().into_owned());
+            if json {
+                println!("{}", serde_json::json!({
+                    "mesh": name, "vertices": mesh.vertex_count(), "threads": t, "repeat": repeat, "first_rays": first_rays,
+                    "first_rays_per_s": first, "first_rays_per_s_best": best, "bake_rays_per_s": baked, "bake_secs": bake_secs,
+                    "embree_rays_per_s": embree_rate, "first_rays_over_embree": vs_embree,
+                }));
+            } else {
+                let m = |r: f64| format!("{:.2} M", r / 1e6);
+                println!("| {name} | {} | {t} | {} | {} | {bake_secs:.3} | {} | {} |", mesh.vertex_count(), m(first), m(baked), embree_rate.map_or("–".into(), m), vs_embree.map_or("–".into(), |r| format!("{r:.2}")));
+            }
         }
-        println!("| {} | {} | {} | {:.3} | {:.2} M | {} |", spec, mesh.vertex_count(), rays, median(secs), median(rate) / 1e6, used_threads);
     }
-    // The whole command, as a user runs it
+    // The whole command, as a user runs it, in the default preset and the paper's
     let exe = std::env::current_exe().context("locating the mirrorbake binary")?;
     let dir = std::env::temp_dir().join(format!("mirrorbake-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let mut walls = vec![];
-    for _ in 0..repeat {
-        let start = Instant::now();
-        let mut cmd = std::process::Command::new(&exe);
-        cmd.args(["bake", "teapot", "--preset", "paper", "-o"]).arg(dir.join("teapot.mbt"));
-        if let Some(t) = threads {
-            cmd.args(["--threads", &t.to_string()]);
+    for preset in ["compact", "paper"] {
+        let mut walls = vec![];
+        for _ in 0..repeat {
+            let start = Instant::now();
+            let status = std::process::Command::new(&exe)
+                .args(["bake", "teapot", "--preset", preset, "-o"])
+                .arg(dir.join("teapot.mbt"))
+                .stdout(std::process::Stdio::null())
+                .status()?;
+            anyhow::ensure!(status.success(), "mirrorbake bake teapot failed");
+            walls.push(start.elapsed().as_secs_f64());
         }
-        let status = cmd.stdout(std::process::Stdio::null()).status()?;
-        anyhow::ensure!(status.success(), "mirrorbake bake teapot failed");
-        walls.push(start.elapsed().as_secs_f64());
+        if json {
+            println!("{}", serde_json::json!({"command": format!("mirrorbake bake teapot --preset {preset}"), "threads": cores, "median_secs": median(walls)}));
+        } else {
+            println!("\n`mirrorbake bake teapot --preset {preset}` ({cores} threads), process start to table written: median {:.3} s over {repeat} runs", median(walls));
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    println!("\n`mirrorbake bake teapot` (paper preset), process start to table written: median {:.3} s over {repeat} runs", median(walls));
     Ok(())
+}
+
+/// Embree's rays/s on `mesh`'s first rays at `threads` threads, from `embree_rays.py` (an OBJ
+/// file; it builds the same rays from the file's normals).
+fn embree_rays(python: &std::path::Path, script: &std::path::Path, mesh: &str, threads: usize, repeat: usize) -> Result<f64> {
+    anyhow::ensure!(std::path::Path::new(mesh).extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")), "--embree: {mesh}: embree_rays.py reads OBJ files only");
+    let out = std::process::Command::new(python)
+        .arg(script)
+        .arg(mesh)
+        .args(["--threads", &threads.to_string(), "--repeat", &repeat.to_string()])
+        .output()
+        .with_context(|| format!("--embree: running {}", python.display()))?;
+    anyhow::ensure!(out.status.success(), "--embree: {} failed: {}", script.display(), String::from_utf8_lossy(&out.stderr).trim());
+    let line = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(line.trim()).with_context(|| format!("--embree: reading {}'s output {line:?}", script.display()))?;
+    let rate = v[format!("mrays_per_s_{threads}t")].as_f64().with_context(|| format!("--embree: no mrays_per_s_{threads}t in {line:?}"))?;
+    Ok(rate * 1e6)
 }
 
 fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, scene_file: Option<PathBuf>, materials: Vec<Material>) -> Result<()> {

@@ -25,31 +25,60 @@ pub fn bake_params(samples: &str, max_bounces: u32) -> Result<BakeParams> {
     Ok(BakeParams { layout, max_bounces: max_bounces as u8, ..BakeParams::paper() })
 }
 
-/// Bakes with a progress bar on a terminal; Ctrl-C cancels it. `masks`: also compute the
-/// hybrid's direction masks into the table.
-pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>, masks: bool) -> Result<BakeOutput> {
-    let pb = progress::bar(mesh.vertex_count() as u64, "baking");
+/// Where a bake runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Baker {
+    /// The CPU, on `--threads` threads.
+    #[default]
+    Cpu,
+    /// The GPU's compute passes (`bake --gpu`, mirrorbake_gpu::bake).
+    Gpu,
+}
+
+/// A progress bar on a terminal, the bake options that drive it (Ctrl-C cancels the bake
+/// within one vertex's work on the CPU, one batch on the GPU), for `total` vertices.
+fn progress_options(total: u64, threads: Option<usize>, masks: bool) -> (indicatif::ProgressBar, BakeOptions) {
+    let pb = progress::bar(total, "baking");
     let pb2 = pb.clone();
-    let total = mesh.vertex_count() as u64;
     let progress: mirrorbake_bake::ProgressFn = Arc::new(move |done, _| {
         pb2.set_position(done);
         if masks && done == total {
             pb2.set_message("masks");
         }
     });
-    // Ctrl-C stops the bake within one vertex's work (src/interrupt.rs)
-    let options = BakeOptions { threads, progress: Some(progress), cancel: Some(crate::interrupt::flag()), direction_masks: masks };
-    let out = bake(mesh, params, &options);
+    (pb, BakeOptions { threads, progress: Some(progress), cancel: Some(crate::interrupt::flag()), direction_masks: masks })
+}
+
+/// The headless GPU a `--gpu` bake runs on.
+fn bake_device() -> Result<mirrorbake_gpu::GpuContext> {
+    mirrorbake_gpu::GpuContext::new_headless().context("bake --gpu: opening the GPU")
+}
+
+/// Bakes with a progress bar on a terminal; Ctrl-C cancels it. `masks`: also compute the
+/// hybrid's direction masks into the table.
+pub fn bake_with_progress(mesh: &Mesh, params: &BakeParams, threads: Option<usize>, masks: bool) -> Result<BakeOutput> {
+    bake_on(Baker::Cpu, mesh, params, threads, masks)
+}
+
+/// As [`bake_with_progress`], on the CPU or the GPU.
+pub fn bake_on(baker: Baker, mesh: &Mesh, params: &BakeParams, threads: Option<usize>, masks: bool) -> Result<BakeOutput> {
+    let (pb, options) = progress_options(mesh.vertex_count() as u64, threads, masks);
+    let out = match baker {
+        Baker::Cpu => bake(mesh, params, &options).map_err(anyhow::Error::from),
+        Baker::Gpu => bake_device().and_then(|ctx| Ok(mirrorbake_gpu::bake::bake(&ctx, mesh, params, &options)?)),
+    };
     pb.finish_and_clear();
     out.with_context(|| format!("baking {}", mesh.source()))
 }
 
-/// Bakes the vertices `range` only (a shard), with a progress bar on a terminal.
-pub fn bake_shard_with_progress(mesh: &Mesh, params: &BakeParams, range: std::ops::Range<usize>, threads: Option<usize>) -> Result<ShardOutput> {
-    let pb = progress::bar(range.len() as u64, "baking");
-    let pb2 = pb.clone();
-    let options = BakeOptions { threads, progress: Some(Arc::new(move |done, _| pb2.set_position(done))), cancel: Some(crate::interrupt::flag()), ..Default::default() };
-    let out = bake_shard(mesh, params, range.clone(), &options);
+/// Bakes the vertices `range` only (a shard), on the CPU or the GPU, with a progress bar on a
+/// terminal.
+pub fn bake_shard_on(baker: Baker, mesh: &Mesh, params: &BakeParams, range: std::ops::Range<usize>, threads: Option<usize>) -> Result<ShardOutput> {
+    let (pb, options) = progress_options(range.len() as u64, threads, false);
+    let out = match baker {
+        Baker::Cpu => bake_shard(mesh, params, range.clone(), &options).map_err(anyhow::Error::from),
+        Baker::Gpu => bake_device().and_then(|ctx| Ok(mirrorbake_gpu::bake::bake_shard(&ctx, mesh, params, range.clone(), &options)?)),
+    };
     pb.finish_and_clear();
     out.with_context(|| format!("baking vertices {range:?} of {}", mesh.source()))
 }

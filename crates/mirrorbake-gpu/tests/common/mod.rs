@@ -34,6 +34,22 @@ pub fn renderer_or_skip(test: &str, mesh: &Mesh, table: Option<&Table>, env: &En
     }
 }
 
+/// A headless device, or `None` (after printing why) when this machine has no adapter; under
+/// `CI=true` a missing adapter fails the test, as [`renderer_or_skip`].
+pub fn context_or_skip(test: &str) -> Option<mirrorbake_gpu::GpuContext> {
+    match mirrorbake_gpu::GpuContext::new_headless() {
+        Ok(c) => Some(c),
+        Err(e @ (GpuError::NoAdapter { .. } | GpuError::AdapterNotFound { .. })) => {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("{test}: CI=true but no GPU adapter: {e}");
+            }
+            eprintln!("SKIP {test}: {e}");
+            None
+        }
+        Err(e) => panic!("{test}: {e}"),
+    }
+}
+
 /// A UV sphere of radius `r` at `centre` with exact normals.
 pub fn uv_sphere(centre: Vec3, r: f32, rings: u32, segments: u32) -> (Vec<Vec3>, Vec<Vec3>, Vec<[u32; 3]>) {
     let mut p = Vec::new();
