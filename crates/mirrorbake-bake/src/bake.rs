@@ -113,13 +113,18 @@ pub fn check_params(params: &BakeParams) -> Result<(), BakeError> {
     Ok(())
 }
 
-/// Whether the dense table of `vertices` vertices (3 bytes per sample, and as much again while
-/// it is encoded) fits in half the machine's memory.
+/// Whether a table of `vertices` vertices can be made: at most 2^32 − 1 samples (the table
+/// format's counts and every renderer's sample index are 32-bit), and its dense form (3 bytes per
+/// sample, and as much again while it is encoded) within half the machine's memory.
 ///
 /// # Errors
-/// [`BakeError::TooLarge`].
+/// [`BakeError::Params`] past the format, [`BakeError::TooLarge`] past the memory.
 pub fn check_memory(vertices: usize, params: &BakeParams) -> Result<(), BakeError> {
-    let needed = (vertices as u64).saturating_mul(params.layout.count() as u64).saturating_mul(3 + 3);
+    let samples = (vertices as u64).saturating_mul(params.layout.count() as u64);
+    if samples > u32::MAX as u64 {
+        return Err(BakeError::Params(format!("{vertices} vertices × {} samples exceed 2^32 samples, the table format's limit: bake in shards (--vertices) or with fewer samples", params.layout.count())));
+    }
+    let needed = samples.saturating_mul(3 + 3);
     let available = total_memory_bytes();
     if needed > available / 2 {
         return Err(BakeError::TooLarge { needed_mib: needed >> 20, available_mib: available >> 20 });

@@ -198,6 +198,21 @@ fn bake_is_identical_at_any_thread_count() {
 }
 
 #[test]
+fn tables_past_2_32_samples_are_refused_and_past_2_31_sized_in_64_bits() {
+    let paper = BakeParams::paper();
+    // 16.8 M vertices × 257 samples = 4.3 G, past the table format's 32-bit sample counts
+    let e = mirrorbake_bake::check_memory(16_800_000, &paper).unwrap_err();
+    assert!(e.to_string().contains("2^32") && e.to_string().contains("--vertices"), "{e}");
+    // 8.4 M × 257 = 2.16 G, past 2^31: the format takes it; only the machine's memory decides,
+    // and the bytes asked for are the true ones (no 32-bit wrap)
+    match mirrorbake_bake::check_memory(8_400_000, &paper) {
+        Ok(()) => {}
+        Err(mirrorbake_bake::BakeError::TooLarge { needed_mib, .. }) => assert_eq!(needed_mib, (8_400_000u64 * 257 * 6) >> 20),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
 fn absurd_parameters_are_refused() {
     let mesh = corner();
     let zero_k = BakeParams { max_bounces: 0, ..BakeParams::paper() };

@@ -29,7 +29,7 @@ struct LimitArgs {
     /// Largest mesh in triangles. Default: 67108864 (2^26).
     #[arg(long, global = true, value_name = "N")]
     max_mesh_triangles: Option<u64>,
-    /// Largest table read in samples, vertices × samples per vertex (3 bytes each in memory). Default: 268435456 (2^28).
+    /// Largest table read in samples, vertices × samples per vertex (3 bytes each in memory). Default: 536870912 (2^29: 2 M vertices at 257 samples).
     #[arg(long, global = true, value_name = "N")]
     max_table_samples: Option<u64>,
 }

@@ -21,8 +21,8 @@ pub struct Limits {
 
 impl Limits {
     /// 16384 × 8192 pixels (a 16k environment map, 1.5 GiB as f32 RGB); 2^25 vertices and
-    /// 2^26 triangles; 2^28 table samples (1 M vertices at the paper's 257, 768 MiB).
-    pub const DEFAULT: Limits = Limits { max_image_pixels: 1 << 27, max_mesh_vertices: 1 << 25, max_mesh_triangles: 1 << 26, max_table_samples: 1 << 28 };
+    /// 2^26 triangles; 2^29 table samples (2 M vertices at the paper's 257, 1.5 GiB).
+    pub const DEFAULT: Limits = Limits { max_image_pixels: 1 << 27, max_mesh_vertices: 1 << 25, max_mesh_triangles: 1 << 26, max_table_samples: 1 << 29 };
 }
 
 impl Default for Limits {

@@ -337,3 +337,41 @@ fn bad_direction_masks_are_named() {
     fix_crc(&mut b);
     assert!(Table::from_bytes("nf.mbt", &b).is_err());
 }
+
+#[test]
+fn tables_past_2_24_samples_round_trip() {
+    // 65,600 vertices × 257 = 16,859,200 samples, past 2^24 (16,777,216): where an index went
+    // through an f32 or a 24-bit field, the last vertices' samples would come back wrong
+    let table = synthetic(65_600);
+    assert!(table.k.len() > 1 << 24);
+    for enc in [Encoding::DENSE, Encoding::COMPACT, Encoding { compression: Compression::None, ..Encoding::COMPACT }] {
+        let back = Table::from_bytes("big.mbt", &table.encode(enc)).unwrap();
+        assert_eq!(back.header.vertex_count, 65_600, "{enc}");
+        assert!(back.k == table.k && back.exit == table.exit, "{enc}: samples differ");
+    }
+    let flags = Table::from_bytes("big.mbt", &table.encode(Encoding::FLAGS)).unwrap();
+    assert!(flags.k.iter().zip(&table.k).all(|(&f, &k)| (f == FLAGGED) == (k != 1)));
+}
+
+#[test]
+fn headers_past_2_31_and_2_32_samples_are_refused_without_overflow() {
+    // A header alone claiming 8,400,000 vertices (× 257 = 2,158,800,000 samples: past 2^31, a
+    // signed 32-bit index's end) or 16,800,000 (past 2^32, the format's end): each is refused
+    // by its check, naming the field, before anything is allocated
+    let table = synthetic(10);
+    for (vertices, needle) in [(8_400_000u32, "--max-table-samples"), (16_800_000, "2^32")] {
+        let mut b = table.encode(Encoding::COMPACT);
+        b[24..28].copy_from_slice(&vertices.to_le_bytes());
+        fix_crc(&mut b);
+        let err = Table::from_bytes("huge.mbt", &b).unwrap_err();
+        assert!(matches!(err, TableError::BadField { field: "vertex_count", .. }) && err.to_string().contains(needle), "{vertices}: {err}");
+    }
+    // Raised past them, the 2^31 header reads as far as its sections, which do not match it
+    mirrorbake_core::limits::set(mirrorbake_core::limits::Limits { max_table_samples: 1 << 32, ..Default::default() });
+    let mut b = table.encode(Encoding::COMPACT);
+    b[24..28].copy_from_slice(&8_400_000u32.to_le_bytes());
+    fix_crc(&mut b);
+    let err = Table::from_bytes("huge.mbt", &b).unwrap_err();
+    mirrorbake_core::limits::set(Default::default());
+    assert!(matches!(err, TableError::BadSection { .. } | TableError::BadField { .. }), "{err}");
+}
