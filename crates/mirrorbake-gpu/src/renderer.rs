@@ -216,11 +216,14 @@ impl GpuRenderer {
         let normals_buf = storage("vertex normals", bytemuck::cast_slice(&normals4));
         let positions_buf = storage("vertex positions", bytemuck::cast_slice(&vec4s(positions)));
 
-        // Table: k << 16 | exit per sample, and the exit grid decoded once (all 2^16 indices, so
+        // Table: k << 16 | exit per sample then the all-k = 1 cell bits, and the exit grid decoded once (all 2^16 indices, so
         // any stored index is in range; those past D decode as −Y, as on the CPU)
         let (packed, exit_dirs) = match table {
             Some(t) => {
-                let packed: Vec<u32> = t.k.iter().zip(&t.exit).map(|(&k, &e)| (k as u32) << 16 | e as u32).collect();
+                let mut packed: Vec<u32> = t.k.iter().zip(&t.exit).map(|(&k, &e)| (k as u32) << 16 | e as u32).collect();
+                // The all-k = 1 cells after the samples (table_lookup.wgsl's cell_all_k1), as u32 words
+                let (_, bits) = mirrorbake_core::table::lookup::k1_cell_bits(t);
+                packed.extend(bits.iter().flat_map(|&w| [w as u32, (w >> 32) as u32]));
                 let q = t.header.params.quantizer;
                 let dirs: Vec<[f32; 4]> = (0..=u16::MAX as u32).map(|i| q.decode(i)).map(|d| [d.x, d.y, d.z, 0.0]).collect();
                 (packed, dirs)

@@ -88,7 +88,7 @@ impl BakedMesh {
         let q = h.params.quantizer;
         let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
         let never_self_reflects: Vec<bool> = (0..table.vertex_count()).map(|v| !table.may_self_reflect(v)).collect();
-        let k1_cells = K1Cells::new(&table, &never_self_reflects);
+        let k1_cells = K1Cells::new(&table);
         Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects, k1_cells })
     }
 
@@ -255,33 +255,14 @@ impl K1Cells {
     /// shortcut defers to the full lookup: far above the error of the polynomial and of acos.
     const MARGIN: f32 = 1e-3;
 
-    fn new(table: &Table, never_self_reflects: &[bool]) -> K1Cells {
+    fn new(table: &Table) -> K1Cells {
         let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
         if rings < 2 {
             return K1Cells::default();
         }
         let step = std::f32::consts::FRAC_PI_2 / rings as f32;
         let ring_cos = (1..rings).map(|j| (j as f32 * step).cos()).collect();
-        let cells = (rings * azimuths) as usize;
-        let words_per_vertex = cells.div_ceil(64);
-        let mut bits = vec![0u64; words_per_vertex * table.vertex_count()];
-        // Sample index of ring r (−1: the zenith), azimuth a, as SampleLayout::cell numbers them
-        let index = |r: i32, a: u32| if r < 0 { 0 } else { 1 + r as u32 * azimuths + a % azimuths } as usize;
-        for (v, words) in bits.chunks_mut(words_per_vertex).enumerate() {
-            if never_self_reflects[v] {
-                continue;
-            }
-            let k = table.k_of(v);
-            for j in 0..rings {
-                for a in 0..azimuths {
-                    let r = j as i32 - 1;
-                    if [index(r, a), index(r, a + 1), index(r + 1, a), index(r + 1, a + 1)].iter().all(|&s| k[s] == 1) {
-                        let c = (j * azimuths + a) as usize;
-                        words[c / 64] |= 1 << (c % 64);
-                    }
-                }
-            }
-        }
+        let (words_per_vertex, bits) = k1_cell_bits(table);
         K1Cells { azimuths, ring_cos, words_per_vertex, bits }
     }
 
@@ -330,6 +311,39 @@ impl K1Cells {
         let a0 = (a.floor() as u32) % self.azimuths;
         Some(j * self.azimuths as usize + a0 as usize)
     }
+}
+
+/// Per vertex, one bit per sample cell (bit `j · azimuths + a`: the cell below ring j − 1 (−1:
+/// the zenith) at azimuth a, as `SampleLayout::cell` forms it): whether the cell's four corner
+/// samples all have k = 1, so that a lookup in it is the k = 1 group alone. Returns the u64
+/// words per vertex and the words, zero for vertices without self-reflection and for the
+/// single-ring layout (which has no such cells). The CPU's `table-pixel` shortcut reads them,
+/// and the GPU's lookup (table_lookup.wgsl), which skips the cell's table fetches.
+pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
+    let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
+    let words_per_vertex = ((rings * azimuths) as usize).div_ceil(64);
+    let mut bits = vec![0u64; words_per_vertex * table.vertex_count()];
+    if rings < 2 {
+        return (words_per_vertex, bits);
+    }
+    // Sample index of ring r (−1: the zenith), azimuth a, as SampleLayout::cell numbers them
+    let index = |r: i32, a: u32| if r < 0 { 0 } else { 1 + r as u32 * azimuths + a % azimuths } as usize;
+    for (v, words) in bits.chunks_mut(words_per_vertex).enumerate() {
+        if !table.may_self_reflect(v) {
+            continue;
+        }
+        let k = table.k_of(v);
+        for j in 0..rings {
+            for a in 0..azimuths {
+                let r = j as i32 - 1;
+                if [index(r, a), index(r, a + 1), index(r + 1, a), index(r + 1, a + 1)].iter().all(|&s| k[s] == 1) {
+                    let c = (j * azimuths + a) as usize;
+                    words[c / 64] |= 1 << (c % 64);
+                }
+            }
+        }
+    }
+    (words_per_vertex, bits)
 }
 
 /// atan2 by Abramowitz & Stegun's polynomial 4.4.49 for atan on [0, 1] (error 2e-8 rad, so
@@ -382,7 +396,7 @@ mod tests {
         k[100] = 2;
         let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: 0, vertex_count: 1, triangle_count: 0, params, rays_traced: 0 };
         let table = Table { header, k, exit: vec![0; s], masks: None };
-        let cells = K1Cells::new(&table, &[false]);
+        let cells = K1Cells::new(&table);
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut next = move || {
             state ^= state << 13;

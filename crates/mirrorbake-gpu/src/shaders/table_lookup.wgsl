@@ -2,7 +2,10 @@
 // SampleLayout::cell and BakedMesh::lookup_with_k1 of mirrorbake-core statement for statement.
 //
 // Bindings (group 1):
-//   0  table_samples     storage array<u32>: sample v·S + s packed as k << 16 | exit index
+//   0  table_samples     storage array<u32>: sample v·S + s packed as k << 16 | exit index;
+//                        after the V·S samples, per vertex 2·⌈cells / 64⌉ words of one bit per
+//                        sample cell: the cell's four corners all have k = 1
+//                        (mirrorbake_core::table::lookup::k1_cell_bits)
 //   1  exit_dirs         storage array<vec4<f32>>: ExitQuantizer::decode(i).xyz for every i
 //   2  vertex_normals    storage array<vec4<f32>>: unit vertex normals (the tables' frames);
 //                        w = 1 where the vertex's table has a sample with k ≠ 1, else 0
@@ -24,7 +27,12 @@ fn may_ever_self_reflect(vertex: u32) -> bool {
 struct Cell {
     index: vec4<u32>,
     weight: vec4<f32>,
+    // j · azimuths + a0 for the cell below ring j − 1 (k1_cell_bits' numbering); NO_CELL for
+    // the single-ring layout
+    id: u32,
 }
+
+const NO_CELL: u32 = 0xffffffffu;
 
 fn sample_index(ring: f32, az: u32, azimuths: u32) -> u32 {
     if (ring < 0.0) {
@@ -60,6 +68,7 @@ fn sample_cell(wo_local: vec3<f32>) -> Cell {
         let fr1 = clamp(theta / HALF_PI, 0.0, 1.0);
         cell.index = vec4<u32>(0u, 0u, sample_index(0.0, a0, azimuths), sample_index(0.0, a1, azimuths));
         cell.weight = vec4<f32>((1.0 - fr1) * (1.0 - fa), (1.0 - fr1) * fa, fr1 * (1.0 - fa), fr1 * fa);
+        cell.id = NO_CELL;
         return cell;
     }
     let r1 = r0 + 1.0;
@@ -70,7 +79,19 @@ fn sample_cell(wo_local: vec3<f32>) -> Cell {
         sample_index(r1, a1, azimuths),
     );
     cell.weight = vec4<f32>((1.0 - fr) * (1.0 - fa), (1.0 - fr) * fa, fr * (1.0 - fa), fr * fa);
+    cell.id = u32(r0 + 1.0) * azimuths + a0;
     return cell;
+}
+
+// Whether the cell's four corners at `vertex` all have k = 1 (one fetch: the bits after the
+// samples), so the lookup needs none of their samples.
+fn cell_all_k1(vertex: u32, cell: Cell) -> bool {
+    if (cell.id == NO_CELL) {
+        return false;
+    }
+    let words = 2u * ((frame.table.y * frame.table.z + 63u) / 64u);
+    let bits = table_samples[frame.table.w * frame.table.x + vertex * words + cell.id / 32u];
+    return ((bits >> (cell.id % 32u)) & 1u) != 0u;
 }
 
 // Up to four groups of one bounce count k each: W_g, k, d_g (world; zero when trapped).
@@ -91,13 +112,19 @@ fn table_lookup(vertex: u32, wo_world: vec3<f32>, k1_dir: vec3<f32>) -> Lookup {
     out.weight = vec4<f32>(0.0);
     out.k = vec4<u32>(0u);
     out.len = 0u;
+    // A cell of four k = 1 corners is the k = 1 group alone: its samples are not fetched (the
+    // same sums follow, so the same bits)
+    let all_k1 = cell_all_k1(vertex, cell);
     // Group the corners by k: d_g = Σ w_i d_i, W_g = Σ w_i
     for (var i = 0u; i < 4u; i = i + 1u) {
         let w = cell.weight[i];
         if (w <= 0.0) {
             continue;
         }
-        let packed = table_samples[base + cell.index[i]];
+        var packed = 1u << 16u;
+        if (!all_k1) {
+            packed = table_samples[base + cell.index[i]];
+        }
         let ks = packed >> 16u;
         var d = vec3<f32>(0.0);
         if (ks == 1u) {
