@@ -45,6 +45,25 @@ pub enum What {
         #[arg(long)]
         json: bool,
     },
+    /// Bake time, table bytes and peak memory against mesh size: `mirrorbake bake teapot:S` for
+    /// each S, each in a process of its own, as a table and a log-log plot.
+    Scale {
+        /// Segments per patch edge of `teapot:S` (64 S² − 8 S triangles, ~32 S² vertices).
+        #[arg(long, value_delimiter = ',', default_value = "6,10,20,32,56,100,177")]
+        segments: Vec<u32>,
+        /// Worker threads of each bake. Default: all cores.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Also bake each on the GPU (`bake --gpu`), after the CPU.
+        #[arg(long)]
+        gpu: bool,
+        /// Write the plot (PNG) here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// One JSON object per line instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Milliseconds per frame of every CPU mode at 1 spp.
     Render {
         /// Mesh file or built-in name.
@@ -86,6 +105,7 @@ pub enum What {
 pub fn run(a: Args) -> Result<()> {
     match a.what {
         What::Bake { mesh, repeat, threads, embree, json } => bench_bake(mesh, repeat.max(1), threads, embree, json),
+        What::Scale { segments, threads, gpu, plot, json } => bench_scale(&segments, threads, gpu, plot.as_deref(), json),
         What::Render { mesh, env, size, repeat, scene, metal } => bench_render(&mesh, env.as_deref(), size, repeat.max(1), scene, metal_of(metal.as_deref())?),
         What::Gpu { mesh, env, frames, metal } => bench_gpu(&mesh, env.as_deref(), frames.max(3), metal_of(metal.as_deref())?),
     }
@@ -215,6 +235,90 @@ fn embree_rays(python: &std::path::Path, script: &std::path::Path, mesh: &str, t
     let v: serde_json::Value = serde_json::from_str(line.trim()).with_context(|| format!("--embree: reading {}'s output {line:?}", script.display()))?;
     let rate = v[format!("mrays_per_s_{threads}t")].as_f64().with_context(|| format!("--embree: no mrays_per_s_{threads}t in {line:?}"))?;
     Ok(rate * 1e6)
+}
+
+/// One `mirrorbake bake` child: its report (JSON) and its peak resident memory.
+struct ChildBake {
+    report: serde_json::Value,
+    peak_rss_bytes: u64,
+    wall_secs: f64,
+}
+
+/// Runs `mirrorbake bake ARGS --json` as a child and reads its peak RSS from `wait4`'s rusage
+/// (the child's own, unlike getrusage(RUSAGE_CHILDREN), which is the largest of all children).
+fn child_bake(args: &[String]) -> Result<ChildBake> {
+    let exe = std::env::current_exe().context("locating the mirrorbake binary")?;
+    let start = Instant::now();
+    let mut child = std::process::Command::new(&exe).arg("bake").args(args).arg("--json").stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn()?;
+    // Read the pipes before waiting, so a large report cannot block the child
+    let mut stdout = String::new();
+    let mut stderr = String::new();
+    use std::io::Read;
+    child.stdout.take().context("child stdout")?.read_to_string(&mut stdout)?;
+    child.stderr.take().context("child stderr")?.read_to_string(&mut stderr)?;
+    let mut status = 0;
+    // SAFETY: rusage is plain data that wait4 fills; the pid is our child's, not yet reaped
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    anyhow::ensure!(pid > 0, "waiting for `mirrorbake bake {}`: {}", args.join(" "), std::io::Error::last_os_error());
+    let wall_secs = start.elapsed().as_secs_f64();
+    anyhow::ensure!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "`mirrorbake bake {}` failed: {}", args.join(" "), stderr.trim());
+    let report: serde_json::Value = serde_json::from_str(stdout.trim()).with_context(|| format!("reading the report of `mirrorbake bake {}`", args.join(" ")))?;
+    // ru_maxrss is in KiB on Linux
+    Ok(ChildBake { report, peak_rss_bytes: usage.ru_maxrss as u64 * 1024, wall_secs })
+}
+
+fn bench_scale(segments: &[u32], threads: Option<usize>, gpu: bool, plot_path: Option<&std::path::Path>, json: bool) -> Result<()> {
+    use mirrorbake_render::plot::{plot, PlotOptions, Series};
+    let dir = std::env::temp_dir().join(format!("mirrorbake-scale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let bakers: &[(&str, bool)] = if gpu { &[("cpu", false), ("gpu", true)] } else { &[("cpu", false)] };
+    if !json {
+        println!("`mirrorbake bake teapot:S` (compact preset), each in its own process:\n");
+        println!("| baker | S | vertices | rays | bake (s) | rays/s | table bytes | bytes/vertex | peak RSS | process (s) |\n|---|---|---|---|---|---|---|---|---|---|");
+    }
+    // (vertices, bake s, table MB, peak RSS MB) per baker
+    let mut rows: Vec<Vec<(f64, f64, f64, f64)>> = vec![vec![]; bakers.len()];
+    for &seg in segments {
+        for (b, &(name, on_gpu)) in bakers.iter().enumerate() {
+            let out = dir.join(format!("teapot-{seg}.mbt"));
+            let mut args = vec![format!("teapot:{seg}"), "-o".into(), out.display().to_string()];
+            if let Some(t) = threads {
+                args.extend(["--threads".into(), t.to_string()]);
+            }
+            if on_gpu {
+                args.push("--gpu".into());
+            }
+            let c = child_bake(&args)?;
+            let r = &c.report;
+            let num = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+            let (vertices, secs, bytes) = (num("vertices"), num("bake_secs"), num("table_bytes"));
+            rows[b].push((vertices, secs, bytes / 1e6, c.peak_rss_bytes as f64 / 1e6));
+            if json {
+                println!("{}", serde_json::json!({"baker": name, "segments": seg, "vertices": vertices, "rays": num("rays_traced"), "bake_secs": secs, "rays_per_sec": num("rays_per_sec"), "table_bytes": bytes, "peak_rss_bytes": c.peak_rss_bytes, "process_secs": c.wall_secs}));
+            } else {
+                println!("| {name} | {seg} | {vertices} | {} | {secs:.2} | {:.2} M | {bytes} | {:.1} | {:.0} MB | {:.2} |", num("rays_traced"), num("rays_per_sec") / 1e6, bytes / vertices, c.peak_rss_bytes as f64 / 1e6, c.wall_secs);
+            }
+            let _ = std::fs::remove_file(&out);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Some(path) = plot_path {
+        let opts = PlotOptions { log_x: true, log_y: true, lines: true, ..Default::default() };
+        let series = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64, what: &str| -> Vec<Series> {
+            rows.iter().zip(bakers).map(|(r, (name, _))| Series { label: format!("{what} ({name})"), points: r.iter().map(|p| (p.0, f(p))).collect() }).collect()
+        };
+        let time = plot("bake time against vertices (teapot:S)", "vertices", "bake time (s)", &series(&|p| p.1, "bake"), &opts);
+        let mut sizes = series(&|p| p.2, "table MB");
+        sizes.extend(series(&|p| p.3, "peak RSS MB"));
+        let bytes = plot("table bytes and peak memory against vertices", "vertices", "MB", &sizes, &opts);
+        // The two plots one above the other
+        let mut data = time.data.clone();
+        data.extend_from_slice(&bytes.data);
+        mirrorbake_assets::write_png_rgb8(path, time.width, time.height + bytes.height, &data)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
 }
 
 fn bench_render(mesh: &str, env: Option<&str>, size: (u32, u32), repeat: usize, scene_file: Option<PathBuf>, materials: Vec<Material>) -> Result<()> {
