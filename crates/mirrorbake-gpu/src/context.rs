@@ -10,7 +10,9 @@ use std::sync::{Arc, Mutex};
 /// The backends used when `WGPU_BACKEND` is not set.
 pub const DEFAULT_BACKENDS: wgpu::Backends = wgpu::Backends::VULKAN.union(wgpu::Backends::GL);
 
-/// An open device with its error slots.
+/// An open device with its error slots. Clones share the device (a bake thread beside the
+/// viewer's frames).
+#[derive(Clone)]
 pub struct GpuContext {
     pub instance: wgpu::Instance,
     pub adapter: wgpu::Adapter,

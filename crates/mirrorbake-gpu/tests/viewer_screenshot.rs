@@ -80,6 +80,7 @@ fn viewer_screenshot_matches_headless_render() {
         screenshot: Some((shot.clone(), 3)),
         title: "mirrorbake test".into(),
         material: Default::default(),
+        load_mesh: None,
     };
     match run_viewer(mesh.clone(), Some(table.clone()), vec![("test".into(), env.clone())], options) {
         Ok(()) => {}

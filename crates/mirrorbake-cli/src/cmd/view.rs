@@ -47,7 +47,9 @@ pub fn run(a: Args) -> Result<()> {
         None => None,
     };
     let material = a.material.resolve(&Default::default())?;
-    let options = mirrorbake_gpu::ViewerOptions { mode, split: a.split, screenshot, material, ..Default::default() };
+    // A mesh file dropped on the window is read as `MESH` arguments are, then baked on the GPU
+    let load_mesh = Some(mirrorbake_gpu::viewer::MeshLoader(std::sync::Arc::new(|p: &std::path::Path| mirrorbake_assets::load_mesh(&p.to_string_lossy()).map_err(|e| e.to_string()))));
+    let options = mirrorbake_gpu::ViewerOptions { mode, split: a.split, screenshot, material, load_mesh, ..Default::default() };
     mirrorbake_gpu::run_viewer(mesh, Some(table), envs, options)?;
     Ok(())
 }

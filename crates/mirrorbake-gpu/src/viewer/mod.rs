@@ -4,11 +4,14 @@
 //! Controls: left drag orbits, the wheel zooms, right or middle drag pans; `1`–`3` pick envmap,
 //! table-vertex, table-pixel and `M` cycles them; `E` cycles environments; `R` / `Shift+R` rotate
 //! the environment by ±15°; `S` toggles a split with envmap on the left half; `Tab` hides the
-//! panel; `Esc` closes. With [`ViewerOptions::screenshot`] it renders N frames, writes the last
+//! panel; `Esc` closes. A mesh file dropped on the window is baked there on the GPU, with
+//! progress on the panel, and then shown ([`ViewerOptions::load_mesh`], `drop_bake.rs`). With [`ViewerOptions::screenshot`] it renders N frames, writes the last
 //! one as a PNG (temporary file, then rename) and exits.
 
+mod drop_bake;
 mod orbit;
 
+pub use drop_bake::{Baked, DropBake, MeshLoader};
 pub use orbit::Orbit;
 
 use crate::context::{create_instance, select_adapter, GpuContext};
@@ -49,11 +52,14 @@ pub struct ViewerOptions {
     pub title: String,
     /// The object's material at start (the panel's picker changes it live). Default the mirror.
     pub material: mirrorbake_core::material::Material,
+    /// Reads a mesh file dropped on the window, which the viewer then bakes on the GPU and
+    /// shows. Default none: drops are refused with a message.
+    pub load_mesh: Option<MeshLoader>,
 }
 
 impl Default for ViewerOptions {
     fn default() -> ViewerOptions {
-        ViewerOptions { view: None, mode: None, show_panel: true, split: false, screenshot: None, title: "mirrorbake".into(), material: Default::default() }
+        ViewerOptions { view: None, mode: None, show_panel: true, split: false, screenshot: None, title: "mirrorbake".into(), material: Default::default(), load_mesh: None }
     }
 }
 
@@ -140,6 +146,8 @@ struct Running {
     dragging: Option<MouseButton>,
     shift: bool,
     message: String,
+    /// A dropped mesh being baked.
+    drop_bake: Option<DropBake>,
 }
 
 fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
@@ -222,7 +230,26 @@ impl App {
             dragging: None,
             shift: false,
             message: String::new(),
+            drop_bake: None,
         })
+    }
+
+    /// Swaps in a dropped mesh and its table: a new renderer on the same device, the camera
+    /// framing the mesh, `table-pixel`.
+    fn show_baked(&mut self, baked: Baked) -> Result<(), String> {
+        let run = self.running.as_mut().ok_or("no window")?;
+        let (_, env) = &self.envs[run.env_index];
+        let mut renderer = GpuRenderer::with_context(run.renderer.context().clone(), &baked.mesh, Some(&baked.table), env).map_err(|e| e.to_string())?;
+        renderer.material = run.renderer.material;
+        run.renderer = renderer;
+        self.view.camera = crate::bench::framing_camera(&baked.mesh);
+        run.orbit = Orbit::new(self.view.camera);
+        self.mode = Mode::TablePixel;
+        run.message = format!("baked {}: {} vertices in {:.2} s ({:.2} M rays/s)", baked.mesh.source(), baked.report.vertices, baked.report.bake_secs, baked.report.rays_per_sec / 1e6);
+        run.window.set_title(&format!("{} — {}", self.options.title, baked.mesh.source()));
+        self.mesh = baked.mesh;
+        self.table = Some(baked.table);
+        Ok(())
     }
 
     fn fail(&mut self, event_loop: &ActiveEventLoop, e: GpuError) {
@@ -292,7 +319,33 @@ impl ApplicationHandler for App {
                 run.orbit.zoom(lines);
                 run.window.request_redraw();
             }
+            WindowEvent::DroppedFile(path) => {
+                run.message = match &self.options.load_mesh {
+                    None => "dropped files are not read here (start the viewer with `mirrorbake view`)".into(),
+                    Some(load) => {
+                        let params = mirrorbake_core::table::BakeParams { max_bounces: self.view.max_bounces, ..mirrorbake_core::table::BakeParams::paper() };
+                        match DropBake::start(run.renderer.context(), &path, load, params) {
+                            Ok(b) => {
+                                // A new drop replaces (and so cancels) a bake still running
+                                run.drop_bake = Some(b);
+                                String::new()
+                            }
+                            Err(e) => e,
+                        }
+                    }
+                };
+            }
             WindowEvent::RedrawRequested => {
+                if let Some(done) = run.drop_bake.as_ref().and_then(DropBake::poll) {
+                    run.drop_bake = None;
+                    match done.and_then(|b| self.show_baked(b)) {
+                        Ok(()) => {}
+                        Err(e) => self.running.as_mut().map_or((), |r| r.message = e),
+                    }
+                }
+                let Some(run) = self.running.as_mut() else {
+                    return;
+                };
                 let view = self.view;
                 match redraw(run, self.mode, &view, &self.envs, self.options.screenshot.as_ref()) {
                     Ok(done) if done => event_loop.exit(),
@@ -387,6 +440,8 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
     let show_panel = run.show_panel;
     let (env_name, frame_ms, split, message, traced_share) = (&envs[run.env_index].0, run.frame_ms, run.split, &run.message, run.traced_share);
     let adapter = run.renderer.context().adapter.get_info().name;
+    let bake_status = run.drop_bake.as_ref().map(DropBake::status);
+    let bake_share = run.drop_bake.as_ref().map_or(0.0, |b| b.done() as f32 / b.vertices.max(1) as f32);
     let mut material = run.renderer.material;
     let full = run.egui_state.egui_ctx().run_pass(raw_input, |ctx| {
         if !show_panel {
@@ -410,6 +465,12 @@ fn redraw(run: &mut Running, mode: Mode, view: &View, envs: &[(String, EnvMap)],
             ui.separator();
             ui.small("drag: orbit · wheel: zoom · right drag: pan");
             ui.small("1-4 / M: mode · E: env · R / Shift+R: rotate · S: split · Tab: panel · Esc: quit");
+            if let Some(status) = &bake_status {
+                ui.label(status.as_str());
+                ui.add(egui::ProgressBar::new(bake_share));
+            } else {
+                ui.small("drop a mesh file (OBJ, PLY, STL, glTF) here to bake it on the GPU");
+            }
             if !message.is_empty() {
                 ui.colored_label(egui::Color32::LIGHT_RED, message.as_str());
             }
