@@ -2,6 +2,9 @@
 //! (PLOC + reinsertion, its `medium_build` settings); we collapse it into a 4-wide BVH with
 //! uncompressed f32 child boxes and leaves of up to 4 triangles, and traverse it with 4-wide SIMD
 //! box and triangle tests (SSE2 on x86-64, which every x86-64 CPU has; plain arrays elsewhere).
+//! On CPUs with AVX2 closest hits walk an 8-wide tree over the same leaves instead (`bvh/wide.rs`,
+//! chosen at run time; `MIRRORBAKE_BVH_WIDTH=4` keeps the 4-wide one): 1.14 × the bake's rays/s
+//! on the teapot, the same tables byte for byte (docs/figures.md).
 //! Closest-hit queries return the triangle, its barycentrics and the distance.
 //!
 //! Measured with `mirrorbake bench bake` and callgrind: about 1.75× the rays/s of obvhs's CWBVH
@@ -22,6 +25,9 @@ use obvhs::{
     BvhBuildParams,
 };
 use std::mem::MaybeUninit;
+
+mod wide;
+pub use wide::wide_enabled;
 
 /// A closest hit: triangle index (into `Mesh::triangles`), distance and barycentrics (b1, b2) of
 /// the triangle's second and third corners.
@@ -112,11 +118,21 @@ pub struct Bvh {
     stack_need: usize,
     /// Per mesh triangle, for the barycentrics of the hit.
     tris: Vec<RtTriangle>,
+    /// The 8-wide tree over the same leaves, on CPUs with AVX2 (`bvh/wide.rs`).
+    wide: Option<wide::Wide>,
 }
 
 impl Bvh {
-    /// Builds the BVH over all triangles of `mesh`.
+    /// Builds the BVH over all triangles of `mesh`, with the 8-wide tree where
+    /// [`wide_enabled`].
     pub fn build(mesh: &Mesh) -> Bvh {
+        Bvh::build_with(mesh, wide_enabled())
+    }
+
+    /// As [`Bvh::build`], with the 8-wide tree only if `wide` and the CPU has AVX2 (tests and
+    /// benchmarks compare the two in one process).
+    pub fn build_with(mesh: &Mesh, wide: bool) -> Bvh {
+        let want_wide = wide && wide::cpu_has_avx2();
         let p = mesh.positions();
         let triangles: Vec<Triangle> = mesh
             .triangles()
@@ -134,7 +150,9 @@ impl Bvh {
             tris: &tris,
             max_depth: 0,
             pad: pad_of(mesh),
+            leaf_of: vec![],
         };
+        let mut wide = None;
         let root = if triangles.is_empty() {
             b.nodes.push(Node {
                 b: [[0.0; W]; 6],
@@ -146,7 +164,12 @@ impl Bvh {
             // One triangle per leaf: the collapse below makes the leaves
             let bvh2 = binary_tree(&triangles);
             let counts = subtree_counts(&bvh2);
-            b.collapse(&bvh2, &counts, 0, 1)
+            b.leaf_of = vec![u32::MAX; bvh2.nodes.len()];
+            let root = b.collapse(&bvh2, &counts, 0, 1);
+            if want_wide {
+                wide = Some(wide::Wide::build(&bvh2, &counts, &b.leaf_of, b.pad));
+            }
+            root
         };
         let stack_need = (W - 1) * b.max_depth + 2;
         Bvh {
@@ -155,7 +178,13 @@ impl Bvh {
             root,
             stack_need,
             tris,
+            wide,
         }
+    }
+
+    /// Whether closest hits use the 8-wide AVX2 tree ([`wide_enabled`]).
+    pub fn is_wide(&self) -> bool {
+        self.wide.is_some()
     }
 
     /// Closest hit along `origin + t·dir`, t in (0, t_max).
@@ -173,7 +202,9 @@ impl Bvh {
         t_max: f32,
         skip: &LeafSkip,
     ) -> Option<Hit> {
-        let (slot, t) = if self.stack_need <= STACK {
+        let (slot, t) = if let Some(hit) = self.closest_wide(origin, dir, t_max, &skip.leaves) {
+            hit
+        } else if self.stack_need <= STACK {
             self.closest(
                 origin,
                 dir,
@@ -463,6 +494,8 @@ struct Builder<'a> {
     tris: &'a [RtTriangle],
     max_depth: usize,
     pad: f32,
+    /// Per binary node, the leaf made for it (u32::MAX: none), for the 8-wide tree's collapse.
+    leaf_of: Vec<u32>,
 }
 
 impl Builder<'_> {
@@ -472,7 +505,9 @@ impl Builder<'_> {
     fn collapse(&mut self, bvh2: &Bvh2, counts: &[u32], i: usize, depth: usize) -> u32 {
         self.max_depth = self.max_depth.max(depth);
         if counts[i] as usize <= W {
-            return self.leaf(bvh2, i);
+            let leaf = self.leaf(bvh2, i);
+            self.leaf_of[i] = leaf;
+            return leaf;
         }
         let first = bvh2.nodes[i].first_index as usize;
         let mut kids = vec![first, first + 1];

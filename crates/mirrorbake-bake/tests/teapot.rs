@@ -242,3 +242,54 @@ fn teapot_self_reflecting_share_is_reported() {
     assert!(k2 > 0.05 && k2 < 0.30, "k >= 2 share {k2}");
     assert!(hist[1] as f64 / total > 0.6, "k = 1 share {}", hist[1] as f64 / total);
 }
+
+/// The 8-wide AVX2 walk (`bvh/wide.rs`) against the 4-wide one on every first ray of the
+/// teapot's bake and on rays from all around it: the same closest distance bit for bit and,
+/// but for exact ties between triangles, the same triangle and barycentrics.
+#[test]
+fn the_8_wide_walk_finds_the_4_wide_walks_hits() {
+    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
+    let wide = Bvh::build_with(&mesh, true);
+    if !wide.is_wide() {
+        eprintln!("SKIP the_8_wide_walk_finds_the_4_wide_walks_hits: this CPU has no AVX2");
+        return;
+    }
+    let narrow = Bvh::build_with(&mesh, false);
+    assert!(!narrow.is_wide());
+    let params = BakeParams::paper();
+    let offset = params.offset_scale * mesh.extent();
+    let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
+    let (mut rays, mut ties) = (0usize, 0usize);
+    let mut check = |o: Vec3, d: Vec3| {
+        let (a, b) = (narrow.intersect(o, d, f32::INFINITY), wide.intersect(o, d, f32::INFINITY));
+        rays += 1;
+        match (a, b) {
+            (None, None) => {}
+            (Some(a), Some(b)) => {
+                assert_eq!(a.t.to_bits(), b.t.to_bits(), "ray {d} from {o}");
+                if a.triangle != b.triangle {
+                    ties += 1;
+                } else {
+                    assert_eq!((a.b1.to_bits(), a.b2.to_bits()), (b.b1.to_bits(), b.b2.to_bits()));
+                }
+            }
+            (a, b) => panic!("ray {d} from {o}: 4-wide {a:?}, 8-wide {b:?}"),
+        }
+    };
+    for v in (0..mesh.vertex_count()).step_by(3) {
+        let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
+        let frame = Frame::from_normal(n);
+        for w in &dirs {
+            check(p + offset * n, reflect(-frame.to_world(*w), n));
+        }
+    }
+    // From outside, toward the teapot
+    let (lo, hi) = mesh.bounds();
+    let centre = 0.5 * (lo + hi);
+    for i in 0..20_000 {
+        let t = i as f32 * 0.618_034;
+        let d = Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize();
+        check(centre - 2.0 * (hi - lo).length() * d, d);
+    }
+    assert!(ties * 100_000 <= rays, "{ties} of {rays} rays hit another triangle at the same distance");
+}

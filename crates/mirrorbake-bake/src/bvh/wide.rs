@@ -1,0 +1,243 @@
+//! An 8-wide tree for closest-hit rays on x86-64 CPUs with AVX2, chosen at run time
+//! ([`wide_enabled`]); the 4-wide SSE2 tree stays for every other CPU and for the region queries
+//! (`walk`, `leaves_below`, `occluded`). The binary tree is collapsed a second time, eight
+//! children per node instead of four, over the same leaves (the 4-wide tree's packets of up to
+//! four triangles, tested with the same SSE2 code): the walk visits fewer, wider nodes, and one
+//! AVX2 slab test covers all eight boxes. Box tests only cull (the boxes are padded), and the
+//! triangle tests are the same operations, so every hit distance is the 4-wide walk's bit for bit;
+//! only between triangles hit at exactly the same distance may the one reported differ.
+
+use super::{Bvh, LEAF, STACK};
+use obvhs::bvh2::Bvh2;
+use std::mem::MaybeUninit;
+
+pub(super) const W8: usize = 8;
+
+/// An 8-wide node, laid out as [`super::Node`]: `b[2 * axis]` the children's minima,
+/// `b[2 * axis + 1]` their maxima.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+pub(super) struct Node8 {
+    b: [[f32; W8]; 6],
+    child: [u32; W8],
+    valid: u32,
+}
+
+/// The 8-wide tree: its nodes, root (a node, or a leaf for a mesh of ≤ 4 triangles) and the
+/// stack its deepest path needs.
+pub(super) struct Wide {
+    nodes: Vec<Node8>,
+    root: u32,
+    pub(super) stack_need: usize,
+}
+
+/// Whether this process uses the 8-wide tree: an x86-64 CPU with AVX2, unless
+/// `MIRRORBAKE_BVH_WIDTH=4` asks for the 4-wide one (to measure one against the other).
+pub fn wide_enabled() -> bool {
+    std::env::var("MIRRORBAKE_BVH_WIDTH").map_or(true, |v| v.trim() != "4") && cpu_has_avx2()
+}
+
+/// Whether the CPU can run the 8-wide walk.
+pub(super) fn cpu_has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+impl Wide {
+    /// Collapses `bvh2` (`counts`: triangles under each node) into 8-wide nodes whose leaves are
+    /// `leaf_of[i]`, the 4-wide tree's leaf for binary node i; boxes padded by `pad`.
+    pub(super) fn build(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32) -> Wide {
+        let mut nodes = vec![];
+        let mut max_depth = 0;
+        let root = collapse(bvh2, counts, leaf_of, pad, 0, 1, &mut nodes, &mut max_depth);
+        Wide { nodes, root, stack_need: (W8 - 1) * max_depth + 2 }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn collapse(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32, i: usize, depth: usize, nodes: &mut Vec<Node8>, max_depth: &mut usize) -> u32 {
+    *max_depth = (*max_depth).max(depth);
+    if leaf_of[i] != u32::MAX {
+        return leaf_of[i];
+    }
+    // Open the largest child (by surface area) that is no leaf until there are eight
+    let first = bvh2.nodes[i].first_index as usize;
+    let mut kids = vec![first, first + 1];
+    while kids.len() < W8 {
+        let open = kids
+            .iter()
+            .enumerate()
+            .filter(|(_, &k)| leaf_of[k] == u32::MAX)
+            .max_by(|a, b| bvh2.nodes[*a.1].aabb.half_area().total_cmp(&bvh2.nodes[*b.1].aabb.half_area()))
+            .map(|(j, _)| j);
+        let Some(j) = open else { break };
+        let k = kids.swap_remove(j);
+        let f = bvh2.nodes[k].first_index as usize;
+        kids.push(f);
+        kids.push(f + 1);
+    }
+    let index = nodes.len();
+    nodes.push(Node8 { b: [[0.0; W8]; 6], child: [0; W8], valid: 0 });
+    let mut node = nodes[index];
+    for (slot, &k) in kids.iter().enumerate() {
+        let aabb = bvh2.nodes[k].aabb;
+        for axis in 0..3 {
+            node.b[2 * axis][slot] = aabb.min[axis] - pad;
+            node.b[2 * axis + 1][slot] = aabb.max[axis] + pad;
+        }
+        node.child[slot] = collapse(bvh2, counts, leaf_of, pad, k, depth + 1, nodes, max_depth);
+        node.valid |= 1 << slot;
+    }
+    nodes[index] = node;
+    let _ = counts;
+    index as u32
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use crate::bvh::RayData;
+    use mirrorbake_core::glam::Vec3;
+    use std::arch::x86_64::*;
+
+    /// A ray's origin and reciprocal direction in eight lanes, and its entry planes.
+    struct Ray8 {
+        o: [__m256; 3],
+        inv: [__m256; 3],
+        near: [usize; 3],
+    }
+
+    /// The slab test of `r` against the eight boxes of `node` over t in [0, t_max]: the hit mask
+    /// and the entry distances (the 4-wide test's operations, eight lanes at a time).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn boxes8(node: &Node8, r: &Ray8, t_max: f32) -> (u32, [f32; W8]) {
+        let mut tn = _mm256_setzero_ps();
+        let mut tf = _mm256_set1_ps(t_max);
+        for a in 0..3 {
+            // Node8 is 32-byte aligned and each plane is 32 bytes
+            let n = _mm256_load_ps(node.b[2 * a + r.near[a]].as_ptr());
+            let f = _mm256_load_ps(node.b[2 * a + 1 - r.near[a]].as_ptr());
+            tn = _mm256_max_ps(tn, _mm256_mul_ps(_mm256_sub_ps(n, r.o[a]), r.inv[a]));
+            tf = _mm256_min_ps(tf, _mm256_mul_ps(_mm256_sub_ps(f, r.o[a]), r.inv[a]));
+        }
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32 & node.valid;
+        let mut out = [0.0f32; W8];
+        _mm256_storeu_ps(out.as_mut_ptr(), tn);
+        (mask, out)
+    }
+
+    impl Bvh {
+        /// The closest-hit walk of the 8-wide tree: as [`Bvh::closest`], nearest child first.
+        ///
+        /// # Safety
+        /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries.
+        #[target_feature(enable = "avx2")]
+        pub(in crate::bvh) unsafe fn closest8(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
+            let r4 = RayData::new(origin, dir);
+            // The reciprocal as RayData::new takes it: zero components huge and finite
+            let recip = |d: f32| 1.0 / if d.abs() < 1e-30 { 1e-30f32.copysign(d) } else { d };
+            let inv = [recip(dir.x), recip(dir.y), recip(dir.z)];
+            let r = Ray8 {
+                o: [_mm256_set1_ps(origin.x), _mm256_set1_ps(origin.y), _mm256_set1_ps(origin.z)],
+                inv: [_mm256_set1_ps(inv[0]), _mm256_set1_ps(inv[1]), _mm256_set1_ps(inv[2])],
+                near: inv.map(|i| usize::from(i < 0.0)),
+            };
+            let mut best_t = t_max;
+            let mut best = u32::MAX;
+            let mut sp = 0usize;
+            let mut cur = wide.root;
+            'walk: loop {
+                while cur & LEAF == 0 {
+                    let node = &wide.nodes[cur as usize];
+                    let (mut mask, tn) = boxes8(node, &r, best_t);
+                    if mask == 0 {
+                        loop {
+                            if sp == 0 {
+                                break 'walk;
+                            }
+                            sp -= 1;
+                            // SAFETY: entries below sp were written by the pushes below
+                            let (c, t) = stack[sp].assume_init();
+                            if t <= best_t {
+                                cur = c;
+                                continue 'walk;
+                            }
+                        }
+                    }
+                    if mask & (mask - 1) == 0 {
+                        cur = node.child[mask.trailing_zeros() as usize];
+                        continue;
+                    }
+                    // Two or more hits: sort them by entry distance, farthest pushed first
+                    let mut order = [(0u32, 0.0f32); W8];
+                    let mut n = 0;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let e = (node.child[i], tn[i]);
+                        let mut j = n;
+                        while j > 0 && order[j - 1].1 < e.1 {
+                            order[j] = order[j - 1];
+                            j -= 1;
+                        }
+                        order[j] = e;
+                        n += 1;
+                    }
+                    for &e in &order[..n - 1] {
+                        stack[sp].write(e);
+                        sp += 1;
+                    }
+                    cur = order[n - 1].0;
+                }
+                if !skip.contains(&cur) {
+                    let leaf = &self.leaves[(cur & !LEAF) as usize];
+                    if let Some((lane, t)) = r4.triangles(leaf, best_t) {
+                        best_t = t;
+                        best = leaf.id[lane];
+                    }
+                }
+                loop {
+                    if sp == 0 {
+                        break 'walk;
+                    }
+                    sp -= 1;
+                    // SAFETY: entries below sp were written by the pushes
+                    let (c, t) = stack[sp].assume_init();
+                    if t <= best_t {
+                        cur = c;
+                        continue 'walk;
+                    }
+                }
+            }
+            (best, best_t)
+        }
+    }
+}
+
+impl Bvh {
+    /// The closest hit by the 8-wide walk, when this BVH has the 8-wide tree: `None` otherwise.
+    #[inline]
+    pub(super) fn closest_wide(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &[u32]) -> Option<(u32, f32)> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(w) = &self.wide {
+            // SAFETY: `wide` is built only when the CPU has AVX2 (wide_enabled); the stacks
+            // have the entries the tree needs
+            return Some(unsafe {
+                if w.stack_need <= STACK {
+                    self.closest8(w, origin, dir, t_max, skip, &mut [const { MaybeUninit::uninit() }; STACK])
+                } else {
+                    self.closest8(w, origin, dir, t_max, skip, &mut vec![MaybeUninit::uninit(); w.stack_need])
+                }
+            });
+        }
+        let _ = (origin, dir, t_max, skip);
+        None
+    }
+}
