@@ -247,6 +247,30 @@ fn gpu_bake_writes_a_table_that_info_and_render_accept() {
     assert_ok(&run_in(p, &["merge", "a.mbt", "b.mbt", "-o", "m.mbt"]), "merge");
 }
 
+#[test]
+fn bench_scale_and_bench_bake_report_json() {
+    // `bench scale`: one line per size from child bakes, their peak memory read from wait4, and
+    // a plot; `bench bake --json`: first-ray and bake rates and the whole-command times
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let o = run_in(p, &["bench", "scale", "--segments", "3,5", "--threads", "1", "--json", "--plot", "scale.png"]);
+    assert_ok(&o, "bench scale");
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    let v = |i: usize, k: &str| lines[i][k].as_f64().unwrap();
+    // teapot:S has 32 S² + 2 vertices after welding (S = 3: 290, S = 5: 802)
+    assert!(v(0, "vertices") < v(1, "vertices") && v(1, "table_bytes") > v(0, "table_bytes"));
+    assert!(v(0, "peak_rss_bytes") > 1e6 && v(0, "peak_rss_bytes") < 1e9, "{}", v(0, "peak_rss_bytes"));
+    assert!(p.join("scale.png").exists());
+    let o = run_in(p, &["bench", "bake", "--mesh", "teapot:4", "--repeat", "1", "--threads", "1", "--json"]);
+    assert_ok(&o, "bench bake");
+    let out = String::from_utf8_lossy(&o.stdout);
+    let first: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    assert!(first["first_rays_per_s"].as_f64().unwrap() > 0.0 && first["bake_rays_per_s"].as_f64().unwrap() > 0.0, "{out}");
+    assert!(first["embree_rays_per_s"].is_null());
+    assert!(out.contains("mirrorbake bake teapot --preset compact"), "{out}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad input
 
