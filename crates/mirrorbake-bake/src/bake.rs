@@ -94,6 +94,20 @@ pub fn bake_shard(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, opti
     Ok(ShardOutput { shard: Shard { table, first_vertex, mesh_vertex_count: n as u32 }, report })
 }
 
+/// The header of a freshly baked table of `vertices` vertices of `mesh` (dense, this format
+/// version): what every baker (this one, the GPU's) writes.
+pub fn dense_header(mesh: &Mesh, params: &BakeParams, vertices: usize, rays_traced: u64) -> TableHeader {
+    TableHeader {
+        version: FORMAT_VERSION,
+        encoding: ENCODING_DENSE,
+        mesh_fingerprint: mesh.fingerprint(),
+        vertex_count: vertices as u32,
+        triangle_count: mesh.triangle_count() as u32,
+        params: *params,
+        rays_traced,
+    }
+}
+
 /// Whether `params` can be baked: a valid sample layout, K ≥ 1, an offset scale in (0, 0.1)
 /// and exit indices that fit 16 bits. Every baker (this one, the GPU's) checks it first.
 ///
@@ -192,15 +206,7 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let trace_secs = trace_start.elapsed().as_secs_f64();
     let rays_traced = rays.into_inner();
 
-    let header = TableHeader {
-        version: FORMAT_VERSION,
-        encoding: ENCODING_DENSE,
-        mesh_fingerprint: mesh.fingerprint(),
-        vertex_count: v_count as u32,
-        triangle_count: mesh.triangle_count() as u32,
-        params: *params,
-        rays_traced,
-    };
+    let header = dense_header(mesh, params, v_count, rays_traced);
     let masks_start = Instant::now();
     let masks = masks.then(|| pool.install(|| crate::visibility::direction_masks(mesh, &bvh, params.offset_scale)));
     let masks_secs = masks.as_ref().map(|_| masks_start.elapsed().as_secs_f64());

@@ -21,7 +21,7 @@ pub mod report;
 pub mod trace;
 pub mod visibility;
 
-pub use bake::{bake, bake_shard, check_memory, check_params, BakeError, BakeOptions, BakeOutput, ProgressFn, ShardOutput};
+pub use bake::{bake, bake_shard, check_memory, check_params, dense_header, BakeError, BakeOptions, BakeOutput, ProgressFn, ShardOutput};
 pub use bvh::{Bvh, Hit};
 pub use mirrorbake_core::table::{merge, MergeError, Shard};
 pub use report::BakeReport;

@@ -7,21 +7,21 @@
 //!
 //! The vertices go in batches, each one dispatch, submitted and read back before the next: the
 //! first batch is small, and batches double while one takes under [`TARGET_BATCH_SECS`], up to
-//! the device's buffer and dispatch limits. So no dispatch runs long enough to trip a driver's
+//! the device's buffer and dispatch limits and 2^24 samples (256 MiB of results). So no dispatch runs long enough to trip a driver's
 //! watchdog (about 2 s on Windows), progress and Ctrl-C are seen between batches, and a fast GPU
 //! is not held back by per-batch overhead.
 
 use crate::bvh::GpuBvh;
 use crate::context::GpuContext;
 use crate::error::GpuError;
-use crate::headless::read_mapped;
+use crate::headless::read_mapped_prefix;
 use crate::renderer::compute_pipeline;
 use crate::shaders;
 use crate::uniforms::FrameUniforms;
 use bytemuck::Zeroable;
-use mirrorbake_bake::{check_memory, check_params, BakeError, BakeOptions, BakeOutput, BakeReport, ShardOutput};
+use mirrorbake_bake::{check_memory, check_params, dense_header, BakeError, BakeOptions, BakeOutput, BakeReport, ShardOutput};
 use mirrorbake_core::mesh::Mesh;
-use mirrorbake_core::table::{BakeParams, Shard, Table, TableHeader, ENCODING_DENSE, FORMAT_VERSION, TRAPPED};
+use mirrorbake_core::table::{BakeParams, Shard, Table, TRAPPED};
 use std::ops::Range;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
@@ -47,6 +47,9 @@ struct BakeBatch {
 
 /// Samples in the first batch (a quarter of a million: a fraction of a second even on lavapipe).
 const FIRST_BATCH_SAMPLES: u64 = 1 << 18;
+/// Samples in the largest batch (256 MiB of results): beyond it the per-batch overhead is
+/// already small, and device and host memory stay bounded.
+const MAX_BATCH_SAMPLES: u64 = 1 << 24;
 /// Batches double while one takes less than this.
 pub const TARGET_BATCH_SECS: f64 = 0.25;
 /// WGSL's `TRAPPED_K`.
@@ -126,7 +129,7 @@ fn bake_range(ctx: &GpuContext, mesh: &Mesh, params: &BakeParams, vertices: Rang
     let sample_bytes = std::mem::size_of::<BakeSample>() as u64;
     let max_groups = limits.max_compute_workgroups_per_dimension as u64;
     let max_samples = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size) / sample_bytes;
-    let max_samples = max_samples.min(max_groups * max_groups * WORKGROUP as u64).max(s as u64);
+    let max_samples = max_samples.min(max_groups * max_groups * WORKGROUP as u64).min(MAX_BATCH_SAMPLES).max(s as u64);
     let max_batch_vertices = (max_samples / s as u64).max(1) as usize;
     let out_bytes = max_batch_vertices.min(vertices.len().max(1)) as u64 * s as u64 * sample_bytes;
     let out_buf = device.create_buffer(&wgpu::BufferDescriptor { label: Some("bake out"), size: out_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
@@ -193,9 +196,9 @@ fn bake_range(ctx: &GpuContext, mesh: &Mesh, params: &BakeParams, vertices: Rang
         encoder.copy_buffer_to_buffer(&out_buf, 0, &readback, 0, samples * sample_bytes);
         ctx.queue.submit([encoder.finish()]);
         ctx.check()?;
-        let bytes = read_mapped(ctx, &readback)?;
+        let bytes = read_mapped_prefix(ctx, &readback, samples * sample_bytes)?;
         let batch_secs = batch_start.elapsed().as_secs_f64();
-        let results: &[BakeSample] = bytemuck::cast_slice(&bytes[..(samples * sample_bytes) as usize]);
+        let results: &[BakeSample] = bytemuck::cast_slice(&bytes);
         let base = done * s;
         for (i, r) in results.iter().enumerate() {
             // As bake_vertex: k reflections (k rays), or trapped (K rays); exits for k ≥ 2 only
@@ -220,15 +223,7 @@ fn bake_range(ctx: &GpuContext, mesh: &Mesh, params: &BakeParams, vertices: Rang
     }
     let trace_secs = trace_start.elapsed().as_secs_f64();
 
-    let header = TableHeader {
-        version: FORMAT_VERSION,
-        encoding: ENCODING_DENSE,
-        mesh_fingerprint: mesh.fingerprint(),
-        vertex_count: v_count as u32,
-        triangle_count: mesh.triangle_count() as u32,
-        params: *params,
-        rays_traced: rays,
-    };
+    let header = dense_header(mesh, params, v_count, rays);
     // The masks are a region query, not rays: the CPU's (mirrorbake_bake::visibility)
     let masks_start = Instant::now();
     let masks = masks.then(|| mirrorbake_bake::visibility::direction_masks(mesh, &mirrorbake_bake::Bvh::build(mesh), params.offset_scale));

@@ -115,8 +115,13 @@ impl Offscreen {
 
 /// Maps `buffer` (MAP_READ), waits, and copies its bytes out.
 pub(crate) fn read_mapped(ctx: &crate::context::GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+    read_mapped_prefix(ctx, buffer, buffer.size())
+}
+
+/// As [`read_mapped`], the first `bytes` of the buffer only (a batch smaller than its buffer).
+pub(crate) fn read_mapped_prefix(ctx: &crate::context::GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
     let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+    buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
         let _ = tx.send(r);
     });
     ctx.wait_idle()?;
@@ -125,7 +130,7 @@ pub(crate) fn read_mapped(ctx: &crate::context::GpuContext, buffer: &wgpu::Buffe
         Ok(Err(e)) => return Err(GpuError::Readback(e.to_string())),
         Err(_) => return Err(GpuError::Readback("the map callback never ran".into())),
     }
-    let bytes = buffer.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?.to_vec();
+    let bytes = buffer.get_mapped_range(..bytes).map_err(|e| GpuError::Readback(e.to_string()))?.to_vec();
     buffer.unmap();
     Ok(bytes)
 }

@@ -134,7 +134,10 @@ mod avx2 {
     }
 
     impl Bvh {
-        /// The closest-hit walk of the 8-wide tree: as [`Bvh::closest`], nearest child first.
+        /// The closest-hit walk of the 8-wide tree: [`Bvh::closest`] step for step (descend
+        /// nearest child first, push the rest farthest first, pop only what is nearer than the
+        /// closest hit), with eight lanes. Kept a copy rather than made generic over the width:
+        /// the SIMD types differ and the AVX2 code must sit inside a `target_feature` function.
         ///
         /// # Safety
         /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries.

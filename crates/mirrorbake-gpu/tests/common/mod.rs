@@ -21,24 +21,19 @@ use std::path::PathBuf;
 /// Under `CI=true` a missing adapter fails the test instead (wgpu's FailureCase spirit: CI must
 /// have lavapipe).
 pub fn renderer_or_skip(test: &str, mesh: &Mesh, table: Option<&Table>, env: &EnvMap) -> Option<GpuRenderer> {
-    match GpuRenderer::new(mesh, table, env) {
-        Ok(r) => Some(r),
-        Err(e @ (GpuError::NoAdapter { .. } | GpuError::AdapterNotFound { .. })) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("{test}: CI=true but no GPU adapter: {e}");
-            }
-            eprintln!("SKIP {test}: {e}");
-            None
-        }
-        Err(e) => panic!("{test}: {e}"),
-    }
+    or_skip(test, GpuRenderer::new(mesh, table, env))
 }
 
 /// A headless device, or `None` (after printing why) when this machine has no adapter; under
 /// `CI=true` a missing adapter fails the test, as [`renderer_or_skip`].
 pub fn context_or_skip(test: &str) -> Option<mirrorbake_gpu::GpuContext> {
-    match mirrorbake_gpu::GpuContext::new_headless() {
-        Ok(c) => Some(c),
+    or_skip(test, mirrorbake_gpu::GpuContext::new_headless())
+}
+
+/// The adapter-or-skip rule for any result of opening the GPU.
+fn or_skip<T>(test: &str, opened: Result<T, GpuError>) -> Option<T> {
+    match opened {
+        Ok(r) => Some(r),
         Err(e @ (GpuError::NoAdapter { .. } | GpuError::AdapterNotFound { .. })) => {
             if std::env::var("CI").is_ok_and(|v| v == "true") {
                 panic!("{test}: CI=true but no GPU adapter: {e}");
