@@ -345,18 +345,12 @@ impl Bvh {
                 let node = &self.nodes[cur as usize];
                 let (mask, tn) = r.boxes(node, best_t);
                 if mask == 0 {
-                    // Pop the next node not already farther than the closest hit
-                    loop {
-                        if sp == 0 {
-                            break 'walk;
-                        }
-                        sp -= 1;
-                        // SAFETY: entries below sp were written by the pushes below
-                        let (c, t) = unsafe { stack[sp].assume_init() };
-                        if t <= best_t {
+                    match pop_nearer(stack, &mut sp, best_t) {
+                        Some(c) => {
                             cur = c;
                             continue 'walk;
                         }
+                        None => break 'walk,
                     }
                 }
                 let i0 = mask.trailing_zeros() as usize;
@@ -408,17 +402,9 @@ impl Bvh {
                     best = leaf.id[lane];
                 }
             }
-            loop {
-                if sp == 0 {
-                    break 'walk;
-                }
-                sp -= 1;
-                // SAFETY: entries below sp were written by the pushes
-                let (c, t) = unsafe { stack[sp].assume_init() };
-                if t <= best_t {
-                    cur = c;
-                    continue 'walk;
-                }
+            match pop_nearer(stack, &mut sp, best_t) {
+                Some(c) => cur = c,
+                None => break 'walk,
             }
         }
         (best, best_t)
@@ -453,6 +439,21 @@ impl Bvh {
         }
         false
     }
+}
+
+/// The closest-hit walks' pop: the next pushed node whose entry distance is not past the
+/// closest hit so far, or `None` when the stack runs out. `stack[..sp]` must have been written.
+#[inline(always)]
+fn pop_nearer(stack: &[MaybeUninit<(u32, f32)>], sp: &mut usize, best_t: f32) -> Option<u32> {
+    while *sp > 0 {
+        *sp -= 1;
+        // SAFETY: entries below sp were written by the walk's pushes
+        let (c, t) = unsafe { stack[*sp].assume_init() };
+        if t <= best_t {
+            return Some(c);
+        }
+    }
+    None
 }
 
 /// Absolute padding of every box: far above f32 round-off in the slab test at the mesh's scale,

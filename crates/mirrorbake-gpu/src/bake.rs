@@ -15,7 +15,7 @@ use crate::bvh::GpuBvh;
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::headless::read_mapped_prefix;
-use crate::renderer::compute_pipeline;
+use crate::renderer::{bvh_layout, compute_pipeline, storage_entry};
 use crate::shaders;
 use crate::uniforms::FrameUniforms;
 use bytemuck::Zeroable;
@@ -141,18 +141,13 @@ fn bake_range(ctx: &GpuContext, mesh: &Mesh, params: &BakeParams, vertices: Rang
         ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
         count: None,
     };
-    let storage_entry = |binding, read_only| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    };
+    let storage_entry = |binding, read_only| storage_entry(binding, wgpu::ShaderStages::COMPUTE, read_only);
     let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("bake frame"), entries: &[uniform_entry(0)] });
     let bake_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("bake"),
         entries: &[storage_entry(0, true), storage_entry(1, true), storage_entry(2, false), uniform_entry(3)],
     });
-    let bvh_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("bvh"), entries: &[storage_entry(0, true), storage_entry(1, true)] });
+    let bvh_layout = bvh_layout(device);
     let bind = |label, layout, buffers: &[&wgpu::Buffer]| {
         let entries: Vec<_> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })

@@ -730,7 +730,15 @@ fn frame_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, unifo
     })
 }
 
-fn storage_entry(binding: u32, visibility: wgpu::ShaderStages, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+/// trace.wgsl's group 3: the BVH's nodes and triangles (`bvh.rs`), read by compute passes.
+pub(crate) fn bvh_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("bvh"),
+        entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, true)],
+    })
+}
+
+pub(crate) fn storage_entry(binding: u32, visibility: wgpu::ShaderStages, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
@@ -781,10 +789,7 @@ impl Layouts {
             label: Some("probe"),
             entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, false)],
         });
-        let bvh = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("bvh"),
-            entries: &[storage_entry(0, wgpu::ShaderStages::COMPUTE, true), storage_entry(1, wgpu::ShaderStages::COMPUTE, true)],
-        });
+        let bvh = bvh_layout(device);
         let hybrid_composite = HybridPasses::composite_layout(device);
         Layouts { frame, table, radiance_read, radiance_write, probe, bvh, hybrid_composite }
     }

@@ -102,7 +102,7 @@ fn collapse(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32, i: usize, de
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
-    use crate::bvh::RayData;
+    use crate::bvh::{pop_nearer, RayData};
     use mirrorbake_core::glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -161,17 +161,12 @@ mod avx2 {
                     let node = &wide.nodes[cur as usize];
                     let (mut mask, tn) = boxes8(node, &r, best_t);
                     if mask == 0 {
-                        loop {
-                            if sp == 0 {
-                                break 'walk;
-                            }
-                            sp -= 1;
-                            // SAFETY: entries below sp were written by the pushes below
-                            let (c, t) = stack[sp].assume_init();
-                            if t <= best_t {
+                        match pop_nearer(stack, &mut sp, best_t) {
+                            Some(c) => {
                                 cur = c;
                                 continue 'walk;
                             }
+                            None => break 'walk,
                         }
                     }
                     if mask & (mask - 1) == 0 {
@@ -206,17 +201,9 @@ mod avx2 {
                         best = leaf.id[lane];
                     }
                 }
-                loop {
-                    if sp == 0 {
-                        break 'walk;
-                    }
-                    sp -= 1;
-                    // SAFETY: entries below sp were written by the pushes
-                    let (c, t) = stack[sp].assume_init();
-                    if t <= best_t {
-                        cur = c;
-                        continue 'walk;
-                    }
+                match pop_nearer(stack, &mut sp, best_t) {
+                    Some(c) => cur = c,
+                    None => break 'walk,
                 }
             }
             (best, best_t)

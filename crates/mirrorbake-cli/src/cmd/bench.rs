@@ -250,12 +250,18 @@ fn child_bake(args: &[String]) -> Result<ChildBake> {
     let exe = std::env::current_exe().context("locating the mirrorbake binary")?;
     let start = Instant::now();
     let mut child = std::process::Command::new(&exe).arg("bake").args(args).arg("--json").stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn()?;
-    // Read the pipes before waiting, so a large report cannot block the child
-    let mut stdout = String::new();
-    let mut stderr = String::new();
+    // Drain both pipes before waiting (stderr on a thread of its own), so neither can fill up
+    // and block the child
     use std::io::Read;
+    let mut err_pipe = child.stderr.take().context("child stderr")?;
+    let stderr_reader = std::thread::spawn(move || {
+        let mut text = String::new();
+        let _ = err_pipe.read_to_string(&mut text);
+        text
+    });
+    let mut stdout = String::new();
     child.stdout.take().context("child stdout")?.read_to_string(&mut stdout)?;
-    child.stderr.take().context("child stderr")?.read_to_string(&mut stderr)?;
+    let stderr = stderr_reader.join().unwrap_or_default();
     let mut status = 0;
     // SAFETY: rusage is plain data that wait4 fills; the pid is our child's, not yet reaped
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };

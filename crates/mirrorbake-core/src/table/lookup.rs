@@ -233,7 +233,7 @@ impl BakedMesh {
 /// direction's cell without acos or atan2: where the cell's corners are all k = 1 the lookup is
 /// the k = 1 group alone (weight 1, the pixel's own reflection), so `table-pixel` needs neither
 /// the bilinear weights nor the grouping there, and costs what `envmap` costs. Measured in
-/// docs/figures.md ("CPU render"): it takes table-pixel from 1.49 to about 1.2 × envmap.
+/// docs/figures.md ("table-pixel on the CPU"): 1.20 → 1.13 × envmap in the default view.
 ///
 /// The ring is found by comparing cos θ with the rings' cosines, the azimuth with a polynomial
 /// atan2 (error below 1e-6 rad). Within [`K1Cells::MARGIN`] of a cell's edge, where that and

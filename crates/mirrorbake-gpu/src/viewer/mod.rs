@@ -338,9 +338,10 @@ impl ApplicationHandler for App {
             WindowEvent::RedrawRequested => {
                 if let Some(done) = run.drop_bake.as_ref().and_then(DropBake::poll) {
                     run.drop_bake = None;
-                    match done.and_then(|b| self.show_baked(b)) {
-                        Ok(()) => {}
-                        Err(e) => self.running.as_mut().map_or((), |r| r.message = e),
+                    if let Err(e) = done.and_then(|b| self.show_baked(b)) {
+                        if let Some(r) = self.running.as_mut() {
+                            r.message = e;
+                        }
                     }
                 }
                 let Some(run) = self.running.as_mut() else {
