@@ -74,7 +74,7 @@ pub fn binary_tree(triangles: &[Triangle]) -> obvhs::bvh2::Bvh2 {
 }
 
 /// Four triangles in obvhs's layout (e1 = v0 − v1, e2 = v2 − v0, ng = e1 × e2), structure of
-/// arrays; a leaf with fewer repeats its first triangle (a duplicate never wins a closest hit).
+/// arrays; a leaf with fewer repeats its last triangle (a duplicate never wins a closest hit).
 #[derive(Clone, Copy)]
 #[repr(C, align(16))]
 struct Tri4 {
@@ -293,8 +293,8 @@ impl Bvh {
             } else {
                 let leaf = &self.leaves[(cur & !LEAF) as usize];
                 for lane in 0..W {
-                    // Short leaves repeat their first triangle in the spare lanes
-                    if lane == 0 || leaf.id[lane] != leaf.id[0] {
+                    // Short leaves repeat their last triangle in the spare lanes
+                    if lane == 0 || leaf.id[lane] != leaf.id[lane - 1] {
                         visitor.triangle(leaf.id[lane], &state);
                     }
                 }
@@ -976,6 +976,31 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn walk_offers_every_triangle_once() {
+        // Entering every box, a region query sees each triangle exactly once: short leaves pad
+        // their spare lanes with a repeated triangle, which the walk must not offer again (the
+        // direction masks would clip it twice). Meshes of 1..=9 triangles make every leaf fill.
+        struct Count(Vec<u32>);
+        impl BoxVisitor for Count {
+            type State = ();
+            fn enter(&mut self, _: Vec3, _: Vec3, _: &()) -> Option<()> {
+                Some(())
+            }
+            fn triangle(&mut self, t: u32, _: &()) {
+                self.0[t as usize] += 1;
+            }
+        }
+        for n in 1..=9u32 {
+            let p = (0..=n).flat_map(|i| [Vec3::new(i as f32, 0.0, 0.0), Vec3::new(i as f32, 1.0, 0.1 * i as f32)]).collect();
+            let t = (0..n).map(|i| [2 * i, 2 * i + 2, 2 * i + 1]).collect();
+            let mesh = Mesh::new("strip", p, None, t).unwrap();
+            let mut count = Count(vec![0; n as usize]);
+            Bvh::build(&mesh).walk(&mut count, ());
+            assert!(count.0.iter().all(|&c| c == 1), "{n} triangles: offered {:?} times", count.0);
         }
     }
 }

@@ -271,6 +271,50 @@ fn bench_scale_and_bench_bake_report_json() {
     assert!(out.contains("mirrorbake bake teapot --preset compact"), "{out}");
 }
 
+#[test]
+#[cfg(unix)]
+fn bench_bake_gives_embree_a_built_in_mesh_as_an_obj_file() {
+    // A stand-in for the Python that runs embree_rays.py: it is given the script, then the mesh,
+    // and reports as the script does; here it reports the OBJ's vertex, normal and face counts
+    // as its rate, so the test sees what the file held
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let fake = p.join("fake-python");
+    std::fs::write(&fake, r#"#!/bin/sh
+v=$(grep -c '^v ' "$2"); vn=$(grep -c '^vn ' "$2"); f=$(grep -c '^f ' "$2")
+cp "$2" seen.obj
+printf '{"mrays_per_s_1t": %s.%s%s}\n' "$v" "$vn" "$f"
+"#)
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let o = run_in(p, &["bench", "bake", "--mesh", "teapot:4", "--repeat", "1", "--threads", "1", "--json", "--embree", fake.to_str().unwrap()]);
+    if String::from_utf8_lossy(&o.stderr).contains("embree_rays.py not found") {
+        eprintln!("skipped: ../shared/bench/embree_rays.py is not beside this checkout");
+        return;
+    }
+    assert_ok(&o, "bench bake --embree");
+    let out = String::from_utf8_lossy(&o.stdout);
+    let first: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    // teapot:4: 32 · 4² + 2 = 514 vertices, each with its normal, and 64 · 4² − 8 · 4 = 992 triangles
+    assert_eq!(first["vertices"].as_u64(), Some(514), "{out}");
+    let reported = first["embree_rays_per_s"].as_f64().unwrap();
+    assert!((reported - 514.514992e6).abs() < 1.0, "the OBJ held other counts: {reported} ({out})");
+    // The same triangles, corner by corner, with the same positions bit for bit (shortest
+    // round-trip decimals) and the same normals (the OBJ loader numbers vertices in the order
+    // the faces use them)
+    let corners = |m: &mirrorbake_core::mesh::Mesh| -> Vec<(mirrorbake_core::glam::Vec3, mirrorbake_core::glam::Vec3)> {
+        m.triangles().iter().flatten().map(|&i| (m.positions()[i as usize], m.normals()[i as usize])).collect()
+    };
+    let seen = corners(&mirrorbake_assets::load_mesh(p.join("seen.obj").to_str().unwrap()).unwrap());
+    let built_in = corners(&mirrorbake_assets::load_mesh("teapot:4").unwrap());
+    assert_eq!(seen.len(), built_in.len());
+    for ((p0, n0), (p1, n1)) in seen.iter().zip(&built_in) {
+        assert_eq!(p0, p1);
+        assert!((*n0 - *n1).length() < 1e-6, "normal {n0} against {n1}");
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad input
 

@@ -38,7 +38,9 @@ pub enum What {
         #[arg(long, value_delimiter = ',')]
         threads: Vec<usize>,
         /// Also run ../shared/bench/embree_rays.py with this Python (one with `embreex` and
-        /// numpy) on the same meshes and thread counts, and print our rate over Embree's.
+        /// numpy) on the same meshes and thread counts, and print our rate over Embree's. A mesh
+        /// that is no OBJ file (`teapot:56`, PLY, …) is written to a temporary OBJ for it (the script holds
+        /// every ray in memory: about 60 bytes per ray at its peak, 5 GB at 100 k vertices).
         #[arg(long, value_name = "PYTHON")]
         embree: Option<PathBuf>,
         /// One JSON object per line instead of tables.
@@ -153,6 +155,8 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
         anyhow::ensure!(script.exists(), "--embree: {} not found", script.display());
     }
     let params = BakeParams::paper();
+    let dir = std::env::temp_dir().join(format!("mirrorbake-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
     if !json {
         println!("Rays/s, median of {repeat}. First rays: each vertex's 257 reflected sample rays, closest hit only (the rays embree_rays.py traces); bake: whole paths, K = 8.\n");
         println!("| mesh | vertices | threads | first rays/s | bake rays/s | bake (s) | Embree rays/s | first rays × Embree |\n|---|---|---|---|---|---|---|---|");
@@ -174,7 +178,7 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
                 bake_secs.push(out.report.bake_secs);
             }
             let embree_rate = match &embree {
-                Some(python) => Some(embree_rays(python, &script, spec, t, repeat)?),
+                Some(python) => Some(embree_rays(python, &script, &embree_obj(spec, &mesh, &dir)?, t, repeat)?),
                 None => None,
             };
             // Embree's script reports its best run: ours over it is best over best
@@ -196,8 +200,6 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
     }
     // The whole command, as a user runs it, in the default preset and the paper's
     let exe = std::env::current_exe().context("locating the mirrorbake binary")?;
-    let dir = std::env::temp_dir().join(format!("mirrorbake-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
     for preset in ["compact", "paper"] {
         let mut walls = vec![];
         for _ in 0..repeat {
@@ -220,10 +222,36 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
     Ok(())
 }
 
+/// The OBJ file `embree_rays.py` (which reads OBJ only) is given for `spec`: an OBJ file itself;
+/// any other mesh (a built-in such as `teapot:56`, PLY, STL, glTF) as loaded, written into `dir`
+/// with its normals, every coordinate in Rust's shortest round-trip form, so that the script's
+/// f32 positions and its rays are the bake's.
+fn embree_obj(spec: &str, mesh: &mirrorbake_core::mesh::Mesh, dir: &std::path::Path) -> Result<PathBuf> {
+    let path = std::path::Path::new(spec);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+        return Ok(path.to_path_buf());
+    }
+    use std::io::Write;
+    let stem = path.file_stem().map_or(spec.to_string(), |f| f.to_string_lossy().into_owned());
+    let out = dir.join(format!("{}.obj", stem.replace(':', "-")));
+    let mut w = std::io::BufWriter::new(std::fs::File::create(&out).with_context(|| format!("writing {}", out.display()))?);
+    for p in mesh.positions() {
+        writeln!(w, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
+    }
+    for n in mesh.normals() {
+        writeln!(w, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
+    }
+    for t in mesh.triangles() {
+        let [a, b, c] = t.map(|i| i + 1);
+        writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+    }
+    w.flush().with_context(|| format!("writing {}", out.display()))?;
+    Ok(out)
+}
+
 /// Embree's rays/s on `mesh`'s first rays at `threads` threads, from `embree_rays.py` (an OBJ
 /// file; it builds the same rays from the file's normals).
-fn embree_rays(python: &std::path::Path, script: &std::path::Path, mesh: &str, threads: usize, repeat: usize) -> Result<f64> {
-    anyhow::ensure!(std::path::Path::new(mesh).extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")), "--embree: {mesh}: embree_rays.py reads OBJ files only");
+fn embree_rays(python: &std::path::Path, script: &std::path::Path, mesh: &std::path::Path, threads: usize, repeat: usize) -> Result<f64> {
     let out = std::process::Command::new(python)
         .arg(script)
         .arg(mesh)
