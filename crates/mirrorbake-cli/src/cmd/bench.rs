@@ -40,7 +40,7 @@ pub enum What {
         /// Also run ../shared/bench/embree_rays.py with this Python (one with `embreex` and
         /// numpy) on the same meshes and thread counts, and print our rate over Embree's. A mesh
         /// that is no OBJ file (`teapot:56`, PLY, …) is written to a temporary OBJ for it (the script holds
-        /// every ray in memory: about 60 bytes per ray at its peak, 5 GB at 100 k vertices).
+        /// every ray in memory: about 80 bytes per ray at its peak, 2.2 GB at 100 k vertices, 20 GB at 1 M).
         #[arg(long, value_name = "PYTHON")]
         embree: Option<PathBuf>,
         /// One JSON object per line instead of tables.
@@ -166,6 +166,11 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
         let bvh = mirrorbake_bake::Bvh::build(&mesh);
         let tracer = mirrorbake_bake::Tracer::with_offset_scale(&mesh, &bvh, params.offset_scale);
         let first_rays = (mesh.vertex_count() * params.layout.count()) as f64;
+        // Written once per mesh, for every thread count
+        let obj = match &embree {
+            Some(_) => Some(embree_obj(spec, &mesh, &dir)?),
+            None => None,
+        };
         for &t in &threads {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
             let (mut first, mut baked, mut bake_secs) = (vec![], vec![], vec![]);
@@ -177,9 +182,9 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
                 baked.push(out.report.rays_per_sec);
                 bake_secs.push(out.report.bake_secs);
             }
-            let embree_rate = match &embree {
-                Some(python) => Some(embree_rays(python, &script, &embree_obj(spec, &mesh, &dir)?, t, repeat)?),
-                None => None,
+            let embree_rate = match (&embree, &obj) {
+                (Some(python), Some(obj)) => Some(embree_rays(python, &script, obj, t, repeat)?),
+                _ => None,
             };
             // Embree's script reports its best run: ours over it is best over best
             let best = first.iter().copied().fold(0.0, f64::max);
