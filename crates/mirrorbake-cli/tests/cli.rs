@@ -315,6 +315,33 @@ printf '{"mrays_per_s_1t": %s.%s%s}\n' "$v" "$vn" "$f"
     }
 }
 
+#[test]
+fn bench_bake_that_fails_leaves_no_scratch_files_behind() {
+    // A stand-in for Python whose embree_rays.py run fails after the bench has written its
+    // temporary OBJ (teapot:4 is no OBJ file): the error names the script and says why, and the
+    // bench's scratch folder under $TMPDIR is gone
+    let dir = tempfile::tempdir().unwrap();
+    let tmp = dir.path().join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let fake = dir.path().join("failing-python");
+    std::fs::write(&fake, "#!/bin/sh\necho 'embree: no device' >&2\nexit 3\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let o = bin()
+        .current_dir(dir.path())
+        .env("TMPDIR", &tmp)
+        .args(["bench", "bake", "--mesh", "teapot:4", "--repeat", "1", "--threads", "1", "--embree", fake.to_str().unwrap()])
+        .output()
+        .unwrap();
+    if stderr(&o).contains("embree_rays.py not found") {
+        eprintln!("skipped: ../shared/bench/embree_rays.py is not beside this checkout");
+        return;
+    }
+    assert_rejected(&o, "bench bake with a failing --embree", "embree_rays.py failed: embree: no device");
+    let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().map(|e| e.unwrap().path()).collect();
+    assert!(left.is_empty(), "left behind in $TMPDIR: {left:?}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad input
 

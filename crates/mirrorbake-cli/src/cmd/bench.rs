@@ -155,8 +155,8 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
         anyhow::ensure!(script.exists(), "--embree: {} not found", script.display());
     }
     let params = BakeParams::paper();
-    let dir = std::env::temp_dir().join(format!("mirrorbake-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
+    let scratch = scratch_dir("mirrorbake-bench-")?;
+    let dir = scratch.path();
     if !json {
         println!("Rays/s, median of {repeat}. First rays: each vertex's 257 reflected sample rays, closest hit only (the rays embree_rays.py traces); bake: whole paths, K = 8.\n");
         println!("| mesh | vertices | threads | first rays/s | bake rays/s | bake (s) | Embree rays/s | first rays × Embree |\n|---|---|---|---|---|---|---|---|");
@@ -168,7 +168,7 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
         let first_rays = (mesh.vertex_count() * params.layout.count()) as f64;
         // Written once per mesh, for every thread count
         let obj = match &embree {
-            Some(_) => Some(embree_obj(spec, &mesh, &dir)?),
+            Some(_) => Some(embree_obj(spec, &mesh, dir)?),
             None => None,
         };
         for &t in &threads {
@@ -223,8 +223,13 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
             println!("\n`mirrorbake bake teapot --preset {preset}` ({cores} threads), process start to table written: median {:.3} s over {repeat} runs", median(walls));
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
     Ok(())
+}
+
+/// A fresh folder under the system's temporary folder (`$TMPDIR`) for a bench's files, removed
+/// when it is dropped: when the bench ends, with an error too.
+fn scratch_dir(prefix: &str) -> Result<tempfile::TempDir> {
+    tempfile::Builder::new().prefix(prefix).tempdir().with_context(|| format!("creating a folder in {}", std::env::temp_dir().display()))
 }
 
 /// The OBJ file `embree_rays.py` (which reads OBJ only) is given for `spec`: an OBJ file itself;
@@ -309,8 +314,8 @@ fn child_bake(args: &[String]) -> Result<ChildBake> {
 
 fn bench_scale(segments: &[u32], threads: Option<usize>, gpu: bool, plot_path: Option<&std::path::Path>, json: bool) -> Result<()> {
     use mirrorbake_render::plot::{plot, PlotOptions, Series};
-    let dir = std::env::temp_dir().join(format!("mirrorbake-scale-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
+    let scratch = scratch_dir("mirrorbake-scale-")?;
+    let dir = scratch.path();
     let bakers: &[(&str, bool)] = if gpu { &[("cpu", false), ("gpu", true)] } else { &[("cpu", false)] };
     if !json {
         println!("`mirrorbake bake teapot:S` (compact preset), each in its own process:\n");
@@ -341,7 +346,7 @@ fn bench_scale(segments: &[u32], threads: Option<usize>, gpu: bool, plot_path: O
             let _ = std::fs::remove_file(&out);
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    drop(scratch);
     if let Some(path) = plot_path {
         let opts = PlotOptions { log_x: true, log_y: true, lines: true, ..Default::default() };
         let series = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64, what: &str| -> Vec<Series> {
