@@ -116,8 +116,6 @@ pub struct Bvh {
     root: u32,
     /// Traversal stack entries the deepest path can need.
     stack_need: usize,
-    /// Per mesh triangle, for the barycentrics of the hit.
-    tris: Vec<RtTriangle>,
     /// The 8-wide tree over the same leaves, on CPUs with AVX2 (`bvh/wide.rs`).
     wide: Option<wide::Wide>,
 }
@@ -172,12 +170,14 @@ impl Bvh {
             root
         };
         let stack_need = (W - 1) * b.max_depth + 2;
+        // A hit is named by its leaf lane, leaf · W + lane, in a u32 (the mesh limits allow 2^26
+        // triangles, so 2^26 leaves at most)
+        assert!(b.leaves.len() < (u32::MAX as usize) / W, "{} BVH leaves: too many to name a hit's lane in 32 bits", b.leaves.len());
         Bvh {
             nodes: b.nodes,
             leaves: b.leaves,
             root,
             stack_need,
-            tris,
             wide,
         }
     }
@@ -224,11 +224,16 @@ impl Bvh {
         if slot == u32::MAX {
             return None;
         }
-        // RtTriangle stores e1 = v0 − v1 and e2 = v2 − v0; solve for the barycentrics of v1, v2.
+        // The barycentrics from the leaf just tested (in cache, where a per-triangle array is a
+        // cache miss per ray on a big mesh), by obvhs' own formula on the same RtTriangle
+        // fields: e1 = v0 − v1 and e2 = v2 − v0, solved for the barycentrics of v1, v2.
+        let (leaf, lane) = (&self.leaves[slot as usize / W], slot as usize % W);
+        let lanes = |v: &[[f32; W]; 3]| Vec3A::new(v[0][lane], v[1][lane], v[2][lane]);
+        let tri = RtTriangle { v0: lanes(&leaf.v0), e1: lanes(&leaf.e1), e2: lanes(&leaf.e2), ng: lanes(&leaf.ng) };
         let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, t_max);
-        let bary = self.tris[slot as usize].compute_barycentric(&ray);
+        let bary = tri.compute_barycentric(&ray);
         Some(Hit {
-            triangle: slot,
+            triangle: leaf.id[lane],
             t,
             b1: bary.x,
             b2: bary.y,
@@ -322,7 +327,8 @@ impl Bvh {
         }
     }
 
-    /// Closest-hit traversal: (mesh triangle, t), or (u32::MAX, t_max) for none.
+    /// Closest-hit traversal: (the hit's leaf lane, `leaf · W + lane`, and t), or (u32::MAX,
+    /// t_max) for none.
     #[inline(always)]
     /// `stack` needs `stack_need` entries; it is not initialised (it is large: zeroing it would
     /// cost more than a short ray's traversal), only entries below the stack pointer are read.
@@ -399,7 +405,7 @@ impl Bvh {
                 let leaf = &self.leaves[(cur & !LEAF) as usize];
                 if let Some((lane, t)) = r.triangles(leaf, best_t) {
                     best_t = t;
-                    best = leaf.id[lane];
+                    best = (cur & !LEAF) * W as u32 + lane as u32;
                 }
             }
             match pop_nearer(stack, &mut sp, best_t) {

@@ -293,3 +293,34 @@ fn the_8_wide_walk_finds_the_4_wide_walks_hits() {
     }
     assert!(ties * 100_000 <= rays, "{ties} of {rays} rays hit another triangle at the same distance");
 }
+
+/// A hit's triangle and barycentrics, which the walks read from the leaf lane they hit, name
+/// the point where the ray meets the surface: b1, b2 and 1 − b1 − b2 within the triangle and
+/// v0 + b1 (v1 − v0) + b2 (v2 − v0) at origin + t · dir, for both trees, on rays from all
+/// around the teapot. A hit named by the wrong leaf, lane or barycentric order lands elsewhere.
+#[test]
+fn hits_name_the_triangle_and_barycentrics_where_the_ray_meets_the_surface() {
+    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
+    let (lo, hi) = mesh.bounds();
+    let (centre, extent) = (0.5 * (lo + hi), (hi - lo).length());
+    for wide in [false, true] {
+        let bvh = Bvh::build_with(&mesh, wide);
+        let mut hits = 0;
+        for i in 0..20_000 {
+            let t = i as f32 * 0.618_034;
+            let d = Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize();
+            // Aimed past the centre by up to a third of the extent, so rays graze and miss too
+            let aim = centre + 0.33 * extent * Vec3::new((2.1 * t).sin(), (1.7 * t).cos(), (2.9 * t).sin());
+            let o = aim - 2.0 * extent * d;
+            let Some(h) = bvh.intersect(o, d, f32::INFINITY) else { continue };
+            hits += 1;
+            let [i0, i1, i2] = mesh.triangles()[h.triangle as usize].map(|i| mesh.positions()[i as usize]);
+            let b0 = 1.0 - h.b1 - h.b2;
+            assert!([b0, h.b1, h.b2].iter().all(|&b| b >= -1e-5), "ray {i}: barycentrics {b0}, {}, {} outside triangle {}", h.b1, h.b2, h.triangle);
+            let on_surface = i0 + h.b1 * (i1 - i0) + h.b2 * (i2 - i0);
+            let on_ray = o + h.t * d;
+            assert!((on_surface - on_ray).length() < 1e-5 * extent, "ray {i} (wide: {wide}): {on_surface} on triangle {} but {on_ray} on the ray", h.triangle);
+        }
+        assert!(hits > 5_000, "only {hits} of 20,000 rays hit the teapot");
+    }
+}

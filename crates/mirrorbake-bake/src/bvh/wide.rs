@@ -7,7 +7,7 @@
 //! triangle tests are the same operations, so every hit distance is the 4-wide walk's bit for bit;
 //! only between triangles hit at exactly the same distance may the one reported differ.
 
-use super::{Bvh, LEAF, STACK};
+use super::{Bvh, LEAF, STACK, W};
 use obvhs::bvh2::Bvh2;
 use std::mem::MaybeUninit;
 
@@ -198,7 +198,7 @@ mod avx2 {
                     let leaf = &self.leaves[(cur & !LEAF) as usize];
                     if let Some((lane, t)) = r4.triangles(leaf, best_t) {
                         best_t = t;
-                        best = leaf.id[lane];
+                        best = (cur & !LEAF) * W as u32 + lane as u32;
                     }
                 }
                 match pop_nearer(stack, &mut sp, best_t) {
@@ -212,7 +212,8 @@ mod avx2 {
 }
 
 impl Bvh {
-    /// The closest hit by the 8-wide walk, when this BVH has the 8-wide tree: `None` otherwise.
+    /// The closest hit by the 8-wide walk (as [`Bvh::closest`]: leaf lane and t), when this BVH
+    /// has the 8-wide tree: `None` otherwise.
     #[inline]
     pub(super) fn closest_wide(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &[u32]) -> Option<(u32, f32)> {
         #[cfg(target_arch = "x86_64")]
