@@ -106,6 +106,9 @@ pub fn preflight(path: &Path) -> io::Result<OutputTarget> {
             _ => Path::new("."),
         };
         let file_name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+        // A run killed before its write leaves its probe (or its temporary): cleared here, at
+        // the start, so that at most one temporary (this run's) is ever beside the target
+        remove_stale_temps(dir, &file_name);
         let probe = dir.join(format!("{}{}", temp_prefix(&file_name), std::process::id()));
         let _ = std::fs::remove_file(&probe);
         OpenOptions::new().write(true).create_new(true).open(&probe).map_err(|e| io::Error::new(e.kind(), format!("{e}: cannot create a file in {}", dir.display())))?;
