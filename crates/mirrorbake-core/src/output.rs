@@ -10,8 +10,9 @@
 //!
 //! A symbolic link to a regular file is followed, so the file it points to is replaced and the
 //! link stays. After a SIGKILL the target is the old file or the new one, never half of one; the
-//! temporary file the killed process left is removed by the next write to the same target
-//! (only temporaries whose process is gone, so a concurrent writer is never disturbed).
+//! temporary file the killed process left is removed when the next command writing the same
+//! target starts ([`preflight`]) and again at its write (only temporaries whose process is
+//! gone, so a concurrent writer is never disturbed).
 //! [`remove_pending_temps`] lets a signal path delete the temporaries a process is writing, and
 //! [`cancel_writes`] (safe to call from a signal handler) makes every later write fail with
 //! [`io::ErrorKind::Interrupted`] and abandons one in progress before its rename: after a Ctrl-C
