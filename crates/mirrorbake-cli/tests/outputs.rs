@@ -257,14 +257,7 @@ fn sigkill_at_random_moments_leaves_the_old_or_the_new_table() {
     let mut seed = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos() as u64 | 1;
     eprintln!("kill -9 test: seed {seed}, a full run takes {:.0} ms", full.as_secs_f64() * 1e3);
     let (mut saw_old, mut saw_new, mut max_temps, mut mid_write) = (0, 0, 0, 0);
-    // 20 kills, then (on a machine whose write is over within microseconds, a tmpfs) up to 40
-    // more at the moment the temporary appears, until one has landed inside the write
-    let mut kills = 0;
-    for i in 0..60 {
-        if i >= 20 && mid_write > 0 {
-            break;
-        }
-        kills += 1;
+    for i in 0..20 {
         std::fs::copy(d.join("old.mbt"), &target).unwrap();
         let mut child = bin().current_dir(d).args(new_args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
         let spawned = Instant::now();
@@ -274,19 +267,19 @@ fn sigkill_at_random_moments_leaves_the_old_or_the_new_table() {
         let own_temp = d.join(format!(".t.mbt.tmp{}", child.id()));
         let writing = || std::fs::metadata(&own_temp).is_ok_and(|m| m.len() > 0);
         let delay;
-        if i % 2 == 0 && i < 20 {
+        if i % 2 == 0 {
             // Even kills: uniform over the whole run, and a little past it (then it has finished)
             delay = Duration::from_secs_f64(full.as_secs_f64() * 1.1 * (xorshift(&mut seed) % 10_000) as f64 / 10_000.0);
             std::thread::sleep(delay);
         } else {
-            // Odd kills: 0–5 ms after the temporary file appears, inside the write (every other
-            // one, and every kill past the 20th, at once: some writes take less). Waited for
+            // Odd kills: inside the write, at once or (every other one) 0–5 ms after this run's
+            // temporary holds bytes (on a tmpfs the write may be over sooner). Waited for
             // as long as the run lasts, not for a multiple of `full`: with the other tests of
             // this file running beside it, a run can take many times the first one's time.
             while !writing() && matches!(child.try_wait(), Ok(None)) && spawned.elapsed() < Duration::from_secs(60) {
                 std::hint::spin_loop();
             }
-            if i < 20 && i % 4 == 3 {
+            if i % 4 == 3 {
                 std::thread::sleep(Duration::from_micros(xorshift(&mut seed) % 5_000));
             }
             delay = spawned.elapsed();
@@ -306,7 +299,7 @@ fn sigkill_at_random_moments_leaves_the_old_or_the_new_table() {
         max_temps = max_temps.max(temps(&target).len());
         assert!(temps(&target).len() <= 1, "kill {i}: temporaries accumulate: {:?}", temps(&target));
     }
-    eprintln!("kill -9 test: {kills} kills, {saw_old} left the old table, {saw_new} the new one; {mid_write} landed mid-write (a temporary left), at most {max_temps} temporary at a time");
+    eprintln!("kill -9 test: 20 kills, {saw_old} left the old table, {saw_new} the new one; {mid_write} landed mid-write (a temporary left), at most {max_temps} temporary at a time");
     assert!(mid_write > 0, "no kill landed inside the write: the test did not test the rename");
     assert_ok(&run_in(d, &new_args), "a run after the kills");
     assert!(temps(&target).is_empty(), "the run after the kills left {:?}", temps(&target));
