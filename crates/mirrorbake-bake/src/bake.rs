@@ -157,16 +157,16 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let v_count = vertices.len();
     check_memory(v_count, params)?;
 
-    // Build the BVH
-    let bvh_start = Instant::now();
-    let bvh = Bvh::build(mesh);
-    let bvh_secs = bvh_start.elapsed().as_secs_f64();
-
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads.unwrap_or(0))
         .build()
         .map_err(|e| BakeError::Threads { threads: options.threads.unwrap_or(0), reason: e.to_string() })?;
     let threads = pool.current_num_threads();
+
+    // Build the BVH (in parallel, on the bake's threads)
+    let bvh_start = Instant::now();
+    let bvh = pool.install(|| Bvh::build(mesh));
+    let bvh_secs = bvh_start.elapsed().as_secs_f64();
 
     // Trace every vertex's samples
     let trace_start = Instant::now();

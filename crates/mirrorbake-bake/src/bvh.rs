@@ -1,5 +1,5 @@
 //! The BVH over the mesh: the only file that touches obvhs. obvhs builds the binary tree
-//! (PLOC + reinsertion, its `medium_build` settings); we collapse it into a 4-wide BVH with
+//! (PLOC + reinsertion over every node: [`binary_tree`]); we collapse it into a 4-wide BVH with
 //! uncompressed f32 child boxes and leaves of up to 4 triangles, and traverse it with 4-wide SIMD
 //! box and triangle tests (SSE2 on x86-64, which every x86-64 CPU has; plain arrays elsewhere).
 //! On CPUs with AVX2 closest hits walk an 8-wide tree over the same leaves instead (`bvh/wide.rs`,
@@ -57,9 +57,16 @@ struct Node {
     valid: u32,
 }
 
-/// obvhs's `medium_build` binary tree over `triangles` (non-empty): PLOC with reinsertion, no
-/// pre-splits, one triangle per leaf, `primitive_indices` into `triangles`. The bake collapses it
-/// into its 4-wide BVH; the GPU walks it as is.
+/// obvhs's binary tree over `triangles` (non-empty): PLOC with `medium_build`'s search
+/// settings, no pre-splits, one triangle per leaf, `primitive_indices` into `triangles`; then
+/// reinsertion over every node (batch ratio 1.0, where `medium_build` takes 5 %). The bake
+/// collapses it into its 4- and 8-wide BVHs; the GPU walks it as is.
+///
+/// The fuller reinsertion costs about 0.03 s more on the teapot (2.5 × the build, which is
+/// parallel: obvhs's `parallel` feature) and makes the trace about 6 % faster (fewer boxes per
+/// ray: 6 % fewer instructions in the walk, teapot and bunny; docs/figures.md). A second pass
+/// gains another 1–2 % for as much build time again, which only pays on meshes far larger than
+/// the teapot. Tables do not depend on the tree (the closest hit is the closest hit).
 pub fn binary_tree(triangles: &[Triangle]) -> obvhs::bvh2::Bvh2 {
     let params = BvhBuildParams::medium_build();
     let mut bvh2 = PlocBuilder::with_capacity(triangles.len()).build(
@@ -69,9 +76,12 @@ pub fn binary_tree(triangles: &[Triangle]) -> obvhs::bvh2::Bvh2 {
         params.sort_precision,
         params.search_depth_threshold,
     );
-    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    ReinsertionOptimizer::default().run(&mut bvh2, REINSERTION_BATCH_RATIO, None);
     bvh2
 }
+
+/// The share of the binary tree's nodes reinsertion tries to move per round: all of them.
+const REINSERTION_BATCH_RATIO: f32 = 1.0;
 
 /// Four triangles in obvhs's layout (e1 = v0 − v1, e2 = v2 − v0, ng = e1 × e2), structure of
 /// arrays; a leaf with fewer repeats its last triangle (a duplicate never wins a closest hit).

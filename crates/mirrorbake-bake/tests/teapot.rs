@@ -324,3 +324,37 @@ fn hits_name_the_triangle_and_barycentrics_where_the_ray_meets_the_surface() {
         assert!(hits > 5_000, "only {hits} of 20,000 rays hit the teapot");
     }
 }
+
+/// The binary tree is built in parallel (obvhs's `parallel` feature: PLOC, reinsertion's
+/// candidate search and sorts); it must come out the same on any number of threads, or the
+/// GPU's BVH, which walks it as is, would depend on the machine. 518,400 triangles: PLOC works
+/// in parallel from 500,000.
+#[test]
+fn the_binary_tree_is_the_same_on_any_number_of_threads() {
+    let mesh = &mirrorbake_assets::load_mesh("teapot:90").unwrap();
+    let p = mesh.positions();
+    let triangles: Vec<obvhs::triangle::Triangle> = mesh
+        .triangles()
+        .iter()
+        .map(|t| obvhs::triangle::Triangle { v0: p[t[0] as usize].into(), v1: p[t[1] as usize].into(), v2: p[t[2] as usize].into() })
+        .collect();
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let tree = pool.install(|| mirrorbake_bake::bvh::binary_tree(&triangles));
+        let nodes: Vec<([u32; 6], u32, u32)> = tree
+            .nodes
+            .iter()
+            .map(|n| {
+                let (lo, hi) = (n.aabb.min, n.aabb.max);
+                ([lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(f32::to_bits), n.first_index, n.prim_count)
+            })
+            .collect();
+        (nodes, tree.primitive_indices.clone())
+    };
+    let one = on(1);
+    assert_eq!(one.1.len(), triangles.len());
+    assert!(one.1.len() > 500_000);
+    for threads in [2, 3] {
+        assert!(on(threads) == one, "the tree built on {threads} threads differs from the one built on 1");
+    }
+}
