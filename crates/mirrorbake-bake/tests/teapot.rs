@@ -358,3 +358,55 @@ fn the_binary_tree_is_the_same_on_any_number_of_threads() {
         assert!(on(threads) == one, "the tree built on {threads} threads differs from the one built on 1");
     }
 }
+
+/// The any-hit query (`occluded`, the 4-wide walk ended at its first hit) says a ray hits
+/// exactly when the closest-hit query finds a hit (the 8-wide walk where the CPU has AVX2, the
+/// 4-wide one in the second BVH), for the first rays of the bake, rays leaving their hit points
+/// (the later rays) and rays from outside; and over a shortened t_max, which must exclude the
+/// closest hit.
+#[test]
+fn the_any_hit_query_agrees_with_the_closest_hit_query() {
+    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
+    let params = BakeParams::paper();
+    let offset = params.offset_scale * mesh.extent();
+    let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
+    for bvh in [Bvh::build_with(&mesh, true), Bvh::build_with(&mesh, false)] {
+        let (mut hits, mut misses) = (0usize, 0usize);
+        let mut check = |o: Vec3, d: Vec3| {
+            let hit = bvh.intersect(o, d, f32::INFINITY);
+            assert_eq!(bvh.occluded(o, d, f32::INFINITY), hit.is_some(), "ray {d} from {o}, wide: {}", bvh.is_wide());
+            match hit {
+                Some(h) => {
+                    hits += 1;
+                    let shorter = 0.5 * h.t;
+                    assert_eq!(bvh.occluded(o, d, shorter), bvh.intersect(o, d, shorter).is_some(), "ray {d} from {o} over t < {shorter}");
+                }
+                None => misses += 1,
+            }
+            hit
+        };
+        for v in (0..mesh.vertex_count()).step_by(7) {
+            let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
+            let frame = Frame::from_normal(n);
+            let o = p + offset * n;
+            for w in dirs.iter().step_by(2) {
+                let d = reflect(-frame.to_world(*w), n);
+                let Some(h) = check(o, d) else { continue };
+                // On from the hit point, mirrored about the face, offset to the side it leaves
+                let ng = mesh.face_normal(h.triangle as usize);
+                let r = reflect(d, ng).normalize();
+                let q = o + h.t * d + offset * if r.dot(ng) >= 0.0 { ng } else { -ng };
+                check(q, r);
+            }
+        }
+        let (lo, hi) = mesh.bounds();
+        let centre = 0.5 * (lo + hi);
+        for i in 0..5_000 {
+            let t = i as f32 * 0.618_034;
+            let d = Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize();
+            check(centre - 2.0 * (hi - lo).length() * d, d);
+        }
+        // Both answers must have been exercised
+        assert!(hits > 10_000 && misses > 10_000, "{hits} hits, {misses} misses");
+    }
+}
