@@ -62,11 +62,12 @@ struct Node {
 /// reinsertion over every node (batch ratio 1.0, where `medium_build` takes 5 %). The bake
 /// collapses it into its 4- and 8-wide BVHs; the GPU walks it as is.
 ///
-/// The fuller reinsertion costs about 0.03 s more on the teapot (2.5 × the build, which is
-/// parallel: obvhs's `parallel` feature) and makes the trace about 6 % faster (fewer boxes per
-/// ray: 6 % fewer instructions in the walk, teapot and bunny; docs/figures.md). A second pass
-/// gains another 1–2 % for as much build time again, which only pays on meshes far larger than
-/// the teapot. Tables do not depend on the tree (the closest hit is the closest hit).
+/// The fuller reinsertion costs about 0.02 s more on the teapot (the build is parallel: obvhs's
+/// `parallel` feature) and makes the bake's rays/s 8–10 % higher there (5–6 % fewer instructions
+/// in the walk, teapot and bunny); at 1 M vertices the 3 s more build about cancels the 3.5 %
+/// faster trace (docs/figures.md, "A better binary tree"). A second pass gains another 1–2 % for
+/// as much build time again. The tree only changes how fast the closest hit is found: the
+/// tables came out byte for byte the same (teapot, bunny, 1 M vertices).
 pub fn binary_tree(triangles: &[Triangle]) -> obvhs::bvh2::Bvh2 {
     let params = BvhBuildParams::medium_build();
     let mut bvh2 = PlocBuilder::with_capacity(triangles.len()).build(
