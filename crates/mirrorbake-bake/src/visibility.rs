@@ -31,6 +31,7 @@ use mirrorbake_core::visibility::{
     grid_direction, triangle_frame, DirectionMasks, Mask, GRID, WORDS,
 };
 use rayon::prelude::*;
+use std::cell::Cell;
 use std::sync::OnceLock;
 
 /// sin of the angle every cell is widened by.
@@ -65,6 +66,8 @@ pub fn direction_masks(mesh: &Mesh, bvh: &Bvh, offset_scale: f32) -> DirectionMa
                 n: vec![Vec3::ZERO; edges().len()],
                 t_lo: vec![0.0; edges().len()],
                 t_hi: vec![0.0; edges().len()],
+                ranges: vec![Cell::new((0, 0.0, 0.0)); edges().len()],
+                target: Cell::new(0),
             },
             |scratch, i| side_mask(mesh, bvh, i / 2, i % 2, offset, abs_margin, scratch),
         )
@@ -162,24 +165,51 @@ fn grid() -> &'static Grid {
     })
 }
 
-/// Per-thread buffers: the edge normals in world space and their range over T'.
+/// Per-thread buffers: the edge normals in world space and their range over T'; and, per
+/// edge, its range over the triangle being tested (`Visitor::triangle`), stamped with the
+/// number of that test (`target`) so that the cells and blocks sharing an edge compute it once.
 struct Scratch {
     n: Vec<Vec3>,
     t_lo: Vec<f32>,
     t_hi: Vec<f32>,
+    ranges: Vec<Cell<(u32, f32, f32)>>,
+    target: Cell<u32>,
 }
 
-/// The cells of block `b` as a mask.
-fn block_cells(b: u32) -> Mask {
-    let mut m = [0u32; WORDS];
-    let (bi, bj) = ((b % BLOCKS) * BLOCK, (b / BLOCKS) * BLOCK);
-    for j in bj..bj + BLOCK {
-        for i in bi..bi + BLOCK {
-            let c = j * GRID + i;
-            m[(c / 32) as usize] |= 1 << (c % 32);
+impl Scratch {
+    /// A new stamp for `ranges`: the next triangle test's (0 never is one: stamps start at 0).
+    fn next_target(&self) -> u32 {
+        let t = self.target.get().wrapping_add(1);
+        if t == 0 {
+            for r in &self.ranges {
+                r.set((0, 0.0, 0.0));
+            }
+            self.target.set(1);
+            return 1;
         }
+        self.target.set(t);
+        t
     }
-    m
+}
+
+/// The cells of block `b` as a mask (made once: every box and triangle test asks for them).
+fn block_cells(b: u32) -> &'static Mask {
+    static BLOCK_CELLS: OnceLock<Vec<Mask>> = OnceLock::new();
+    &BLOCK_CELLS.get_or_init(|| {
+        (0..BLOCKS * BLOCKS)
+            .map(|b| {
+                let mut m = [0u32; WORDS];
+                let (bi, bj) = ((b % BLOCKS) * BLOCK, (b / BLOCKS) * BLOCK);
+                for j in bj..bj + BLOCK {
+                    for i in bi..bi + BLOCK {
+                        let c = j * GRID + i;
+                        m[(c / 32) as usize] |= 1 << (c % 32);
+                    }
+                }
+                m
+            })
+            .collect()
+    })[b as usize]
 }
 
 fn and_not(a: &Mask, b: &Mask) -> Mask {
@@ -530,16 +560,22 @@ impl BoxVisitor for Visitor<'_> {
             .fold(0.0, f32::max);
         let margin = self.margin(reach);
         let q = &self.q;
+        let target = self.s.next_target();
         let met = self.cells_met(
             &candidates,
             margin,
             |e| {
+                let (stamp, lo, hi) = self.s.ranges[e].get();
+                if stamp == target {
+                    return (lo, hi);
+                }
                 let n = self.s.n[e];
-                q.iter()
-                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-                        let d = n.dot(*v);
-                        (lo.min(d), hi.max(d))
-                    })
+                let (lo, hi) = q.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                    let d = n.dot(*v);
+                    (lo.min(d), hi.max(d))
+                });
+                self.s.ranges[e].set((target, lo, hi));
+                (lo, hi)
             },
             || self.hull_planes(),
             true,
