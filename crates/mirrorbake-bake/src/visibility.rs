@@ -190,6 +190,19 @@ impl Scratch {
         self.target.set(t);
         t
     }
+
+    /// Edge `e`'s range over the current target: from `ranges` if this test (`target`) has
+    /// computed it already, else `range()`, kept.
+    #[inline]
+    fn range_once(&self, target: u32, e: usize, range: impl FnOnce() -> (f32, f32)) -> (f32, f32) {
+        let (stamp, lo, hi) = self.ranges[e].get();
+        if stamp == target {
+            return (lo, hi);
+        }
+        let (lo, hi) = range();
+        self.ranges[e].set((target, lo, hi));
+        (lo, hi)
+    }
 }
 
 /// The cells of block `b` as a mask (made once: every box and triangle test asks for them).
@@ -499,6 +512,7 @@ impl BoxVisitor for Visitor<'_> {
         let dist = (c - self.centre).length();
         let margin = self.margin(dist + h.length());
         let far = h.length() + self.radius < FAR_BOX * dist;
+        // (Not kept per test as a triangle's ranges are: two dot products cost less than that)
         let range = |e: usize| {
             let n = self.s.n[e];
             let (m, r) = (n.dot(c), support(n));
@@ -565,17 +579,13 @@ impl BoxVisitor for Visitor<'_> {
             &candidates,
             margin,
             |e| {
-                let (stamp, lo, hi) = self.s.ranges[e].get();
-                if stamp == target {
-                    return (lo, hi);
-                }
-                let n = self.s.n[e];
-                let (lo, hi) = q.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-                    let d = n.dot(*v);
-                    (lo.min(d), hi.max(d))
-                });
-                self.s.ranges[e].set((target, lo, hi));
-                (lo, hi)
+                self.s.range_once(target, e, || {
+                    let n = self.s.n[e];
+                    q.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                        let d = n.dot(*v);
+                        (lo.min(d), hi.max(d))
+                    })
+                })
             },
             || self.hull_planes(),
             true,
