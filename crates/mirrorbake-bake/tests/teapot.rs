@@ -284,12 +284,9 @@ fn the_8_wide_walk_finds_the_4_wide_walks_hits() {
         }
     }
     // From outside, toward the teapot
-    let (lo, hi) = mesh.bounds();
-    let centre = 0.5 * (lo + hi);
     for i in 0..20_000 {
-        let t = i as f32 * 0.618_034;
-        let d = Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize();
-        check(centre - 2.0 * (hi - lo).length() * d, d);
+        let (o, d) = ray_from_outside(&mesh, i);
+        check(o, d);
     }
     assert!(ties * 100_000 <= rays, "{ties} of {rays} rays hit another triangle at the same distance");
 }
@@ -307,8 +304,7 @@ fn hits_name_the_triangle_and_barycentrics_where_the_ray_meets_the_surface() {
         let bvh = Bvh::build_with(&mesh, wide);
         let mut hits = 0;
         for i in 0..20_000 {
-            let t = i as f32 * 0.618_034;
-            let d = Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize();
+            let (t, d) = spread_direction(i);
             // Aimed past the centre by up to a third of the extent, so rays graze and miss too
             let aim = centre + 0.33 * extent * Vec3::new((2.1 * t).sin(), (1.7 * t).cos(), (2.9 * t).sin());
             let o = aim - 2.0 * extent * d;
@@ -399,14 +395,25 @@ fn the_any_hit_query_agrees_with_the_closest_hit_query() {
                 check(q, r);
             }
         }
-        let (lo, hi) = mesh.bounds();
-        let centre = 0.5 * (lo + hi);
         for i in 0..5_000 {
-            let t = i as f32 * 0.618_034;
-            let d = Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize();
-            check(centre - 2.0 * (hi - lo).length() * d, d);
+            let (o, d) = ray_from_outside(&mesh, i);
+            check(o, d);
         }
         // Both answers must have been exercised
         assert!(hits > 10_000 && misses > 10_000, "{hits} hits, {misses} misses");
     }
+}
+
+/// The i-th of a fixed spread of unit directions over the sphere, with the parameter t it was
+/// made from (for tests that derive more from it).
+fn spread_direction(i: usize) -> (f32, Vec3) {
+    let t = i as f32 * 0.618_034;
+    (t, Vec3::new(t.sin() * (1.3 * t).cos(), (0.7 * t).cos(), t.cos() * (1.1 * t).sin()).normalize())
+}
+
+/// A ray from well outside `mesh` toward its centre, along the i-th spread direction.
+fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
+    let (lo, hi) = mesh.bounds();
+    let d = spread_direction(i).1;
+    (0.5 * (lo + hi) - 2.0 * (hi - lo).length() * d, d)
 }
