@@ -16,7 +16,7 @@
 use super::teapot_data::{PATCHES, VERTICES};
 use mirrorbake_core::glam::{DVec3, Vec3};
 use mirrorbake_core::mesh::Mesh;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::OnceLock;
 
 /// Segments per patch edge (the paper's 12,801 vertices come from 20).
@@ -112,10 +112,10 @@ pub fn teapot_with_segments(segments: usize) -> Mesh {
 
     // Compact to the used vertices in first-use order; a vertex shared by two parts (the handle's
     // lower end touching the body) gets one copy per part, so normals are not averaged across parts
-    let mut new_index: HashMap<(usize, u8), u32> = HashMap::new();
+    let mut new_index: HashMap<(usize, u8), u32> = HashMap::default();
     let mut positions: Vec<DVec3> = Vec::new();
     let mut owner_part: Vec<u8> = Vec::new();
-    let mut first_part: HashMap<usize, u8> = HashMap::new();
+    let mut first_part: HashMap<usize, u8> = HashMap::default();
     let mut out_triangles: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     let mut pending_duplicates: Vec<(usize, u8)> = Vec::new();
     for (t, &part) in triangles.iter().zip(&tri_part) {
@@ -172,7 +172,7 @@ fn weld(points: &[DVec3], candidates: &[usize], tolerance: f64) -> Vec<usize> {
     }
     let cell = tolerance;
     let key = |p: DVec3| -> [i64; 3] { (p / cell).floor().as_i64vec3().to_array() };
-    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::default();
     for &i in candidates {
         let p = points[i];
         let k = key(p);
@@ -199,7 +199,7 @@ fn weld(points: &[DVec3], candidates: &[usize], tolerance: f64) -> Vec<usize> {
 
 /// Vertices on an edge used by exactly one non-degenerate triangle, in ascending order.
 fn boundary_vertices(triangles: &[[usize; 3]]) -> Vec<usize> {
-    let mut edges: HashMap<(usize, usize), u32> = HashMap::new();
+    let mut edges: HashMap<(usize, usize), u32> = HashMap::default();
     for t in triangles {
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
             continue;

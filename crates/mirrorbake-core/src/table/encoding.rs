@@ -28,7 +28,8 @@ pub enum ExitEncoding {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Compression {
     None,
-    /// One zstd frame per section at level [`ZSTD_LEVEL`], single-threaded (deterministic).
+    /// One zstd frame per section at level [`ZSTD_LEVEL`], each compressed single-threaded (so
+    /// deterministic; the frames are compressed side by side).
     Zstd,
 }
 

@@ -13,6 +13,7 @@ use super::octahedral::{decode_oct16, encode_oct16};
 use super::{BakeParams, Table, FLAGGED, TRAPPED};
 use crate::visibility::{DirectionMasks, WORDS as MASK_WORDS};
 use crate::dirs::{ExitQuantizer, SampleLayout};
+use rayon::prelude::*;
 use std::path::Path;
 
 pub const MAGIC: [u8; 8] = *b"MIRRBAKE";
@@ -333,16 +334,21 @@ impl Table {
                 vec![("k", self.k.clone()), ("exits", ex)]
             }
             (Contents::Full, Storage::Sparse) => {
-                let mut offsets = Vec::with_capacity(4 * (v_count + 1));
-                let mut acc = 0u32;
-                offsets.extend_from_slice(&acc.to_le_bytes());
-                for v in 0..v_count {
-                    acc += self.k[v * s..(v + 1) * s].iter().filter(|&&k| k != 1).count() as u32;
+                let offsets = || {
+                    let mut offsets = Vec::with_capacity(4 * (v_count + 1));
+                    let mut acc = 0u32;
                     offsets.extend_from_slice(&acc.to_le_bytes());
-                }
-                let k: Vec<u8> = self.k.iter().copied().filter(|&k| k != 1).collect();
-                let ex = planes(&mut (0..self.k.len()).filter(|&i| self.k[i] >= 2), exits as usize);
-                vec![("offsets", offsets), ("mask", build_mask()), ("k", k), ("exits", ex)]
+                    for v in 0..v_count {
+                        acc += self.k[v * s..(v + 1) * s].iter().filter(|&&k| k != 1).count() as u32;
+                        offsets.extend_from_slice(&acc.to_le_bytes());
+                    }
+                    offsets
+                };
+                let k = || self.k.iter().copied().filter(|&k| k != 1).collect::<Vec<u8>>();
+                let ex = || planes(&mut (0..self.k.len()).filter(|&i| self.k[i] >= 2), exits as usize);
+                // Each section is a pass over the whole table: made side by side
+                let ((offsets, mask), (k, ex)) = rayon::join(|| rayon::join(offsets, build_mask), || rayon::join(k, ex));
+                vec![("offsets", offsets), ("mask", mask), ("k", k), ("exits", ex)]
             }
         };
         let masks = self.masks.as_ref().filter(|_| shard.is_none());
@@ -356,17 +362,13 @@ impl Table {
             raw.extend_from_slice(&mesh_vertices.to_le_bytes());
             sections.insert(0, ("shard", raw));
         }
-        // Compress each section on its own (one zstd frame each)
+        // Compress each section on its own (one zstd frame each, so side by side: the same bytes)
         let mut stored: Vec<Vec<u8>> = Vec::with_capacity(sections.len());
         if enc.compression == Compression::Zstd {
-            for (_, raw) in &sections {
-                match zstd_compress(raw) {
-                    Some(c) => stored.push(c),
-                    None => {
-                        enc.compression = Compression::None;
-                        break;
-                    }
-                }
+            let frames: Vec<Option<Vec<u8>>> = sections.par_iter().map(|(_, raw)| zstd_compress(raw)).collect();
+            match frames.into_iter().collect::<Option<Vec<_>>>() {
+                Some(frames) => stored = frames,
+                None => enc.compression = Compression::None,
             }
         }
         if enc.compression == Compression::None {
