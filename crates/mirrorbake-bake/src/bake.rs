@@ -178,8 +178,15 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    // The chunks in an order whose every stretch is spread over the whole mesh: a vertex's cost
+    // varies some 50× across a mesh (paths trapped inside it trace K rays each, and they crowd
+    // in a few parts), so in mesh order the progress bar's rate and ETA would be a few parts'.
+    // Each chunk writes only its own rows: the table does not depend on the order.
+    let mut chunks: Vec<(usize, &mut [u8], &mut [u16])> = k.chunks_mut(s * CHUNK).zip(exit.chunks_mut(s * CHUNK)).enumerate().map(|(c, (kc, ec))| (c, kc, ec)).collect();
+    let chunk_count = chunks.len();
+    chunks.sort_by_key(|c| bake_order(c.0, chunk_count));
     pool.install(|| {
-        k.par_chunks_mut(s * CHUNK).zip(exit.par_chunks_mut(s * CHUNK)).enumerate().for_each(|(chunk, (k_chunk, exit_chunk))| {
+        chunks.into_par_iter().for_each(|(chunk, k_chunk, exit_chunk)| {
             if cancelled() {
                 return;
             }
@@ -214,6 +221,28 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let mut report = BakeReport::new(mesh, &table, threads, bvh_secs, trace_secs, start.elapsed().as_secs_f64());
     report.masks_secs = masks_secs;
     Ok((table, report))
+}
+
+/// Chunks taken one after another in the bake's order: neighbouring vertices' rays share BVH
+/// nodes in the caches (spreading single chunks made a 320 k-vertex bake 7 % slower; groups of
+/// 32, 2,048 vertices, kept its speed).
+const ORDER_GROUP: usize = 32;
+
+/// Where chunk `chunk` of `chunks` comes in the bake's order (a sort key): its group of
+/// [`ORDER_GROUP`] chunks spread by [`spread_key`], then the chunk within the group.
+fn bake_order(chunk: usize, chunks: usize) -> (usize, usize) {
+    (spread_key(chunk / ORDER_GROUP, chunks.div_ceil(ORDER_GROUP)), chunk)
+}
+
+/// Where item `i` of `n` comes in a spread order: i with its bits reversed (over the bits that
+/// number n items), so that the items taken in any stretch of that order, and in each half of
+/// it (rayon gives each thread a part), lie spread over all of them.
+fn spread_key(i: usize, n: usize) -> usize {
+    let bits = usize::BITS - n.saturating_sub(1).leading_zeros();
+    if bits == 0 {
+        return i;
+    }
+    i.reverse_bits() >> (usize::BITS - bits)
 }
 
 /// One vertex: S sample rays, each reflected at the vertex and followed on the object.
@@ -251,4 +280,33 @@ fn total_memory_bytes() -> u64 {
         .and_then(|s| s.lines().find(|l| l.starts_with("MemTotal:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
         .map(|kib| kib * 1024)
         .unwrap_or(16 << 30)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The order of `n` chunks the bake takes.
+    fn order(n: usize) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&c| bake_order(c, n));
+        order
+    }
+
+    #[test]
+    fn every_stretch_of_the_bake_order_is_spread_over_the_mesh() {
+        // 1 M vertices at 64 a chunk: the first 1/16 of the order, and the first 1/16 of its
+        // second half (the second thread's start), reach every eighth of the mesh; a group's
+        // chunks come one after another
+        let n = 15_665;
+        let o = order(n);
+        for start in [0, n / 2] {
+            let first = &o[start..start + n / 16];
+            for eighth in 0..8 {
+                assert!(first.iter().any(|&c| c * 8 / n == eighth), "eighth {eighth} of the mesh is not in the stretch from {start}");
+            }
+        }
+        let runs = o.windows(2).filter(|w| w[1] == w[0] + 1).count();
+        assert!(runs >= n - n.div_ceil(ORDER_GROUP), "groups of {ORDER_GROUP} chunks stay together: {runs} consecutive pairs");
+    }
 }
