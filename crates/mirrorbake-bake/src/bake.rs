@@ -178,13 +178,14 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-    // The chunks in an order whose every stretch is spread over the whole mesh: a vertex's cost
-    // varies some 50× across a mesh (paths trapped inside it trace K rays each, and they crowd
-    // in a few parts), so in mesh order the progress bar's rate and ETA would be a few parts'.
-    // Each chunk writes only its own rows: the table does not depend on the order.
+    // The chunks in an order that spreads each thread's stretch over its part of the mesh
+    // ([`bake_order`]): a vertex's cost varies some 50× across a mesh (paths trapped inside it
+    // trace K rays each, and they crowd in a few parts), so in mesh order the progress bar's
+    // rate and ETA would be a few parts'. Each chunk writes only its own rows: the table does
+    // not depend on the order.
     let mut chunks: Vec<(usize, &mut [u8], &mut [u16])> = k.chunks_mut(s * CHUNK).zip(exit.chunks_mut(s * CHUNK)).enumerate().map(|(c, (kc, ec))| (c, kc, ec)).collect();
     let chunk_count = chunks.len();
-    chunks.sort_by_key(|c| bake_order(c.0, chunk_count));
+    chunks.sort_by_key(|c| bake_order(c.0, chunk_count, threads));
     pool.install(|| {
         chunks.into_par_iter().for_each(|(chunk, k_chunk, exit_chunk)| {
             if cancelled() {
@@ -223,15 +224,22 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     Ok((table, report))
 }
 
-/// Chunks taken one after another in the bake's order: neighbouring vertices' rays share BVH
-/// nodes in the caches (spreading single chunks made a 320 k-vertex bake 7 % slower; groups of
-/// 32, 2,048 vertices, kept its speed).
-const ORDER_GROUP: usize = 32;
+/// Chunks taken one after another in the bake's order (256 neighbouring vertices, whose rays
+/// share BVH nodes in the caches).
+const ORDER_GROUP: usize = 4;
 
-/// Where chunk `chunk` of `chunks` comes in the bake's order (a sort key): its group of
-/// [`ORDER_GROUP`] chunks spread by [`spread_key`], then the chunk within the group.
-fn bake_order(chunk: usize, chunks: usize) -> (usize, usize) {
-    (spread_key(chunk / ORDER_GROUP, chunks.div_ceil(ORDER_GROUP)), chunk)
+/// Where chunk `chunk` of `chunks` comes in the bake's order on `threads` threads (a sort key):
+/// the mesh cut into one part per thread, as rayon hands them out, and in each part the groups
+/// of [`ORDER_GROUP`] chunks spread by [`spread_key`], then the chunk within its group. Each
+/// thread keeps to its part of the mesh, so its part of the BVH stays in its core's cache
+/// (spreading over the whole mesh made the teapot's 2-thread trace 10 % slower; this order is
+/// as fast as the mesh's, docs/figures.md).
+fn bake_order(chunk: usize, chunks: usize, threads: usize) -> (usize, usize, usize) {
+    let parts = threads.clamp(1, chunks.max(1));
+    let part = chunk * parts / chunks;
+    let start = |p: usize| (p * chunks).div_ceil(parts);
+    let (first, len) = (start(part), start(part + 1) - start(part));
+    (part, spread_key((chunk - first) / ORDER_GROUP, len.div_ceil(ORDER_GROUP)), chunk)
 }
 
 /// Where item `i` of `n` comes in a spread order: i with its bits reversed (over the bits that
@@ -286,27 +294,38 @@ fn total_memory_bytes() -> u64 {
 mod tests {
     use super::*;
 
-    /// The order of `n` chunks the bake takes.
-    fn order(n: usize) -> Vec<usize> {
+    /// The order of `n` chunks the bake takes on `threads` threads.
+    fn order(n: usize, threads: usize) -> Vec<usize> {
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by_key(|&c| bake_order(c, n));
+        order.sort_by_key(|&c| bake_order(c, n, threads));
         order
     }
 
     #[test]
-    fn every_stretch_of_the_bake_order_is_spread_over_the_mesh() {
-        // 1 M vertices at 64 a chunk: the first 1/16 of the order, and the first 1/16 of its
-        // second half (the second thread's start), reach every eighth of the mesh; a group's
-        // chunks come one after another
+    fn every_stretch_of_the_bake_order_is_spread_over_a_threads_part_of_the_mesh() {
+        // 1 M vertices at 64 a chunk, on 1, 2 and 3 threads: the order takes the threads'
+        // parts (equal cuts of the mesh) one after another; the first 1/8 of a part's order,
+        // and the first 1/8 of its second half (where a second thread would start), reach
+        // every quarter of the part; a group's chunks come one after another
         let n = 15_665;
-        let o = order(n);
-        for start in [0, n / 2] {
-            let first = &o[start..start + n / 16];
-            for eighth in 0..8 {
-                assert!(first.iter().any(|&c| c * 8 / n == eighth), "eighth {eighth} of the mesh is not in the stretch from {start}");
+        for threads in 1..=3 {
+            let o = order(n, threads);
+            let mut at = 0;
+            for part in 0..threads {
+                let (lo, hi) = ((part * n).div_ceil(threads), ((part + 1) * n).div_ceil(threads));
+                let len = hi - lo;
+                let own = &o[at..at + len];
+                assert!(own.iter().all(|&c| (lo..hi).contains(&c)), "{threads} threads: part {part} is chunks {lo}..{hi}");
+                for start in [0, len / 2] {
+                    let first = &own[start..start + len / 8];
+                    for quarter in 0..4 {
+                        assert!(first.iter().any(|&c| (c - lo) * 4 / len == quarter), "{threads} threads, part {part}: quarter {quarter} is not in the stretch from {start}");
+                    }
+                }
+                at += len;
             }
+            let runs = o.windows(2).filter(|w| w[1] == w[0] + 1).count();
+            assert!(runs >= n - n.div_ceil(ORDER_GROUP) - threads, "groups of {ORDER_GROUP} chunks stay together: {runs} consecutive pairs");
         }
-        let runs = o.windows(2).filter(|w| w[1] == w[0] + 1).count();
-        assert!(runs >= n - n.div_ceil(ORDER_GROUP), "groups of {ORDER_GROUP} chunks stay together: {runs} consecutive pairs");
     }
 }
