@@ -178,7 +178,7 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-    // The chunks in an order that spreads each thread's stretch over its part of the mesh
+    // The chunks in an order that spreads each thread's stretch over a part of the mesh
     // ([`bake_order`]): a vertex's cost varies some 50× across a mesh (paths trapped inside it
     // trace K rays each, and they crowd in a few parts), so in mesh order the progress bar's
     // rate and ETA would be a few parts'. Each chunk writes only its own rows: the table does
@@ -229,17 +229,24 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
 const ORDER_GROUP: usize = 4;
 
 /// Where chunk `chunk` of `chunks` comes in the bake's order on `threads` threads (a sort key):
-/// the mesh cut into one part per thread, as rayon hands them out, and in each part the groups
-/// of [`ORDER_GROUP`] chunks spread by [`spread_key`], then the chunk within its group. Each
-/// thread keeps to its part of the mesh, so its part of the BVH stays in its core's cache
-/// (spreading over the whole mesh made the teapot's 2-thread trace 10 % slower; this order is
-/// as fast as the mesh's, docs/figures.md).
+/// the mesh cut into [`order_parts`] parts, and in each part the groups of [`ORDER_GROUP`]
+/// chunks spread by [`spread_key`], then the chunk within its group. A thread keeps to a part
+/// of the mesh, so its part of the BVH stays in its core's cache (spreading over the whole mesh
+/// made the teapot's 2-thread trace 10 % slower; this order is the mesh order's speed on the
+/// teapot and, within noise, at 320 k and 1 M vertices: docs/figures.md).
 fn bake_order(chunk: usize, chunks: usize, threads: usize) -> (usize, usize, usize) {
-    let parts = threads.clamp(1, chunks.max(1));
+    let parts = order_parts(threads, chunks);
     let part = chunk * parts / chunks;
     let start = |p: usize| (p * chunks).div_ceil(parts);
     let (first, len) = (start(part), start(part + 1) - start(part));
     (part, spread_key((chunk - first) / ORDER_GROUP, len.div_ceil(ORDER_GROUP)), chunk)
+}
+
+/// The parts [`bake_order`] cuts `chunks` into on `threads` threads: rayon halves a parallel
+/// iterator's work until each thread has a piece, so a power of two parts at least `threads`
+/// line up with its pieces (at most one part per chunk).
+fn order_parts(threads: usize, chunks: usize) -> usize {
+    threads.max(1).next_power_of_two().min(chunks.max(1))
 }
 
 /// Where item `i` of `n` comes in a spread order: i with its bits reversed (over the bits that
@@ -303,16 +310,19 @@ mod tests {
 
     #[test]
     fn every_stretch_of_the_bake_order_is_spread_over_a_threads_part_of_the_mesh() {
-        // 1 M vertices at 64 a chunk, on 1, 2 and 3 threads: the order takes the threads'
-        // parts (equal cuts of the mesh) one after another; the first 1/8 of a part's order,
-        // and the first 1/8 of its second half (where a second thread would start), reach
-        // every quarter of the part; a group's chunks come one after another
+        // 1 M vertices at 64 a chunk, on 1 to 5 threads (1, 2, 4, 4, 8 parts): the order takes
+        // the parts (equal cuts of the mesh) one after another; the first 1/8 of a part's
+        // order, and the first 1/8 of its second half (where another thread would start),
+        // reach every quarter of the part; a group's chunks come one after another
         let n = 15_665;
-        for threads in 1..=3 {
+        assert_eq!((1..=5).map(|t| order_parts(t, n)).collect::<Vec<_>>(), [1, 2, 4, 4, 8]);
+        assert_eq!(order_parts(8, 3), 3, "no more parts than chunks");
+        for threads in 1..=5 {
+            let parts = order_parts(threads, n);
             let o = order(n, threads);
             let mut at = 0;
-            for part in 0..threads {
-                let (lo, hi) = ((part * n).div_ceil(threads), ((part + 1) * n).div_ceil(threads));
+            for part in 0..parts {
+                let (lo, hi) = ((part * n).div_ceil(parts), ((part + 1) * n).div_ceil(parts));
                 let len = hi - lo;
                 let own = &o[at..at + len];
                 assert!(own.iter().all(|&c| (lo..hi).contains(&c)), "{threads} threads: part {part} is chunks {lo}..{hi}");
@@ -325,7 +335,7 @@ mod tests {
                 at += len;
             }
             let runs = o.windows(2).filter(|w| w[1] == w[0] + 1).count();
-            assert!(runs >= n - n.div_ceil(ORDER_GROUP) - threads, "groups of {ORDER_GROUP} chunks stay together: {runs} consecutive pairs");
+            assert!(runs >= n - n.div_ceil(ORDER_GROUP) - parts, "groups of {ORDER_GROUP} chunks stay together: {runs} consecutive pairs");
         }
     }
 }

@@ -99,19 +99,23 @@ pub fn run(a: Args) -> Result<()> {
     let baker = if a.gpu { inputs::Baker::Gpu } else { inputs::Baker::Cpu };
     // Bake (all vertices, or a shard), and store with the chosen encoding
     // The encoding makes and compresses its sections side by side: on --threads threads too
-    let encoder = rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build().context("--threads")?;
+    // (a pool made after the bake, which has checked --threads)
+    let encoder = || rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build().context("a thread pool for the encoding");
     let (bytes, mut report, encode_secs) = match a.vertices {
         None => {
             let out = inputs::bake_on(baker, &mesh, &params, a.threads, masks)?;
             let encode_start = std::time::Instant::now();
-            let bytes = encoder.install(|| out.table.with_encoding(encoding).to_bytes());
+            let bytes = encoder()?.install(|| out.table.with_encoding(encoding).to_bytes());
             (bytes, out.report, encode_start.elapsed().as_secs_f64())
         }
         Some(range) => {
-            let mut out = inputs::bake_shard_on(baker, &mesh, &params, range, a.threads)?;
+            let out = inputs::bake_shard_on(baker, &mesh, &params, range, a.threads)?;
             let encode_start = std::time::Instant::now();
-            out.shard.table = out.shard.table.with_encoding(encoding);
-            let bytes = encoder.install(|| out.shard.to_bytes());
+            let mut shard = out.shard;
+            let bytes = encoder()?.install(|| {
+                shard.table = shard.table.with_encoding(encoding);
+                shard.to_bytes()
+            });
             (bytes, out.report, encode_start.elapsed().as_secs_f64())
         }
     };
