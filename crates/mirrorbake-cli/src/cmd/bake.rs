@@ -97,10 +97,10 @@ pub fn run(a: Args) -> Result<()> {
     // Refuse an output we cannot write before the bake, not after it
     mirrorbake_core::output::preflight(&output).with_context(|| format!("writing {}", output.display()))?;
     let baker = if a.gpu { inputs::Baker::Gpu } else { inputs::Baker::Cpu };
-    // Bake (all vertices, or a shard), and store with the chosen encoding
     // The encoding makes and compresses its sections side by side: on --threads threads too
     // (a pool made after the bake, which has checked --threads)
     let encoder = || rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build().context("a thread pool for the encoding");
+    // Bake (all vertices, or a shard), and store with the chosen encoding
     let (bytes, mut report, encode_secs) = match a.vertices {
         None => {
             let out = inputs::bake_on(baker, &mesh, &params, a.threads, masks)?;

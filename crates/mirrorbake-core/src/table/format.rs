@@ -363,7 +363,7 @@ impl Table {
             sections.insert(0, ("shard", raw));
         }
         // Compress each section on its own (one zstd frame each, so side by side: the same bytes)
-        let mut stored: Vec<Vec<u8>> = Vec::with_capacity(sections.len());
+        let mut stored: Vec<Vec<u8>> = vec![];
         if enc.compression == Compression::Zstd {
             let frames: Vec<Option<Vec<u8>>> = sections.par_iter().map(|(_, raw)| zstd_compress(raw)).collect();
             match frames.into_iter().collect::<Option<Vec<_>>>() {
