@@ -213,7 +213,7 @@ impl Bvh {
         t_max: f32,
         skip: &LeafSkip,
     ) -> Option<Hit> {
-        let (slot, t) = if let Some(hit) = self.closest_wide(origin, dir, t_max, &skip.leaves) {
+        let (slot, t) = if let Some(hit) = self.closest_wide::<false>(origin, dir, t_max, &skip.leaves) {
             hit
         } else if self.stack_need <= STACK {
             self.closest(
@@ -321,6 +321,20 @@ impl Bvh {
     /// Whether anything is hit along `origin + t·dir`, t in (0, t_max).
     #[inline]
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        self.occluded_skipping(origin, dir, t_max, &LeafSkip::default())
+    }
+
+    /// As [`Bvh::occluded`], not testing the leaves in `skip`: exactly whether
+    /// [`Bvh::intersect_skipping`] would find a hit, at the cost of an any-hit walk.
+    #[inline]
+    pub fn occluded_skipping(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &LeafSkip) -> bool {
+        if let Some((slot, _)) = self.closest_wide::<true>(origin, dir, t_max, &skip.leaves) {
+            return slot != u32::MAX;
+        }
+        if !skip.is_empty() {
+            // The 4-wide any-hit walk has no skip list; only the first rays of K = 1 get here
+            return self.intersect_skipping(origin, dir, t_max, skip).is_some();
+        }
         if self.stack_need <= STACK {
             self.any(
                 origin,

@@ -97,12 +97,14 @@ impl<'a> Tracer<'a> {
         let mut skip = first_skip;
         loop {
             *rays += 1;
+            if k >= max_bounces {
+                // The ray after the K-th reflection only asks whether it hits the object, which
+                // an any-hit walk answers sooner: a trapped path's last ray, inside the body.
+                return if self.bvh.occluded_skipping(origin, dir, f32::INFINITY, skip) { PathEnd::Trapped } else { PathEnd::Exit { k, dir } };
+            }
             let Some(sp) = self.hit_point_skipping(origin, dir, skip) else {
                 return PathEnd::Exit { k, dir };
             };
-            if k >= max_bounces {
-                return PathEnd::Trapped;
-            }
             on_reflection(&sp, dir);
             // Reflect about the shading normal, used even when r points below the surface.
             let r = reflect(dir, sp.n).normalize();

@@ -10,6 +10,7 @@
 //! first reflected ray against every triangle, without the BVH, so a BVH or bake bug cannot
 //! confirm itself.
 
+use mirrorbake_bake::bvh::LeafSkip;
 use mirrorbake_bake::{bake, BakeOptions, Bvh};
 use mirrorbake_core::dirs::SampleLayout;
 use mirrorbake_core::frame::{reflect, Frame};
@@ -355,11 +356,11 @@ fn the_binary_tree_is_the_same_on_any_number_of_threads() {
     }
 }
 
-/// The any-hit query (`occluded`, the 4-wide walk ended at its first hit) says a ray hits
-/// exactly when the closest-hit query finds a hit (the 8-wide walk where the CPU has AVX2, the
-/// 4-wide one in the second BVH), for the first rays of the bake, rays leaving their hit points
-/// (the later rays) and rays from outside; and over a shortened t_max, which must exclude the
-/// closest hit.
+/// The any-hit query (`occluded`: the 8-wide walk ended at its first hit where the CPU has AVX2,
+/// the 4-wide one in the second BVH) says a ray hits exactly when the closest-hit query finds a
+/// hit, for the first rays of the bake (also with the bake's skip list, as the ray after the K-th
+/// reflection asks it when K = 1), rays leaving their hit points (the later rays) and rays from
+/// outside; and over a shortened t_max, which must exclude the closest hit.
 #[test]
 fn the_any_hit_query_agrees_with_the_closest_hit_query() {
     let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
@@ -385,8 +386,12 @@ fn the_any_hit_query_agrees_with_the_closest_hit_query() {
             let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
             let frame = Frame::from_normal(n);
             let o = p + offset * n;
+            let mut skip = LeafSkip::default();
+            bvh.leaves_below(o, n, p.dot(n) + 0.5 * offset, &mut skip);
             for w in dirs.iter().step_by(2) {
                 let d = reflect(-frame.to_world(*w), n);
+                let skipping = bvh.intersect_skipping(o, d, f32::INFINITY, &skip).is_some();
+                assert_eq!(bvh.occluded_skipping(o, d, f32::INFINITY, &skip), skipping, "ray {d} from {o}, skipping {} leaves", skip.len());
                 let Some(h) = check(o, d) else { continue };
                 // On from the hit point, mirrored about the face, offset to the side it leaves
                 let ng = mesh.face_normal(h.triangle as usize);

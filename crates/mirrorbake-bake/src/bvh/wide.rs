@@ -139,10 +139,14 @@ mod avx2 {
         /// closest hit), with eight lanes. Kept a copy rather than made generic over the width:
         /// the SIMD types differ and the AVX2 code must sit inside a `target_feature` function.
         ///
+        /// With `ANY` it returns at the first hit it finds (the any-hit query: its leaf lane and
+        /// t, not the closest). Until that hit it is the closest-hit walk step for step, so the
+        /// two agree exactly on whether anything is hit.
+        ///
         /// # Safety
         /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries.
         #[target_feature(enable = "avx2")]
-        pub(in crate::bvh) unsafe fn closest8(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
+        pub(in crate::bvh) unsafe fn closest8<const ANY: bool>(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
             let r4 = RayData::new(origin, dir);
             // The reciprocal as RayData::new takes it: zero components huge and finite
             let recip = |d: f32| 1.0 / if d.abs() < 1e-30 { 1e-30f32.copysign(d) } else { d };
@@ -199,6 +203,9 @@ mod avx2 {
                     if let Some((lane, t)) = r4.triangles(leaf, best_t) {
                         best_t = t;
                         best = (cur & !LEAF) * W as u32 + lane as u32;
+                        if ANY {
+                            break 'walk;
+                        }
                     }
                 }
                 match pop_nearer(stack, &mut sp, best_t) {
@@ -213,18 +220,18 @@ mod avx2 {
 
 impl Bvh {
     /// The closest hit by the 8-wide walk (as [`Bvh::closest`]: leaf lane and t), when this BVH
-    /// has the 8-wide tree: `None` otherwise.
+    /// has the 8-wide tree: `None` otherwise. With `ANY`, the first hit found instead.
     #[inline]
-    pub(super) fn closest_wide(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &[u32]) -> Option<(u32, f32)> {
+    pub(super) fn closest_wide<const ANY: bool>(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &[u32]) -> Option<(u32, f32)> {
         #[cfg(target_arch = "x86_64")]
         if let Some(w) = &self.wide {
             // SAFETY: `wide` is built only when the CPU has AVX2 (wide_enabled); the stacks
             // have the entries the tree needs
             return Some(unsafe {
                 if w.stack_need <= STACK {
-                    self.closest8(w, origin, dir, t_max, skip, &mut [const { MaybeUninit::uninit() }; STACK])
+                    self.closest8::<ANY>(w, origin, dir, t_max, skip, &mut [const { MaybeUninit::uninit() }; STACK])
                 } else {
-                    self.closest8(w, origin, dir, t_max, skip, &mut vec![MaybeUninit::uninit(); w.stack_need])
+                    self.closest8::<ANY>(w, origin, dir, t_max, skip, &mut vec![MaybeUninit::uninit(); w.stack_need])
                 }
             });
         }
