@@ -1,42 +1,24 @@
-// trace.wgsl: mirror paths against the mesh itself (mirrorbake-bake's Tracer::follow): a
-// stackless closest-hit traversal (miss links) of a binary BVH (bvh.rs) with the Möller–Trumbore test of
-// mirrorbake-bake's bvh.rs (barycentric tolerance −1e-6, so rays through a shared edge hit).
+// trace.wgsl: mirror paths against the mesh itself (mirrorbake-bake's Tracer::follow): an
+// ordered closest-hit traversal of a binary BVH (bvh.rs) whose nodes hold both children's
+// boxes, with the Möller–Trumbore test of mirrorbake-bake's bvh.rs (barycentric tolerance −1e-6,
+// so rays through a shared edge hit).
 // Needs frame.options.y = K and frame.env.z = the secondary-ray origin offset (world units).
 //
 // Bindings (group 3):
-//   0  bvh_words  storage array<vec4<u32>>: 3 per node (bvh.rs GpuBvhNode): box, first index,
-//                 primitive count, miss link;
-//                 count 0 = inner node with children first and first + 1; node 0 is the root
+//   0  bvh_words  storage array<vec4<u32>>: 4 per inner node (bvh.rs GpuBvhNode), per child
+//                 its box (lo, hi) with lo.w the inner node's index or LEAF | its one triangle;
+//                 node 0 is the root
 //   1  bvh_tris   storage array<vec4<f32>>: 6 per triangle in leaf order: v0, v1, v2, n0, n1, n2
 
 // The integers are stored as u32 (not bit-cast through f32: small ones are denormals, which a
 // driver may flush).
-struct BvhNode {
-    lo: vec3<f32>,
-    first: u32,
-    hi: vec3<f32>,
-    count: u32,
-    // next node once this subtree is done or missed; 0xffffffff ends the walk
-    miss: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
-}
-
 @group(3) @binding(0) var<storage, read> bvh_words: array<vec4<u32>>;
 
-fn bvh_node(i: u32) -> BvhNode {
-    let a = bvh_words[3u * i];
-    let b = bvh_words[3u * i + 1u];
-    let c = bvh_words[3u * i + 2u];
-    var n: BvhNode;
-    n.lo = bitcast<vec3<f32>>(a.xyz);
-    n.first = a.w;
-    n.hi = bitcast<vec3<f32>>(b.xyz);
-    n.count = b.w;
-    n.miss = c.x;
-    return n;
-}
+// bvh.rs TRAVERSAL_STACK: bvh.rs hands over no tree with more levels of inner nodes than this
+const TRAVERSAL_STACK: u32 = 96u;
+// bvh.rs LEAF: a child that is one triangle (in leaf order)
+const LEAF: u32 = 0x80000000u;
+
 @group(3) @binding(1) var<storage, read> bvh_tris: array<vec4<f32>>;
 
 const NO_HIT: u32 = 0xffffffffu;
@@ -78,16 +60,15 @@ fn triangle_hit(i: u32, o: vec3<f32>, d: vec3<f32>) -> TriangleHit {
     return m;
 }
 
-// Whether the ray meets the node's box over t in [0, t_max].
-fn box_hit(node: u32, o: vec3<f32>, inv_d: vec3<f32>, t_max: f32) -> bool {
-    let n = bvh_node(node);
-    let lo = (n.lo - o) * inv_d;
-    let hi = (n.hi - o) * inv_d;
-    let tmin = min(lo, hi);
-    let tmax = max(lo, hi);
+// Where the ray enters a box over t in [0, t_max]: the entry distance, or −1 for a miss.
+fn box_entry(lo: vec3<f32>, hi: vec3<f32>, o: vec3<f32>, inv_d: vec3<f32>, t_max: f32) -> f32 {
+    let a = (lo - o) * inv_d;
+    let b = (hi - o) * inv_d;
+    let tmin = min(a, b);
+    let tmax = max(a, b);
     let t0 = max(max(tmin.x, tmin.y), max(tmin.z, 0.0));
     let t1 = min(min(tmax.x, tmax.y), min(tmax.z, t_max));
-    return t0 <= t1;
+    return select(-1.0, t0, t0 <= t1);
 }
 
 // Closest hit along o + t·d, t in (0, ∞).
@@ -101,27 +82,18 @@ fn trace_closest(o: vec3<f32>, d: vec3<f32>) -> TraceHit {
     let eps = 1.1920929e-7;
     let sd = select(vec3<f32>(eps), vec3<f32>(-eps), d < vec3<f32>(0.0));
     let inv_d = 1.0 / select(d, sd, abs(d) < vec3<f32>(eps));
-    // Stackless walk over the miss links (bvh.rs): into the left child on a box hit, else
-    // (and after a leaf) along the miss link
+    // At an inner node both children's boxes are tested, the walk goes into the nearer child
+    // and pushes the farther with its entry distance; a leaf is one triangle test. Pops skip
+    // what lies past the closest hit so far (the CPU walk's order, bvh.rs closest). One loop
+    // for both kinds, so that invocations run in lockstep meet the triangle test once a step.
+    var stack_node: array<u32, TRAVERSAL_STACK>;
+    var stack_t: array<f32, TRAVERSAL_STACK>;
+    var sp = 0u;
     var node = 0u;
     loop {
-        if (node == NO_HIT) {
-            break;
-        }
-        let nd = bvh_node(node);
-        let first = nd.first;
-        let count = nd.count;
-        let miss = nd.miss;
-        if (!box_hit(node, o, inv_d, hit.t)) {
-            node = miss;
-            continue;
-        }
-        if (count == 0u) {
-            node = first;
-            continue;
-        }
-        node = miss;
-        for (var i = first; i < first + count; i = i + 1u) {
+        var next = NO_HIT;
+        if ((node & LEAF) != 0u) {
+            let i = node & ~LEAF;
             let m = triangle_hit(i, o, d);
             if (m.det != 0.0 && m.b1 >= BARY_TOLERANCE && m.b2 >= BARY_TOLERANCE && 1.0 - m.b1 - m.b2 >= BARY_TOLERANCE && m.t > 0.0 && m.t < hit.t) {
                 hit.tri = i;
@@ -129,7 +101,36 @@ fn trace_closest(o: vec3<f32>, d: vec3<f32>) -> TraceHit {
                 hit.b1 = m.b1;
                 hit.b2 = m.b2;
             }
+        } else {
+            let a_lo = bvh_words[4u * node];
+            let a_hi = bvh_words[4u * node + 1u];
+            let b_lo = bvh_words[4u * node + 2u];
+            let b_hi = bvh_words[4u * node + 3u];
+            let ta = box_entry(bitcast<vec3<f32>>(a_lo.xyz), bitcast<vec3<f32>>(a_hi.xyz), o, inv_d, hit.t);
+            let tb = box_entry(bitcast<vec3<f32>>(b_lo.xyz), bitcast<vec3<f32>>(b_hi.xyz), o, inv_d, hit.t);
+            if (ta >= 0.0 && tb >= 0.0) {
+                let a_first = ta <= tb;
+                next = select(b_lo.w, a_lo.w, a_first);
+                stack_node[sp] = select(a_lo.w, b_lo.w, a_first);
+                stack_t[sp] = max(ta, tb);
+                sp = sp + 1u;
+            } else if (ta >= 0.0) {
+                next = a_lo.w;
+            } else if (tb >= 0.0) {
+                next = b_lo.w;
+            }
         }
+        // Otherwise the nearest pushed node not past the closest hit, if any
+        while (next == NO_HIT && sp > 0u) {
+            sp = sp - 1u;
+            if (stack_t[sp] <= hit.t) {
+                next = stack_node[sp];
+            }
+        }
+        if (next == NO_HIT) {
+            break;
+        }
+        node = next;
     }
     return hit;
 }
