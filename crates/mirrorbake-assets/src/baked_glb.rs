@@ -15,6 +15,7 @@ use mirrorbake_core::frame::Frame;
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::table::{BakeParams, Encoding, Table, TableHeader, FORMAT_VERSION};
+use mirrorbake_core::visibility::{DirectionMasks, GRID, WORDS};
 use serde_json::{json as j, Value};
 use std::borrow::Cow;
 
@@ -116,6 +117,16 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
     let v_offsets = full.then(|| bin.push(&le_u32(&layout.word_offsets)));
     let v_entries = (full && !layout.entries.is_empty()).then(|| bin.push(&le_u32(&layout.entries)));
     let data_crc = crc32_of(&bin.bytes[data_start..]);
+    // Hybrid's direction masks, when the table has them (docs/gltf-extension.md, "directionMasks")
+    let masks = match &table.masks {
+        Some(m) => {
+            m.validate(mesh.triangle_count()).map_err(|e| format!("the table's direction masks do not fit {}: {e}", mesh.source()))?;
+            let masks_start = bin.bytes.len();
+            let views = (bin.push(&le_u32(&m.index)), bin.push(&le_u32(&m.words)));
+            Some((views, m.entries(), crc32_of(&bin.bytes[masks_start..])))
+        }
+        None => None,
+    };
     let BinaryChunk { bytes: bin, views } = bin;
     let bin_len = bin.len();
 
@@ -185,6 +196,12 @@ pub fn write_baked_glb(mesh: &Mesh, table: &Table, name: &str) -> Result<Vec<u8>
     }
     if let Some(v) = v_entries {
         ext.insert("entries".into(), j!(view_ids[v as usize].value()));
+    }
+    if let Some(((index, words), entries, crc)) = masks {
+        ext.insert(
+            "directionMasks".into(),
+            j!({ "grid": GRID, "entries": entries, "index": view_ids[index as usize].value(), "words": view_ids[words as usize].value(), "crc32": crc }),
+        );
     }
     let mut others = serde_json::Map::new();
     others.insert(EXTENSION.to_string(), extension);
@@ -373,7 +390,40 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
         params,
         rays_traced: field("raysTraced")?,
     };
-    Ok((mesh, Table { header, k, exit, masks: None }))
+    let masks = match ext.get("directionMasks") {
+        Some(m) => Some(direction_masks(file, m, &mesh, &view_bytes)?),
+        None => None,
+    };
+    Ok((mesh, Table { header, k, exit, masks }))
+}
+
+/// The extension's `directionMasks` object, read and checked against `mesh`.
+fn direction_masks<'a>(file: &str, m: &Value, mesh: &Mesh, view_bytes: &dyn Fn(u64) -> Result<&'a [u8], AssetError>) -> Result<DirectionMasks, AssetError> {
+    let bad = |reason: String| AssetError::parse(file, format!("{EXTENSION}.directionMasks{reason}"));
+    let field = |name: &str| m.get(name).and_then(Value::as_u64).ok_or_else(|| bad(format!(".{name} is missing or not a whole number")));
+    let grid = field("grid")?;
+    if grid != GRID as u64 {
+        return Err(bad(format!(".grid is {grid}; this build reads {GRID} × {GRID} cells")));
+    }
+    let words = |name: &str, expected: Option<u64>| -> Result<(Vec<u32>, &'a [u8]), AssetError> {
+        let b = view_bytes(field(name)?)?;
+        if expected.is_some_and(|n| b.len() as u64 != 4 * n) || b.len() % 4 != 0 {
+            return Err(bad(format!(".{name}: {} bytes, but the counts need {}", b.len(), 4 * expected.unwrap_or(0))));
+        }
+        Ok((b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(), b))
+    };
+    let entries = field("entries")?;
+    let (index, index_bytes) = words("index", Some(2 * mesh.triangle_count() as u64))?;
+    let (pool, pool_bytes) = words("words", entries.checked_mul(WORDS as u64))?;
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(index_bytes);
+    crc.update(pool_bytes);
+    if crc.finalize() as u64 != field("crc32")? {
+        return Err(bad(": the mask buffers fail their checksum (crc32): the file is corrupt".into()));
+    }
+    let masks = DirectionMasks { index, words: pool };
+    masks.validate(mesh.triangle_count()).map_err(|e| bad(format!(": {e}")))?;
+    Ok(masks)
 }
 
 /// The primitive's mesh, as any glTF reader sees it.
@@ -444,9 +494,16 @@ pub fn reseal_baked_glb(bytes: &[u8]) -> Option<Vec<u8>> {
             data.extend(view_bytes(&root, v).unwrap_or_default());
         }
     }
+    let masks_data = ext.get("directionMasks").map(|m| {
+        let bytes = |name: &str| m.get(name).and_then(|v| view_bytes(&root, v)).unwrap_or_default();
+        [bytes("index"), bytes("words")].concat()
+    });
     let ext = root.pointer_mut(&ext_path)?.as_object_mut()?;
     ext.insert("meshCrc32".into(), j!(crc32_of(&mesh_bytes)));
     ext.insert("dataCrc32".into(), j!(crc32_of(&data)));
+    if let (Some(data), Some(m)) = (masks_data, ext.get_mut("directionMasks").and_then(Value::as_object_mut)) {
+        m.insert("crc32".into(), j!(crc32_of(&data)));
+    }
     let assemble = |root: &Value| -> Option<Vec<u8>> {
         let mut json = serde_json::to_vec(root).ok()?;
         while json.len() % 4 != 0 {

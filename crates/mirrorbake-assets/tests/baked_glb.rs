@@ -7,6 +7,7 @@ use mirrorbake_assets::baked_glb::{read_baked_glb, write_baked_glb, TextureLayou
 use mirrorbake_core::dirs::{ExitQuantizer, SampleLayout};
 use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::table::{BakeParams, Encoding, Table, TableHeader, FORMAT_VERSION, TRAPPED};
+use mirrorbake_core::visibility::{DirectionMasks, WORDS};
 
 /// A deterministic table for `mesh`: mostly k = 1, a tail of k = 2..=K, some trapped samples.
 fn synthetic_table(mesh: &Mesh, params: BakeParams) -> Table {
@@ -163,4 +164,69 @@ fn damaged_or_mismatched_files_are_refused_by_name() {
     // Exporting a table with another mesh
     let other = mirrorbake_assets::load_mesh("corner").unwrap();
     assert!(write_baked_glb(&other, &table, "x").unwrap_err().contains("another mesh"));
+}
+
+/// Synthetic direction masks for `mesh`: most sides empty, some full, the rest a few shared
+/// patterns (the pool shares equal masks, as the bake's).
+fn synthetic_masks(mesh: &Mesh) -> DirectionMasks {
+    let masks: Vec<[u32; WORDS]> = (0..2 * mesh.triangle_count())
+        .map(|i| match i % 7 {
+            0 | 1 | 2 => [0; WORDS],
+            3 => [u32::MAX; WORDS],
+            r => std::array::from_fn(|w| (0x9e37_79b9u32.wrapping_mul((r * 31 + w) as u32)) >> (i % 3)),
+        })
+        .collect();
+    DirectionMasks::from_masks(&masks)
+}
+
+#[test]
+fn direction_masks_round_trip_and_are_refused_when_damaged() {
+    let mesh = sphere();
+    for flag_only in [false, true] {
+        let mut table = synthetic_table(&mesh, BakeParams::paper());
+        if flag_only {
+            table = table.to_flag_only();
+        }
+        table.masks = Some(synthetic_masks(&mesh));
+        let glb = write_baked_glb(&mesh, &table, "sphere").unwrap();
+        let (_, back) = read_baked_glb("sphere.glb", &glb).unwrap();
+        assert_eq!(back.masks, table.masks);
+        assert_eq!(back.to_bytes(), table.to_bytes(), "the table file read back (masks section included) differs");
+        // Without masks the field is absent, and the GLB is the one without them
+        let mut plain = table.clone();
+        plain.masks = None;
+        let plain_glb = write_baked_glb(&mesh, &plain, "sphere").unwrap();
+        assert!(!json_chunk(&plain_glb).contains("directionMasks"));
+        assert_eq!(read_baked_glb("sphere.glb", &plain_glb).unwrap().1.masks, None);
+    }
+    let mut table = synthetic_table(&mesh, BakeParams::paper());
+    let masks = synthetic_masks(&mesh);
+    table.masks = Some(masks.clone());
+    let glb = write_baked_glb(&mesh, &table, "sphere").unwrap();
+    let json = json_chunk(&glb);
+    let expect_err = |bytes: &[u8], needle: &str| {
+        let e = read_baked_glb("bad.glb", bytes).unwrap_err().to_string();
+        assert!(e.starts_with("bad.glb") && e.contains("directionMasks") && e.contains(needle), "expected '{needle}' in: {e}");
+    };
+    // The masks' words end the binary chunk: a flipped bit there fails their checksum
+    let mut flipped = glb.clone();
+    let n = flipped.len();
+    flipped[n - 3] ^= 0x10;
+    expect_err(&flipped, "checksum");
+    // Another grid
+    expect_err(&with_json(&glb, &json.replace("\"grid\":16", "\"grid\":8")), "grid is 8");
+    // A pool entry count the words do not hold
+    let entries = format!("\"entries\":{}", masks.entries());
+    expect_err(&with_json(&glb, &json.replace(&entries, &format!("\"entries\":{}", masks.entries() + 1))), "bytes, but the counts need");
+    // An index past the pool, resealed so that only the structure is wrong
+    // (the index and then the words end the binary chunk, which needs no padding: all words)
+    let index_at = glb.len() - 4 * (masks.words.len() + masks.index.len());
+    let mut past = glb.clone();
+    past[index_at + 4..index_at + 8].copy_from_slice(&(masks.entries() as u32).to_le_bytes());
+    let past = mirrorbake_assets::baked_glb::reseal_baked_glb(&past).unwrap();
+    expect_err(&past, &format!("mask {} of a pool of {}", masks.entries(), masks.entries()));
+    // Masks for another mesh cannot be written
+    let mut wrong = table.clone();
+    wrong.masks = Some(DirectionMasks { index: masks.index[..masks.index.len() - 2].to_vec(), words: masks.words.clone() });
+    assert!(write_baked_glb(&mesh, &wrong, "x").unwrap_err().contains("direction masks do not fit"));
 }

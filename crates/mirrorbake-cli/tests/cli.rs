@@ -608,6 +608,20 @@ fn bake_stores_the_direction_masks_that_hybrid_reads() {
     assert!(stderr(&b).contains("computed hybrid's direction masks"), "{}", stderr(&b));
     let png = |f: &str| std::fs::read(p.join(f)).unwrap();
     assert!(png("a.png") == png("b.png") && png("a.png") == png("c.png"), "stored and computed masks must give the same image");
+    // `export` carries them into the GLB: a table's own (m.mbt), computed ones (--masks), and
+    // the flags preset's; hybrid reads them there as from the table file
+    assert_ok(&run_in(p, &["export", "corner", "--table", "m.mbt", "-o", "m.glb"]), "export a table with masks");
+    assert_ok(&run_in(p, &["export", "corner", "--table", "plain.mbt", "--masks", "-o", "computed.glb"]), "export --masks");
+    assert_ok(&run_in(p, &["export", "corner", "--table", "plain.mbt", "-o", "plain.glb"]), "export");
+    let glb = |f: &str| std::fs::read(p.join(f)).unwrap();
+    assert_eq!(glb("m.glb"), glb("computed.glb"), "the table's masks and masks computed at export are the same bytes");
+    assert!(glb("plain.glb").len() < glb("m.glb").len());
+    let from_glb = |f: &str, out: &str| run_in(p, &["render", f, "--size", "40x40", "--mode", "hybrid", "--json", "-o", out]);
+    let (d, e) = (from_glb("m.glb", "d.png"), from_glb("plain.glb", "e.png"));
+    assert_ok(&d, "render hybrid from a GLB with masks");
+    assert!(!stderr(&d).contains("computed"), "{}", stderr(&d));
+    assert!(stderr(&e).contains("computed hybrid's direction masks"), "{}", stderr(&e));
+    assert!(png("d.png") == png("a.png") && png("e.png") == png("a.png"), "masks from the GLB must give the same image");
     // A shard cannot carry them
     let o = run_in(p, &["bake", "corner", "--masks", "--vertices", "0..10", "-o", "s.mbt"]);
     assert_rejected(&o, "bake --masks --vertices", "shard cannot carry direction masks");

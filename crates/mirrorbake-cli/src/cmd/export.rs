@@ -1,7 +1,8 @@
 //! `mirrorbake export MESH [--table T] -o OUT.glb`: the mesh and its table as one self-contained
 //! GLB for the web (the `MIRRORBAKE_self_reflection` glTF extension, `docs/gltf-extension.md`).
 //! Bakes first when no table is given. Any glTF viewer shows the file as a plain mirror; the
-//! three.js addon in `web/` renders its self-reflections.
+//! three.js addon in `web/` renders its self-reflections. `--masks` (and `--preset flags`)
+//! carries hybrid's direction masks too, so that the web's hybrid is exact.
 
 use super::{bake::preset_encoding, inputs};
 use anyhow::{Context, Result};
@@ -30,6 +31,9 @@ pub struct Args {
     /// Worker threads for the bake. Default: all cores.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Carry the hybrid's direction masks (docs/hybrid.md), with which the web's `hybrid` never misses a self-reflection: the table's own, else computed now (4–6 s for the teapot on 2 cores). Always on with --preset flags; a --table that has masks carries them anyway.
+    #[arg(long)]
+    pub masks: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -47,10 +51,15 @@ pub fn run(a: Args) -> Result<()> {
     if !is_glb && !target.is_stream() {
         anyhow::bail!("{}: the output must be a .glb file (or a stream: - for standard output, a device, a FIFO)", output.display());
     }
+    // As `bake`: the flags preset is for hybrid, and hybrid is exact with the masks
+    let masks = a.masks || contents == Some(Contents::FlagOnly);
     let mut table = match &a.table {
         Some(path) => inputs::read_table(path)?,
-        None => inputs::bake_with_progress(&mesh, &inputs::bake_params(&a.samples, a.max_bounces)?, a.threads, false)?.table,
+        None => inputs::bake_with_progress(&mesh, &inputs::bake_params(&a.samples, a.max_bounces)?, a.threads, masks)?.table,
     };
+    if masks && table.masks.is_none() {
+        table.masks = Some(inputs::compute_direction_masks(&mesh, Some(&table)));
+    }
     if contents == Some(Contents::FlagOnly) && !table.is_flag_only() {
         table = table.to_flag_only();
     } else if contents == Some(Contents::Full) && table.is_flag_only() {
@@ -60,13 +69,15 @@ pub fn run(a: Args) -> Result<()> {
     let bytes = mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &table, &stem).map_err(anyhow::Error::msg).with_context(|| format!("exporting {} with {table_name}", mesh.source()))?;
     mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("{}: cannot write", output.display()))?;
     let layout = mirrorbake_assets::baked_glb::TextureLayout::of(&table);
-    let table_bytes = 4 * (layout.mask.len() + if table.is_flag_only() { 0 } else { layout.word_offsets.len() + layout.entries.len() });
+    let mask_bytes = table.masks.as_ref().map_or(0, |m| m.bytes());
+    let table_bytes = 4 * (layout.mask.len() + if table.is_flag_only() { 0 } else { layout.word_offsets.len() + layout.entries.len() }) + mask_bytes;
     let report = format!(
-        "mesh           {} ({} vertices, {} triangles)\ntable          {} ({} samples per vertex, K = {})\nbytes          {} in all: table {}, mesh and JSON {}\nwrote          {}",
+        "mesh           {} ({} vertices, {} triangles)\ntable          {}{} ({} samples per vertex, K = {})\nbytes          {} in all: table {}, mesh and JSON {}\nwrote          {}",
         mesh.source(),
         mesh.vertex_count(),
         mesh.triangle_count(),
         if table.is_flag_only() { "flags" } else { "compact" },
+        if table.masks.is_some() { format!(" with hybrid's direction masks ({mask_bytes} bytes)") } else { String::new() },
         table.sample_count(),
         table.header.params.max_bounces,
         bytes.len(),
