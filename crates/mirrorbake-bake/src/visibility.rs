@@ -30,6 +30,7 @@ use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::visibility::{
     grid_direction, triangle_frame, DirectionMasks, Mask, GRID, WORDS,
 };
+use arrayvec::ArrayVec;
 use rayon::prelude::*;
 use std::cell::Cell;
 use std::sync::OnceLock;
@@ -327,13 +328,13 @@ impl Visitor<'_> {
         candidates: &Mask,
         margin: f32,
         range: impl Fn(usize) -> (f32, f32),
-        hull: impl FnOnce() -> Vec<(Vec3, f32)>,
+        hull: impl FnOnce() -> HullPlanes,
         fine: bool,
     ) -> Mask {
         let g = grid();
         let mut met = [0u32; WORDS];
         let mut hull = Some(hull);
-        let mut planes: Vec<(Vec3, f32)> = vec![];
+        let mut planes = HullPlanes::new();
         for b in 0..BLOCKS * BLOCKS {
             let cand: Mask = {
                 let bc = block_cells(b);
@@ -382,7 +383,7 @@ impl Visitor<'_> {
     /// through 0 and two vertices bounds the cone W spans iff their projections are a hull
     /// edge. Each candidate is then checked against every vertex, so rounding in the
     /// projection can only lose a plane (a looser mask), never accept a wrong one.
-    fn hull_planes(&self) -> Vec<(Vec3, f32)> {
+    fn hull_planes(&self) -> HullPlanes {
         let (x, y, z) = self.frame;
         let mut w = [Vec3::ZERO; 12];
         let mut n = 0;
@@ -400,7 +401,7 @@ impl Visitor<'_> {
         let reach = w.iter().map(|v| v.length()).fold(0.0, f32::max);
         let slack = self.abs_margin + 1e-6 * reach;
         if !(low > 4.0 * slack) {
-            return vec![];
+            return HullPlanes::new();
         }
         let bound = slack / (low - self.abs_margin) + ANGLE_MARGIN;
         let u = axis.any_orthonormal_vector();
@@ -411,7 +412,7 @@ impl Visitor<'_> {
             order[i] = (u.dot(*p) / h, v.dot(*p) / h, i as u8);
         }
         let hull = convex_hull_2d(&mut order[..n]);
-        let mut planes = Vec::with_capacity(hull.len());
+        let mut planes = HullPlanes::new();
         for k in 0..hull.len() {
             let (a, b) = (w[hull[k] as usize], w[hull[(k + 1) % hull.len()] as usize]);
             let c = a.cross(b);
@@ -466,14 +467,20 @@ impl Visitor<'_> {
     }
 }
 
+/// At most 12 points (W's vertices: 4 of the clipped target by 3 of T'), so each chain keeps at
+/// most 11 after its last pop, and the hull and its planes number at most 22.
+const HULL: usize = 22;
+/// The planes of W's spherical hull, each with its bound ([`Visitor::hull_planes`]).
+type HullPlanes = ArrayVec<(Vec3, f32), HULL>;
+
 /// The convex hull of a few 2-D points (x, y, id), counter-clockwise, as ids (Andrew's
 /// monotone chain; collinear points dropped). A dozen points: not worth a crate.
-fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> Vec<u8> {
+fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
     type P = (f32, f32, u8);
     p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let cross = |o: P, a: P, b: P| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
     let chain = |points: &mut dyn Iterator<Item = P>| {
-        let mut c: Vec<P> = Vec::with_capacity(12);
+        let mut c: ArrayVec<P, 12> = ArrayVec::new();
         for q in points {
             while c.len() >= 2 && cross(c[c.len() - 2], c[c.len() - 1], q) <= 0.0 {
                 c.pop();
@@ -483,9 +490,9 @@ fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> Vec<u8> {
         c.pop();
         c
     };
-    let mut hull = chain(&mut p.iter().copied());
-    hull.extend(chain(&mut p.iter().rev().copied()));
-    hull.iter().map(|h| h.2).collect()
+    let mut hull: ArrayVec<u8, HULL> = chain(&mut p.iter().copied()).iter().map(|h| h.2).collect();
+    hull.extend(chain(&mut p.iter().rev().copied()).iter().map(|h| h.2));
+    hull
 }
 
 /// Whether one of `hull`'s planes has the whole quad on its far side.
@@ -521,7 +528,7 @@ impl BoxVisitor for Visitor<'_> {
         // A box close to T' meets most cells of every block it meets: its cells are left to its
         // children and triangles (testing them here costs more than it prunes).
         let near = h.length() + self.radius > NEAR_BOX * dist;
-        let met = self.cells_met(&candidates, margin, range, Vec::new, !near);
+        let met = self.cells_met(&candidates, margin, range, HullPlanes::new, !near);
         if is_empty(&met) {
             return None;
         }
