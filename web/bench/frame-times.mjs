@@ -1,10 +1,11 @@
 /**
  * `npm run bench`: the web path's figures, measured in one run on this machine.
- * - bytes: the exported GLB, its table and mesh parts, gzip -9 of it (what a server sends),
- *   and the compact .mbt table of the same bake;
+ * - bytes: the exported GLB (with hybrid's direction masks), its table (masks included) and
+ *   mesh parts, gzip -9 of it (what a server sends), and the compact .mbt table of the same bake;
  * - headless Chromium (WebGL2 on SwiftShader, so only ratios mean anything): load to first
  *   frame, and the median frame time per mode over FRAMES frames at 512 × 512 (the modes in
- *   turn, frame after frame, so that the machine's load falls on all alike), as a ratio to envmap.
+ *   turn, frame after frame, so that the machine's load falls on all alike), as a ratio to envmap;
+ *   hybrid twice, with the direction masks and with the table's flag.
  * Writes bench/out/frame-times.json and prints a table.
  */
 import fs from 'node:fs';
@@ -26,13 +27,14 @@ const report = [];
 for ( const scene of scenes ) {
 
 	const glb = path.join( OUT, `${scene.name}.glb` );
-	const printed = mirrorbake( 'export', scene.mesh, '-o', glb );
+	// One bake with the masks: the .mbt, and the GLB from it
+	mirrorbake( 'bake', scene.mesh, '--masks', '-o', path.join( OUT, `${scene.name}.mbt` ) );
+	const printed = mirrorbake( 'export', scene.mesh, '--table', path.join( OUT, `${scene.name}.mbt` ), '-o', glb );
 	const [ , total, table, mesh ] = printed.match( /bytes\s+(\d+) in all: table (\d+), mesh and JSON (\d+)/ ).map( Number );
-	mirrorbake( 'bake', scene.mesh, '-o', path.join( OUT, `${scene.name}.mbt` ) );
 	const bytes = { glb: total, table, mesh, glbGzip: zlib.gzipSync( fs.readFileSync( glb ), { level: 9 } ).length, compactMbt: fs.statSync( path.join( OUT, `${scene.name}.mbt` ) ).size };
-	const run = await harness.render( { glb: `/out/${scene.name}.glb`, env: '/env/city.exr', modes: [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid', 'raytrace' ], camera: scene.camera, width: 512, height: 512, frames: FRAMES } );
+	const run = await harness.render( { glb: `/out/${scene.name}.glb`, env: '/env/city.exr', modes: [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid', { mode: 'hybrid', hybridFlag: 'table' }, 'raytrace' ], camera: scene.camera, width: 512, height: 512, frames: FRAMES } );
 	const modes = {};
-	for ( const r of run.results ) modes[ r.mode ] = { medianMs: median( r.frameMs ), tracedShare: r.traced?.share };
+	for ( const r of run.results ) modes[ r.mode === 'hybrid' && r.hybridFlag === 'table' ? 'hybrid (table flag)' : r.mode ] = { medianMs: median( r.frameMs ), tracedShare: r.traced?.share };
 	for ( const m of Object.values( modes ) ) m.ratioToEnvmap = m.medianMs / modes.envmap.medianMs;
 	report.push( { scene: scene.name, bytes, loadToFirstFrameMs: run.loadMs + run.results[ 0 ].firstFrameMs, modes } );
 

@@ -242,7 +242,7 @@ function render() {
 	const fallback = materials.find( ( m ) => m.fallbackReason )?.fallbackReason;
 	hud.textContent = [
 		`${state.mode}${mode && mode !== state.mode ? ` → ${mode}` : ''}   ${median.toFixed( 1 )} ms/frame (median of ${frameTimes.length})`,
-		traced ? `traced share ${( 100 * traced.share ).toFixed( 1 )} % of the object's pixels` : '',
+		traced ? `traced share ${( 100 * traced.share ).toFixed( 1 )} % of the object's pixels${mode === 'hybrid' ? ( materials[ 0 ].effectiveHybridFlag === 'conservative' ? ' (direction masks)' : ' (table flag: no masks in the file)' ) : ''}` : '',
 		firstFrame?.done ? `load to first frame ${firstFrame.ms.toFixed( 0 )} ms` : '',
 		fallback ? `fallback: ${fallback}` : '',
 		status,

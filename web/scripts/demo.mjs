@@ -28,7 +28,8 @@ for ( const [ name, mesh ] of Object.entries( meshes ) ) {
 
 	const out = path.join( assets, `${name}.glb` );
 	if ( mesh !== 'teapot' && ! fs.existsSync( mesh ) ) continue;
-	if ( rebuild || ! fs.existsSync( out ) ) mirrorbake( 'export', mesh, '-o', out );
+	// With hybrid's direction masks: the demo's hybrid is then exact
+	if ( rebuild || ! fs.existsSync( out ) ) mirrorbake( 'export', mesh, '--masks', '-o', out );
 
 }
 

@@ -64,9 +64,10 @@ export class GLTFMirrorBakeExtension {
 	async _loadTable( ext, geometry ) {
 
 		const view = ( index ) => Number.isInteger( index ) ? this.parser.getDependency( 'bufferView', index ) : Promise.resolve( undefined );
-		const [ mask, wordOffsets, entries ] = await Promise.all( [ view( ext.mask ), view( ext.wordOffsets ), view( ext.entries ) ] );
+		const masks = ext.directionMasks;
+		const [ mask, wordOffsets, entries, index, words ] = await Promise.all( [ view( ext.mask ), view( ext.wordOffsets ), view( ext.entries ), view( masks?.index ), view( masks?.words ) ] );
 		const attr = ( name ) => geometry.attributes[ name ]?.array;
-		return new MirrorBakeTable( ext, { mask, wordOffsets, entries }, { position: attr( 'position' ), normal: attr( 'normal' ), tangent: attr( 'tangent' ), index: geometry.index?.array } );
+		return new MirrorBakeTable( ext, { mask, wordOffsets, entries, directionMasks: { index, words } }, { position: attr( 'position' ), normal: attr( 'normal' ), tangent: attr( 'tangent' ), index: geometry.index?.array } );
 
 	}
 

@@ -4,8 +4,9 @@ import { BufferAttribute, BufferGeometry } from 'three';
  * The geometry a MirrorBakeMaterial draws: `geometry`'s triangles unshared (three vertices each)
  * so that every fragment knows its triangle's three source vertex indices (`mbCorners`), its
  * barycentrics (`mbBary`, one-hot per corner, interpolated) and the triangle's geometric normal
- * by its winding (`mbFaceNormal`). WebGL2 has neither gl_PrimitiveID nor barycentrics, and the
- * tables are looked up per source vertex. Vertex indices travel as floats: exact below 2^24.
+ * by its winding (`mbFaceNormal`) and its index in `geometry` (`mbTriangle`: hybrid's direction
+ * masks are per triangle). WebGL2 has neither gl_PrimitiveID nor barycentrics, and the tables are
+ * looked up per source vertex. Vertex and triangle indices travel as floats: exact below 2^24.
  *
  * @param {BufferGeometry} geometry indexed (or not) with position and normal
  * @returns {BufferGeometry}
@@ -17,8 +18,9 @@ export function createMirrorBakeGeometry( geometry ) {
 	if ( position.count >= 2 ** 24 ) throw new Error( `createMirrorBakeGeometry: ${position.count} vertices; at most 2^24 are supported` );
 	const index = geometry.index;
 	const triangles = Math.floor( ( index ? index.count : position.count ) / 3 );
+	if ( triangles >= 2 ** 24 ) throw new Error( `createMirrorBakeGeometry: ${triangles} triangles; at most 2^24 are supported` );
 	const corner = ( t, c ) => index ? index.getX( 3 * t + c ) : 3 * t + c;
-	const out = { position: new Float32Array( 9 * triangles ), normal: new Float32Array( 9 * triangles ), mbCorners: new Float32Array( 9 * triangles ), mbBary: new Float32Array( 9 * triangles ), mbFaceNormal: new Float32Array( 9 * triangles ) };
+	const out = { position: new Float32Array( 9 * triangles ), normal: new Float32Array( 9 * triangles ), mbCorners: new Float32Array( 9 * triangles ), mbBary: new Float32Array( 9 * triangles ), mbFaceNormal: new Float32Array( 9 * triangles ), mbTriangle: new Float32Array( 3 * triangles ) };
 	const p = [ [ 0, 0, 0 ], [ 0, 0, 0 ], [ 0, 0, 0 ] ];
 	for ( let t = 0; t < triangles; t ++ ) {
 
@@ -51,13 +53,14 @@ export function createMirrorBakeGeometry( geometry ) {
 			out.normal[ o ] = normal.getX( ids[ c ] );
 			out.normal[ o + 1 ] = normal.getY( ids[ c ] );
 			out.normal[ o + 2 ] = normal.getZ( ids[ c ] );
+			out.mbTriangle[ 3 * t + c ] = t;
 
 		}
 
 	}
 
 	const expanded = new BufferGeometry();
-	for ( const [ name, array ] of Object.entries( out ) ) expanded.setAttribute( name, new BufferAttribute( array, 3 ) );
+	for ( const [ name, array ] of Object.entries( out ) ) expanded.setAttribute( name, new BufferAttribute( array, name === 'mbTriangle' ? 1 : 3 ) );
 	expanded.computeBoundingSphere();
 	expanded.computeBoundingBox();
 	return expanded;

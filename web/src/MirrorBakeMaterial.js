@@ -11,6 +11,8 @@ import { resolveMetal } from './MirrorBakeMetals.js';
 
 /** The rendering modes (SPEC "Modes every renderer offers"). */
 export const MODES = Object.freeze( [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid', 'raytrace' ] );
+/** What decides which of hybrid's fragments are traced (`mirrorbake render --hybrid-flag`). */
+const HYBRID_FLAGS = [ 'conservative', 'table' ];
 const MODE_DEFINES = { 'envmap': 'MB_ENVMAP', 'table-vertex': 'MB_TABLE_VERTEX', 'table-pixel': 'MB_TABLE_PIXEL', 'hybrid': 'MB_HYBRID', 'raytrace': 'MB_RAYTRACE' };
 /** K without a table (raytrace still works). */
 const DEFAULT_MAX_BOUNCES = 8;
@@ -85,8 +87,10 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	 * @param {number} [parameters.envRotation] degrees about +Y
 	 * @param {string|{eta: number[], k: number[]}|null} [parameters.metal] the object's material:
 	 *   null (the perfect mirror), a preset of METALS (`'gold'`, …) or `{ eta, k }` per RGB
+	 * @param {string} [parameters.hybridFlag] `conservative` (default: the table's direction
+	 *   masks where it has them, else its flag) or `table` (the table's flag, to compare)
 	 */
-	constructor( { geometry, table = null, tableError = null, envMap = null, mode, exposure = 0, envRotation = 0, metal = null } = {} ) {
+	constructor( { geometry, table = null, tableError = null, envMap = null, mode, exposure = 0, envRotation = 0, metal = null, hybridFlag = 'conservative' } = {} ) {
 
 		super( {
 			glslVersion: GLSL3,
@@ -107,6 +111,8 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 				mbMask: { value: null },
 				mbWordOffsets: { value: null },
 				mbEntries: { value: null },
+				mbMaskIndex: { value: null },
+				mbMaskWords: { value: null },
 				mbNormals: { value: null },
 				mbTangents: { value: null },
 				mbPositions: { value: null },
@@ -148,6 +154,8 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		this.metal = metal;
 		this._warned = new Set();
 		this._setupVertexData();
+		this._hybridFlag = 'conservative';
+		this.hybridFlag = hybridFlag;
 		this.mode = mode ?? ( table && ! table.flagOnly ? 'table-pixel' : 'envmap' );
 
 	}
@@ -215,6 +223,35 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 
 	}
 
+	/**
+	 * What decides which of hybrid's fragments are ray traced: `conservative` (the default) uses
+	 * the table's direction masks, which never miss a self-reflection (the image is raytrace's),
+	 * and the table's flag when the file has no masks; `table` always uses the table's flag
+	 * (round one's, which can miss; kept to compare). `effectiveHybridFlag` says which is used.
+	 */
+	get hybridFlag() {
+
+		return this._hybridFlag;
+
+	}
+
+	set hybridFlag( flag ) {
+
+		if ( ! HYBRID_FLAGS.includes( flag ) ) throw new Error( `MirrorBakeMaterial: unknown hybridFlag '${flag}'; expected one of ${HYBRID_FLAGS.join( ', ' )}` );
+		if ( flag === this._hybridFlag ) return;
+		this._hybridFlag = flag;
+		if ( this._mode !== undefined ) this._updateDefines();
+
+	}
+
+	/** The flag hybrid uses: `conservative` where the table has direction masks and hybridFlag allows them, else `table`; null without a table. */
+	get effectiveHybridFlag() {
+
+		if ( ! this.table ) return null;
+		return this._hybridFlag === 'conservative' && this.table.directionMasks ? 'conservative' : 'table';
+
+	}
+
 	/** The requested mode; `effectiveMode` is what renders. */
 	get mode() {
 
@@ -266,6 +303,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 			[ MODE_DEFINES[ this.effectiveMode ] ]: '',
 		};
 		if ( t?.flagOnly ) defines.MB_FLAG_ONLY = '';
+		if ( this.effectiveMode === 'hybrid' && this.effectiveHybridFlag === 'conservative' ) defines.MB_DIRECTION_MASKS = '';
 		if ( this._showTraced ) defines.MB_SHOW_TRACED = '';
 		else if ( this._stencilPath ) defines.MB_FLAG_PASS = '';
 		this.defines = defines;
@@ -288,6 +326,9 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		u.mbMask.value = dataTexture( t ? t.mask : new Uint32Array( 1 ), 1, 'uint' );
 		u.mbWordOffsets.value = dataTexture( t ? t.wordOffsets : new Uint32Array( 1 ), 1, 'uint' );
 		u.mbEntries.value = dataTexture( t && t.entries.length ? t.entries : new Uint32Array( 1 ), 1, 'uint' );
+		const masks = t?.directionMasks;
+		u.mbMaskIndex.value = dataTexture( masks ? masks.index : new Uint32Array( 1 ), 1, 'uint' );
+		u.mbMaskWords.value = dataTexture( masks ? masks.words : new Uint32Array( 1 ), 1, 'uint' );
 		g.computeBoundingBox();
 		const extent = g.boundingBox.getSize( new Vector3() ).length();
 		u.mbOffset.value = ( t ? t.offsetScale : DEFAULT_OFFSET_SCALE ) * extent;
@@ -377,7 +418,9 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		// Cached by defines, not rebuilt on every mode change: the demo's split view switches
 		// modes twice a frame, and disposing a pass would release its compiled program
 		const defines = { ...this.defines, MB_TRACE_PASS: '' };
+		// The trace pass traces what the stencil lets through: no flag, whichever it is
 		delete defines.MB_FLAG_PASS;
+		delete defines.MB_DIRECTION_MASKS;
 		const key = JSON.stringify( defines );
 		this._passes ??= new Map();
 		if ( this._passes.has( key ) ) return this._passes.get( key );
@@ -458,7 +501,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	dispose() {
 
 		const u = this.uniforms;
-		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
+		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbMaskIndex', 'mbMaskWords', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
 		this._bvhTextures?.dispose();
 		this._vertexPass?.dispose();
 		for ( const { depth, trace } of this._passes?.values() ?? [] ) {

@@ -10,6 +10,10 @@ export const EXTENSION_NAME = 'MIRRORBAKE_self_reflection';
 export const EXTENSION_VERSION = 1;
 /** k of a sample whose path is still on the object after K reflections (black). */
 export const TRAPPED = 0;
+/** Cells per side of the direction masks' hemi-octahedral square (mirrorbake_core::visibility::GRID). */
+const MASK_GRID = 16;
+/** u32 words per direction mask: one bit per cell. */
+const MASK_WORDS = MASK_GRID * MASK_GRID / 32;
 
 /** Why a baked table could not be used; the object falls back to environment mapping. */
 export class MirrorBakeError extends Error {
@@ -69,13 +73,52 @@ function popcount( x ) {
 
 }
 
+/**
+ * The extension's `directionMasks` for a mesh of `triangles` triangles, checked as
+ * DirectionMasks::validate and read_baked_glb check it.
+ */
+function readDirectionMasks( m, views, triangles ) {
+
+	if ( m === null || typeof m !== 'object' ) throw new MirrorBakeError( 'directionMasks is not an object' );
+	const grid = wholeNumber( m, 'grid', 'directionMasks.grid' );
+	if ( grid !== MASK_GRID ) throw new MirrorBakeError( `directionMasks.grid is ${grid}; this reader reads ${MASK_GRID} × ${MASK_GRID} cells` );
+	const entries = wholeNumber( m, 'entries', 'directionMasks.entries' );
+	if ( entries < 2 ) throw new MirrorBakeError( `directionMasks.entries is ${entries}; the pool starts with the empty and the full mask` );
+	const words = ( name, expected ) => {
+
+		const view = views[ name ];
+		if ( ! Number.isInteger( m[ name ] ) || ! view ) throw new MirrorBakeError( `directionMasks.${name} names no buffer view` );
+		if ( view.byteLength !== 4 * expected ) throw new MirrorBakeError( `directionMasks.${name}: ${view.byteLength} bytes, but the counts need ${4 * expected}` );
+		return new Uint32Array( view.slice( 0 ) );
+
+	};
+
+	const index = words( 'index', 2 * triangles );
+	const pool = words( 'words', MASK_WORDS * entries );
+	if ( crc32( [ index, pool ] ) !== wholeNumber( m, 'crc32', 'directionMasks.crc32' ) ) throw new MirrorBakeError( 'directionMasks: the mask buffers fail their checksum (crc32): the file is corrupt' );
+	for ( let w = 0; w < MASK_WORDS; w ++ ) {
+
+		if ( pool[ w ] !== 0 || pool[ MASK_WORDS + w ] !== 0xffffffff ) throw new MirrorBakeError( 'directionMasks.words: pool entries 0 and 1 must be the empty and the full mask' );
+
+	}
+
+	for ( let i = 0; i < index.length; i ++ ) {
+
+		if ( index[ i ] >= entries ) throw new MirrorBakeError( `directionMasks.index: triangle ${i >>> 1} side ${i & 1} names mask ${index[ i ]} of a pool of ${entries}` );
+
+	}
+
+	return { index, words: pool, entries };
+
+}
+
 /** A baked self-reflection table in the extension's texture layout. */
 export class MirrorBakeTable {
 
 	/**
 	 * @param {object} ext the extension object of the mesh primitive
-	 * @param {{mask: ArrayBuffer, wordOffsets?: ArrayBuffer, entries?: ArrayBuffer}} views the
-	 *   buffer views the extension names
+	 * @param {{mask: ArrayBuffer, wordOffsets?: ArrayBuffer, entries?: ArrayBuffer, directionMasks?: {index?: ArrayBuffer, words?: ArrayBuffer}}} views
+	 *   the buffer views the extension names
 	 * @param {{position: Float32Array, normal: Float32Array, tangent: Float32Array, index: Uint32Array}} mesh
 	 *   the primitive's accessors, as stored (checked against meshCrc32)
 	 */
@@ -155,6 +198,14 @@ export class MirrorBakeTable {
 			for ( let w = 0; w < this.wordsPerVertex; w ++ ) if ( this.mask[ v * this.wordsPerVertex + w ] ) this.vertexSelfReflects[ v ] = 1;
 
 		}
+
+		/**
+		 * hybrid's direction masks (`directionMasks`, optional): `index[ 2 t + side ]` is the pool
+		 * entry of triangle t's side (0 the winding's front), `words[ 8 e .. 8 e + 8 ]` entry e's
+		 * 256 cell bits; entry 0 is the empty mask, 1 the full one. Null when the file has none.
+		 * @type {{index: Uint32Array, words: Uint32Array, entries: number}|null}
+		 */
+		this.directionMasks = ext.directionMasks === undefined ? null : readDirectionMasks( ext.directionMasks, views.directionMasks ?? {}, mesh.index.length / 3 );
 
 	}
 

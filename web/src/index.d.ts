@@ -11,6 +11,8 @@ export const TRAPPED: 0;
 
 /** The rendering modes. */
 export type MirrorBakeMode = 'envmap' | 'table-vertex' | 'table-pixel' | 'hybrid' | 'raytrace';
+/** What decides which of hybrid's fragments are ray traced. */
+export type MirrorBakeHybridFlag = 'conservative' | 'table';
 export const MODES: readonly MirrorBakeMode[];
 
 /** Why a baked table could not be used; the object then renders as envmap. */
@@ -26,6 +28,21 @@ export interface MirrorBakeTableViews {
 	mask: ArrayBuffer;
 	wordOffsets?: ArrayBuffer;
 	entries?: ArrayBuffer;
+	/** The views `directionMasks.index` and `.words` name, when the extension has them. */
+	directionMasks?: { index?: ArrayBuffer; words?: ArrayBuffer };
+}
+
+/**
+ * hybrid's direction masks: per triangle side, the 16 × 16 cells of directions in which a mirror
+ * ray leaving it may hit the object again (pooled: entry 0 the empty mask, 1 the full one).
+ */
+export interface MirrorBakeDirectionMasks {
+	/** Pool entry of triangle t's side: `index[ 2 t + side ]`, side 0 the front of its winding. */
+	index: Uint32Array;
+	/** 8 words per entry: cell `c = j · 16 + i` of entry e is bit `c % 32` of `words[ 8 e + c / 32 ]`. */
+	words: Uint32Array;
+	/** Masks in the pool, the empty and the full one included. */
+	entries: number;
 }
 
 /** The primitive's accessors the table was baked for (checked against meshCrc32). */
@@ -62,6 +79,8 @@ export class MirrorBakeTable {
 	readonly entries: Uint32Array;
 	/** 1 where any sample of the vertex has k ≠ 1. */
 	readonly vertexSelfReflects: Uint8Array;
+	/** hybrid's direction masks, or null when the file carries none. */
+	readonly directionMasks: MirrorBakeDirectionMasks | null;
 	/** k (0 = trapped) and exit index of sample `s` of vertex `v`. */
 	sample( v: number, s: number ): { k: number; exit: number };
 	/** Entry 0: trapped samples; entry k: samples with k reflections. */
@@ -79,6 +98,8 @@ export interface MirrorBakeMaterialParameters {
 	envRotation?: number;
 	/** The object's material: null (the perfect mirror, the default), a preset name or a conductor. */
 	metal?: MirrorBakeMetalName | MirrorBakeMetal | null;
+	/** hybrid: `conservative` (the default: the direction masks where the file has them, else the table's flag) or `table`. */
+	hybridFlag?: MirrorBakeHybridFlag;
 }
 
 /** A conductor: the complex index of refraction η + i·k per R, G, B channel. */
@@ -109,6 +130,10 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	readonly effectiveMode: MirrorBakeMode;
 	/** Why the requested mode fell back to envmap, or null. */
 	readonly fallbackReason: string | null;
+	/** hybrid: `conservative` (direction masks, where the table has them) or `table` (the table's flag). */
+	hybridFlag: MirrorBakeHybridFlag;
+	/** The flag hybrid uses: `conservative` only where the table has direction masks; null without a table. */
+	readonly effectiveHybridFlag: MirrorBakeHybridFlag | null;
 	envMap: Texture | null;
 	exposure: number;
 	envRotation: number;

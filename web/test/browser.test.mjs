@@ -2,7 +2,9 @@
 // GLBs of the teapot and the bunny rendered at 512 × 512, read back from the canvas and compared
 // with the CPU renderer for the same camera and environment (masked PSNR, `mirrorbake compare`):
 // envmap, table-vertex and table-pixel against the CPU's same mode, hybrid against the CPU's
-// raytrace. And a damaged GLB: one warning, an envmap image, no exception.
+// raytrace. hybrid with the GLB's direction masks (`export --masks`) is the web's own raytrace,
+// pixel for pixel, and traces what the CPU's conservative flag traces. And a damaged GLB: one
+// warning, an envmap image, no exception.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
@@ -10,6 +12,8 @@ import path from 'node:path';
 import { mirrorbake, REPO_ROOT, SHARED, WEB_ROOT } from './helpers/cli.mjs';
 import { chromiumPath, openHarness } from './helpers/browser.mjs';
 import { encodePng } from './helpers/png.mjs';
+import { parseGlb, writeGlb } from './helpers/glb.mjs';
+import { crc32 } from '../src/MirrorBakeTable.js';
 import { fresnelConductor, resolveMetal } from '../src/MirrorBakeMetals.js';
 
 const OUT = path.join( WEB_ROOT, 'test/out/browser' );
@@ -84,6 +88,101 @@ for ( const scene of scenes ) {
 		console.log( `# ${scene.name}: ${JSON.stringify( summary )}` );
 		fs.writeFileSync( path.join( OUT, `${scene.name}_psnr.json` ), JSON.stringify( summary, null, 1 ) );
 		for ( const [ mode, m ] of Object.entries( summary ) ) assert.ok( m.psnr_masked_db >= MIN_PSNR_DB, `${scene.name} ${mode}: ${m.psnr_masked_db} dB against the CPU's ${CPU_MODE[ mode ]} (need ${MIN_PSNR_DB})` );
+
+	} );
+
+}
+
+/** Pixels (RGBA, 8 bits) whose colour differs by more than `tolerance` in a channel. */
+function differingPixels( a, b, tolerance = 0 ) {
+
+	let n = 0;
+	for ( let i = 0; i < a.length; i += 4 ) if ( Math.max( Math.abs( a[ i ] - b[ i ] ), Math.abs( a[ i + 1 ] - b[ i + 1 ] ), Math.abs( a[ i + 2 ] - b[ i + 2 ] ) ) > tolerance ) n ++;
+	return n;
+
+}
+
+/** The GLB at `file` with every triangle side's direction mask set to pool entry `entry` (0 empty, 1 full), resealed. */
+function withEveryMask( file, entry ) {
+
+	const glb = parseGlb( fs.readFileSync( file ) );
+	const m = glb.json.meshes[ 0 ].primitives[ 0 ].extensions.MIRRORBAKE_self_reflection.directionMasks;
+	const bin = Buffer.from( glb.bin );
+	const at = ( view ) => glb.json.bufferViews[ view ].byteOffset ?? 0;
+	const index = new Uint32Array( bin.buffer, bin.byteOffset + at( m.index ), glb.json.bufferViews[ m.index ].byteLength / 4 );
+	index.fill( entry );
+	m.crc32 = crc32( [ index, new Uint8Array( bin.buffer, bin.byteOffset + at( m.words ), glb.json.bufferViews[ m.words ].byteLength ) ] );
+	return writeGlb( glb.json, bin );
+
+}
+
+for ( const scene of scenes ) {
+
+	test( `${scene.name}: hybrid with direction masks is the web's raytrace and traces what the CPU's conservative flag does`, { skip, timeout: 600_000 }, async () => {
+
+		const name = `${scene.name}_masks`;
+		const glb = path.join( OUT, `${name}.glb` );
+		assert.match( mirrorbake( 'export', scene.mesh, '--masks', '-o', glb ), /direction masks/ );
+		const mask = path.join( OUT, `${name}_mask.png` );
+		const view = [ '--env', scene.env, ...cameraArgs( scene.camera ), '--size', `${SIZE}x${SIZE}`, '--spp', 1 ];
+		const cpuRaytrace = path.join( OUT, `${name}_cpu_raytrace.png` );
+		mirrorbake( 'render', glb, '--table', glb, '--mode', 'raytrace', ...view, '-o', cpuRaytrace, '--mask', mask );
+		const cpu = {};
+		for ( const flag of [ 'conservative', 'table' ] ) cpu[ flag ] = JSON.parse( mirrorbake( 'render', glb, '--table', glb, '--mode', 'hybrid', '--hybrid-flag', flag, ...view, '--json', '-o', path.join( OUT, `${name}_cpu_hybrid_${flag}.png` ) ) );
+
+		const result = await harness.render( { glb: `/out/${name}.glb`, env: `/env/${scene.env}.exr`, modes: [ 'hybrid', { mode: 'hybrid', hybridFlag: 'table' }, 'raytrace' ], camera: scene.camera, width: SIZE, height: SIZE } );
+		assert.deepEqual( result.warnings, [] );
+		assert.deepEqual( harness.errors, [] );
+		const [ masks, table, raytrace ] = result.results;
+		assert.equal( masks.hybridFlag, 'conservative' );
+		assert.equal( table.hybridFlag, 'table' );
+		const psnr = {};
+		for ( const [ flag, r ] of [ [ 'conservative', masks ], [ 'table', table ], [ 'raytrace', raytrace ] ] ) {
+
+			const web = path.join( OUT, `${name}_web_${flag}.png` );
+			savePixels( web, r.pixels );
+			psnr[ flag ] = JSON.parse( mirrorbake( 'compare', web, cpuRaytrace, '--mask', mask ) ).psnr_masked_db;
+
+		}
+
+		const px = ( r ) => Buffer.from( r.pixels, 'base64' );
+		const summary = {
+			psnr_vs_cpu_raytrace_db: Object.fromEntries( Object.entries( psnr ).map( ( [ k, v ] ) => [ k, +v.toFixed( 2 ) ] ) ),
+			traced_web: { conservative: masks.traced.tracedPixels, table: table.traced.tracedPixels, of: masks.traced.objectPixels },
+			traced_cpu: { conservative: cpu.conservative.traced_samples, table: cpu.table.traced_samples, of: cpu.conservative.object_samples },
+			differ_from_web_raytrace: { conservative: differingPixels( px( masks ), px( raytrace ), 1 ), table: differingPixels( px( table ), px( raytrace ), 1 ) },
+		};
+		console.log( `# ${name}: ${JSON.stringify( summary )}` );
+		fs.writeFileSync( path.join( OUT, `${name}.json` ), JSON.stringify( summary, null, 1 ) );
+
+		// The conservative hybrid is raytrace: every pixel, up to float noise
+		assert.equal( summary.differ_from_web_raytrace.conservative, 0 );
+		assert.ok( psnr.conservative >= MIN_PSNR_DB && psnr.conservative >= psnr.table, JSON.stringify( psnr ) );
+		// And the masks decide: another share than the table flag's, neither none nor all
+		assert.notEqual( masks.traced.tracedPixels, table.traced.tracedPixels );
+		assert.ok( masks.traced.share > 0.01 && masks.traced.share < 0.5, `traced share ${masks.traced.share}` );
+		// The same decisions as the CPU's (mirrorbake_core::visibility): the web rasterises a few
+		// silhouette pixels more or less than the CPU's rays hit, nothing else may differ
+		const slack = Math.abs( masks.traced.objectPixels - cpu.conservative.object_samples ) + 0.002 * cpu.conservative.object_samples;
+		for ( const [ flag, r ] of [ [ 'conservative', masks ], [ 'table', table ] ] ) {
+
+			assert.ok( Math.abs( r.traced.tracedPixels - cpu[ flag ].traced_samples ) <= slack, `${flag}: the web traces ${r.traced.tracedPixels}, the CPU ${cpu[ flag ].traced_samples} (slack ${slack})` );
+
+		}
+
+		if ( scene !== scenes[ 0 ] ) return;
+		// Masks that are wrong show: all empty (only grazing directions traced) loses
+		// self-reflections that raytrace has; all full traces everything
+		const small = { env: `/env/${scene.env}.exr`, camera: scene.camera, width: SIZE / 2, height: SIZE / 2 };
+		fs.writeFileSync( path.join( OUT, `${name}_empty.glb` ), withEveryMask( glb, 0 ) );
+		fs.writeFileSync( path.join( OUT, `${name}_full.glb` ), withEveryMask( glb, 1 ) );
+		const empty = await harness.render( { ...small, glb: `/out/${name}_empty.glb`, modes: [ 'hybrid', 'raytrace' ] } );
+		const full = await harness.render( { ...small, glb: `/out/${name}_full.glb`, modes: [ 'hybrid' ] } );
+		assert.deepEqual( [ ...empty.warnings, ...full.warnings ], [] );
+		assert.ok( empty.results[ 0 ].traced.share < 0.01, `empty masks: traced share ${empty.results[ 0 ].traced.share}` );
+		const missed = differingPixels( px( empty.results[ 0 ] ), px( empty.results[ 1 ] ), 1 );
+		assert.ok( missed > 100, `empty masks: only ${missed} pixels differ from raytrace` );
+		assert.equal( full.results[ 0 ].traced.share, 1 );
 
 	} );
 
@@ -218,9 +317,11 @@ test( 'moving the object and the camera together changes nothing', { skip, timeo
 
 	// The table is looked up in the object's own space: translating both, or turning both and the
 	// environment about +Y, must give the same image (up to float rounding)
+	// So are the direction masks: hybrid with both flags
 	const scene = scenes[ 0 ];
 	const size = 128;
-	const base = { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: [ 'table-pixel', 'hybrid' ], width: size, height: size };
+	if ( ! fs.existsSync( path.join( OUT, `${scene.name}_masks.glb` ) ) ) mirrorbake( 'export', scene.mesh, '--masks', '-o', path.join( OUT, `${scene.name}_masks.glb` ) );
+	const base = { glb: `/out/${scene.name}_masks.glb`, env: `/env/${scene.env}.exr`, modes: [ 'table-pixel', 'hybrid', { mode: 'hybrid', hybridFlag: 'table' } ], width: size, height: size };
 	const reference = await harness.render( { ...base, camera: scene.camera } );
 	const shift = [ 1.5, - 0.5, 2 ];
 	const moved = await harness.render( { ...base, camera: { ...scene.camera, origin: scene.camera.origin.map( ( x, i ) => x + shift[ i ] ), target: scene.camera.target.map( ( x, i ) => x + shift[ i ] ) }, objectPosition: shift } );
@@ -234,7 +335,7 @@ test( 'moving the object and the camera together changes nothing', { skip, timeo
 			const x = Buffer.from( reference.results[ i ].pixels, 'base64' ), y = Buffer.from( other.results[ i ].pixels, 'base64' );
 			let differ = 0;
 			for ( let p = 0; p < x.length; p += 4 ) if ( Math.abs( x[ p ] - y[ p ] ) + Math.abs( x[ p + 1 ] - y[ p + 1 ] ) + Math.abs( x[ p + 2 ] - y[ p + 2 ] ) > 6 ) differ ++;
-			assert.ok( differ <= size * size * 0.005, `${name} ${reference.results[ i ].mode}: ${differ} of ${size * size} pixels differ` );
+			assert.ok( differ <= size * size * 0.005, `${name} ${reference.results[ i ].mode} (${reference.results[ i ].hybridFlag}): ${differ} of ${size * size} pixels differ` );
 
 		}
 
@@ -290,13 +391,20 @@ test( 'a Radiance .hdr environment through three\'s HDRLoader matches the CPU', 
 test( 'hybrid draws the same image in one pass and in its stencil passes', { skip, timeout: 300_000 }, async () => {
 
 	const scene = scenes[ 0 ];
-	const base = { glb: `/out/${scene.name}.glb`, env: `/env/${scene.env}.exr`, modes: [ 'hybrid' ], camera: scene.camera, width: 192, height: 192 };
-	const passes = await harness.render( { ...base, hybridStencil: true } );
-	const single = await harness.render( { ...base, hybridStencil: false } );
-	const a = Buffer.from( passes.results[ 0 ].pixels, 'base64' ), b = Buffer.from( single.results[ 0 ].pixels, 'base64' );
-	let differ = 0;
-	for ( let i = 0; i < a.length; i += 4 ) if ( a[ i ] !== b[ i ] || a[ i + 1 ] !== b[ i + 1 ] || a[ i + 2 ] !== b[ i + 2 ] ) differ ++;
-	assert.equal( differ, 0, `${differ} pixels differ` );
+	// The table flag (teapot.glb has no masks) and the direction masks
+	const masks = path.join( OUT, `${scene.name}_masks.glb` );
+	if ( ! fs.existsSync( masks ) ) mirrorbake( 'export', scene.mesh, '--masks', '-o', masks );
+	for ( const [ glb, flag ] of [ [ `${scene.name}.glb`, 'table' ], [ `${scene.name}_masks.glb`, 'conservative' ] ] ) {
+
+		const base = { glb: `/out/${glb}`, env: `/env/${scene.env}.exr`, modes: [ 'hybrid' ], camera: scene.camera, width: 192, height: 192 };
+		const passes = await harness.render( { ...base, hybridStencil: true } );
+		const single = await harness.render( { ...base, hybridStencil: false } );
+		assert.equal( passes.results[ 0 ].hybridFlag, flag );
+		const differ = differingPixels( Buffer.from( passes.results[ 0 ].pixels, 'base64' ), Buffer.from( single.results[ 0 ].pixels, 'base64' ) );
+		assert.equal( differ, 0, `${glb}: ${differ} pixels differ` );
+
+	}
+
 	assert.deepEqual( harness.errors, [] );
 
 } );

@@ -43,6 +43,8 @@ test( 'the demo loads, switches modes and environments, and takes dropped files'
 	await page.waitForFunction( () => /traced share/.test( document.getElementById( 'hud' ).textContent ), null, { timeout: 120_000 } );
 	const hud = () => page.evaluate( () => document.getElementById( 'hud' ).textContent );
 	assert.match( await hud(), /teapot: 1 baked mesh/ );
+	// Exported without --masks: hybrid says it uses the table's flag
+	assert.match( await hud(), /traced share [\d.]+ % of the object's pixels \(table flag/ );
 	assert.match( await hud(), /load to first frame \d+ ms/ );
 	assert.match( await hud(), /ms\/frame/ );
 

@@ -1,7 +1,7 @@
 // Compiled with `tsc --noEmit` by test/types.test.mjs: the README's usage, typed.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
-import { GLTFMirrorBakeExtension, MirrorBakeBackground, MirrorBakeMaterial, MirrorBakeMode, MODES } from 'mirrorbake-three';
+import { GLTFMirrorBakeExtension, MirrorBakeBackground, MirrorBakeMaterial, MirrorBakeMode, MirrorBakeHybridFlag, MODES } from 'mirrorbake-three';
 
 export async function show( renderer: THREE.WebGLRenderer, envMap: THREE.Texture ): Promise<number> {
 
@@ -21,6 +21,10 @@ export async function show( renderer: THREE.WebGLRenderer, envMap: THREE.Texture
 			o.material.metal = 'gold';
 			const gold = o.material.metal;
 			if ( gold ) o.material.metal = { eta: gold.eta, k: [ 3, 2, 1 ] };
+			const masks = o.material.table?.directionMasks;
+			const flag: MirrorBakeHybridFlag = masks && masks.entries > 2 ? 'conservative' : 'table';
+			o.material.hybridFlag = flag;
+			if ( o.material.effectiveHybridFlag !== flag ) throw new Error( 'unexpected hybrid flag' );
 			share = o.material.measureTracedShare( renderer, o, camera ).share;
 
 		}

@@ -6,7 +6,7 @@
  *
  * Per expanded vertex (MirrorBakeGeometry): position, normal, mbCorners (the triangle's three
  * vertex indices), mbBary (this corner's barycentric one-hot), mbFaceNormal (the triangle's
- * geometric normal by its winding).
+ * geometric normal by its winding), mbTriangle (its index in the source geometry).
  */
 import { BVHShaderGLSL } from 'three-mesh-bvh';
 import { common } from './common.glsl.js';
@@ -17,11 +17,13 @@ export const vertexShader = /* glsl */`
 in vec3 mbCorners;
 in vec3 mbBary;
 in vec3 mbFaceNormal;
+in float mbTriangle;
 
 out vec3 vPosition;
 out vec3 vBary;
 flat out uvec3 vCorners;
 flat out vec3 vFaceNormal;
+flat out uint vTriangle;
 
 // The same depth in the depth pre-pass and the hybrid passes (depthFunc EQUAL)
 invariant gl_Position;
@@ -31,6 +33,7 @@ void main() {
 	vBary = mbBary;
 	vCorners = uvec3( mbCorners );
 	vFaceNormal = mbFaceNormal;
+	vTriangle = uint( mbTriangle );
 	gl_Position = projectionMatrix * modelViewMatrix * vec4( position, 1.0 );
 }
 `;
@@ -120,6 +123,7 @@ in vec3 vPosition;
 in vec3 vBary;
 flat in uvec3 vCorners;
 flat in vec3 vFaceNormal;
+flat in uint vTriangle;
 
 // The camera ray through this fragment's pixel centre (CameraRays::direction)
 vec3 mbCameraRay() {
@@ -211,10 +215,16 @@ void main() {
 	}
 
 #elif defined( MB_HYBRID ) || defined( MB_RAYTRACE )
-#if defined( MB_HYBRID ) && ! defined( MB_TRACE_PASS )
-	// The flag: the back of a triangle (no table), a mirror direction below the triangle itself
-	// (it hits the neighbours, which no vertex table knows), or a corner of the view direction's
-	// cell with k ≠ 1 in any of the three vertex tables
+#if defined( MB_HYBRID ) && ! defined( MB_TRACE_PASS ) && defined( MB_DIRECTION_MASKS )
+	// The conservative flag (hybrid.wgsl): r's cell in the direction mask of the side the view
+	// ray arrives on, or r below the triangle. p0..p2 and r are in the object's space, the baked
+	// mesh's, where the masks were made
+	traced = mbMaskMayHit( vTriangle, backFacing ? 1u : 0u, p0, p1, p2, r );
+#elif defined( MB_HYBRID ) && ! defined( MB_TRACE_PASS )
+	// The table flag (a file without masks, or hybridFlag 'table'; it can miss): the back of a
+	// triangle (no table), a mirror direction below the triangle itself (it hits the neighbours,
+	// which no vertex table knows), or a corner of the view direction's cell with k ≠ 1 in any of
+	// the three vertex tables
 	traced = backFacing || dot( r, ng ) < 0.0;
 	for ( int i = 0; i < 3; i ++ ) traced = traced || mbMaySelfReflect( vCorners[ i ], - d );
 #else

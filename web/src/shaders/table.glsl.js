@@ -7,10 +7,17 @@
  *   mbWordOffsets R32UI, V·W words: entry index of the word's first flagged sample
  *   mbEntries     R32UI: per flagged sample k << 16 | exit index
  *
+ * hybrid's direction masks (MB_DIRECTION_MASKS; mirrorbake_core::visibility, and its WGSL port
+ * crates/mirrorbake-gpu/src/shaders/direction_masks.wgsl, line for line):
+ *
+ *   mbMaskIndex   R32UI, 2 per triangle: pool entry of triangle t's side (2t + side, 0 the front)
+ *   mbMaskWords   R32UI, 8 per pool entry: bit c % 32 of word 8e + c / 32 is cell c of entry e
+ *
  * and the vertex data of vertex.glsl.js.
  * Expects envObject( d ) (a direction of the object's space → radiance) and vertex.glsl.js first.
  * Defines: MB_WORDS (W), MB_AZIMUTHS, MB_RINGS (sample grid), MB_EXIT_AZIMUTHS, MB_EXIT_RINGS,
- * MB_FLAG_ONLY when the table holds flags only.
+ * MB_FLAG_ONLY when the table holds flags only, MB_DIRECTION_MASKS when it has direction masks
+ * and hybrid uses them.
  */
 export const table = /* glsl */`
 #define MB_TRAPPED 0u
@@ -169,4 +176,60 @@ bool mbMaySelfReflect( uint v, vec3 wo ) {
 	}
 	return false;
 }
+
+#ifdef MB_DIRECTION_MASKS
+// hybrid's conservative flag: per triangle and side, a 256-bit mask of the directions (cells of
+// the hemi-octahedral 16 × 16 grid in the triangle's own frame) in which a mirror ray leaving it
+// may hit the object again (docs/hybrid.md says why it cannot miss)
+uniform highp usampler2D mbMaskIndex;
+uniform highp usampler2D mbMaskWords;
+
+#define MB_MASK_GRID 16u
+#define MB_MASK_EMPTY 0u
+#define MB_MASK_FULL 1u
+#define MB_NO_CELL 0xffffffffu
+
+// glam's normalize_or_zero: v · (1 / |v|), or 0 when that is not finite
+vec3 mbNormalizeOrZero( vec3 v ) {
+	float len = length( v );
+	float rcp = 1.0 / len;
+	if ( len > 0.0 && rcp > 0.0 && rcp <= 3.4e38 ) return v * rcp;
+	return vec3( 0.0 );
+}
+
+// visibility::cell_of_local: the cell of a direction in the triangle's frame (z ≥ 0), or
+// MB_NO_CELL below the horizon
+uint mbCellOfLocal( vec3 d ) {
+	if ( ! ( d.z >= 0.0 ) ) return MB_NO_CELL;
+	float s = abs( d.x ) + abs( d.y ) + d.z;
+	if ( ! ( s > 0.0 ) ) return MB_NO_CELL;
+	float u = d.x / s;
+	float v = d.y / s;
+	float halfGrid = float( MB_MASK_GRID ) * 0.5;
+	// Rust's "as u32" saturates: negatives to 0
+	uint i = min( uint( max( ( u + v + 1.0 ) * halfGrid, 0.0 ) ), MB_MASK_GRID - 1u );
+	uint j = min( uint( max( ( v - u + 1.0 ) * halfGrid, 0.0 ) ), MB_MASK_GRID - 1u );
+	return j * MB_MASK_GRID + i;
+}
+
+// DirectionMasks::may_hit for triangle tri with vertices p0, p1, p2 (the mesh's winding), the ray
+// leaving side (0 front, 1 back) along r (the object's space, the masks' own, unit)
+bool mbMaskMayHit( uint tri, uint side, vec3 p0, vec3 p1, vec3 p2, vec3 r ) {
+	uint e = mbFetchU( mbMaskIndex, 2u * tri + side );
+	if ( e == MB_MASK_FULL ) return true;
+	// triangle_frame
+	vec3 n = mbNormalizeOrZero( cross( p1 - p0, p2 - p0 ) );
+	vec3 x = mbNormalizeOrZero( p1 - p0 );
+	if ( n == vec3( 0.0 ) || x == vec3( 0.0 ) ) return true;
+	vec3 z = side == 1u ? - n : n;
+	x = mbNormalizeOrZero( x - z * dot( x, z ) );
+	if ( x == vec3( 0.0 ) ) return true;
+	// Still below the horizon is traced: the mask covers the hemisphere only
+	if ( e == MB_MASK_EMPTY ) return ! ( dot( r, z ) >= 0.0 );
+	vec3 y = cross( z, x );
+	uint c = mbCellOfLocal( vec3( dot( r, x ), dot( r, y ), dot( r, z ) ) );
+	if ( c == MB_NO_CELL ) return true;
+	return ( ( mbFetchU( mbMaskWords, e * 8u + c / 32u ) >> ( c % 32u ) ) & 1u ) != 0u;
+}
+#endif
 `;

@@ -36,6 +36,13 @@ export function tableInputs( glb, name = 'MIRRORBAKE_self_reflection' ) {
 	const ext = primitive.extensions[ name ];
 	const views = {};
 	for ( const key of [ 'mask', 'wordOffsets', 'entries' ] ) if ( Number.isInteger( ext[ key ] ) ) views[ key ] = glb.view( ext[ key ] );
+	if ( ext.directionMasks ) {
+
+		views.directionMasks = {};
+		for ( const key of [ 'index', 'words' ] ) if ( Number.isInteger( ext.directionMasks[ key ] ) ) views.directionMasks[ key ] = glb.view( ext.directionMasks[ key ] );
+
+	}
+
 	const mesh = {
 		position: glb.accessor( primitive.attributes.POSITION ),
 		normal: glb.accessor( primitive.attributes.NORMAL ),
@@ -43,5 +50,24 @@ export function tableInputs( glb, name = 'MIRRORBAKE_self_reflection' ) {
 		index: glb.accessor( primitive.indices ),
 	};
 	return { ext, views, mesh };
+
+}
+
+/** A GLB of `json` and the binary chunk `bin` (what parseGlb reads back); the JSON padded with spaces. */
+export function writeGlb( json, bin ) {
+
+	let text = JSON.stringify( json );
+	while ( text.length % 4 ) text += ' ';
+	const header = Buffer.alloc( 20 );
+	header.writeUInt32LE( 0x46546c67, 0 );
+	header.writeUInt32LE( 2, 4 );
+	header.writeUInt32LE( text.length, 12 );
+	header.write( 'JSON', 16, 'ascii' );
+	const binHeader = Buffer.alloc( 8 );
+	binHeader.writeUInt32LE( bin.length, 0 );
+	binHeader.write( 'BIN\0', 4, 'latin1' );
+	const out = Buffer.concat( [ header, Buffer.from( text ), binHeader, bin ] );
+	out.writeUInt32LE( out.length, 8 );
+	return out;
 
 }
