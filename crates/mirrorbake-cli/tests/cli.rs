@@ -616,6 +616,9 @@ fn bake_stores_the_direction_masks_that_hybrid_reads() {
     let glb = |f: &str| std::fs::read(p.join(f)).unwrap();
     assert_eq!(glb("m.glb"), glb("computed.glb"), "the table's masks and masks computed at export are the same bytes");
     assert!(glb("plain.glb").len() < glb("m.glb").len());
+    // `info` reads the GLB: its format, the same masks, and its views
+    assert!(info("m.glb").contains("format         GLB") && info("m.glb").contains("hybrid masks   20 distinct") && info("m.glb").contains("masks_words"), "{}", info("m.glb"));
+    assert!(info("plain.glb").contains("hybrid masks   none") && info("plain.glb").contains("mesh+json"), "{}", info("plain.glb"));
     let from_glb = |f: &str, out: &str| run_in(p, &["render", f, "--size", "40x40", "--mode", "hybrid", "--json", "-o", out]);
     let (d, e) = (from_glb("m.glb", "d.png"), from_glb("plain.glb", "e.png"));
     assert_ok(&d, "render hybrid from a GLB with masks");

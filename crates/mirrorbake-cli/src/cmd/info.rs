@@ -1,13 +1,14 @@
-//! `mirrorbake info TABLE`: header, encoding, a per-part size breakdown and statistics.
+//! `mirrorbake info TABLE`: header, encoding, a per-part size breakdown and statistics; for a
+//! GLB from `mirrorbake export`, its table's views and the rest of the file.
 
 use anyhow::{Context, Result};
 use mirrorbake_core::table::shard::is_shard_file;
-use mirrorbake_core::table::{BakedMesh, Contents, Shard, Table};
+use mirrorbake_core::table::{BakedMesh, Contents, Part, Shard, Table};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A table (or shard) written by `mirrorbake bake`.
+    /// A table (or shard) written by `mirrorbake bake`, or a GLB written by `mirrorbake export`.
     pub table: PathBuf,
     /// Also check that the table belongs to this mesh (file or built-in name).
     #[arg(long)]
@@ -17,7 +18,12 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let name = a.table.display().to_string();
     let bytes = std::fs::read(&a.table).with_context(|| format!("{name}: cannot read"))?;
-    let (table, parts, shard) = if is_shard_file(&bytes) {
+    let (table, parts, shard) = if bytes.starts_with(b"glTF") {
+        // The table in the GLB's texture layout (docs/gltf-extension.md), its views uncompressed
+        let (_, table) = mirrorbake_assets::baked_glb::read_baked_glb(&name, &bytes)?;
+        let parts = glb_parts(&table, bytes.len() as u64);
+        (table, parts, None)
+    } else if is_shard_file(&bytes) {
         let (shard, parts) = Shard::from_bytes_with_parts(&name, &bytes)?;
         let range = shard.vertices();
         (shard.table, parts, Some((range, shard.mesh_vertex_count)))
@@ -29,7 +35,12 @@ pub fn run(a: Args) -> Result<()> {
     let enc = h.encoding();
     let total: u64 = parts.iter().map(|p| p.stored_bytes).sum();
     println!("table          {}", a.table.display());
-    println!("format         version {}, encoding {} (word {:#x})", h.version, enc, h.encoding);
+    if bytes.starts_with(b"glTF") {
+        use mirrorbake_assets::baked_glb::{EXTENSION, EXTENSION_VERSION};
+        println!("format         GLB, glTF extension {EXTENSION} version {EXTENSION_VERSION} (the texture layout); as a table file: version {}, encoding {enc}", h.version);
+    } else {
+        println!("format         version {}, encoding {} (word {:#x})", h.version, enc, h.encoding);
+    }
     println!(
         "contents       {}",
         match enc.contents {
@@ -88,4 +99,23 @@ pub fn run(a: Args) -> Result<()> {
         println!("mesh check     {spec}: matches");
     }
     Ok(())
+}
+
+/// The parts of a GLB written by `export`: the extension's buffer views (stored as they are
+/// used, so raw and stored alike) and everything else (mesh, JSON, container) as `mesh+json`.
+fn glb_parts(table: &Table, file_bytes: u64) -> Vec<Part> {
+    let layout = mirrorbake_assets::baked_glb::TextureLayout::of(table);
+    let word_bytes = |n: usize| 4 * n as u64;
+    let mut views = vec![("mask", word_bytes(layout.mask.len()))];
+    if !table.is_flag_only() {
+        views.push(("wordOffsets", word_bytes(layout.word_offsets.len())));
+        views.push(("entries", word_bytes(layout.entries.len())));
+    }
+    if let Some(m) = &table.masks {
+        views.push(("masks_index", word_bytes(m.index.len())));
+        views.push(("masks_words", word_bytes(m.words.len())));
+    }
+    let table_bytes: u64 = views.iter().map(|v| v.1).sum();
+    views.push(("mesh+json", file_bytes.saturating_sub(table_bytes)));
+    views.into_iter().map(|(name, bytes)| Part { name, raw_bytes: bytes, stored_bytes: bytes }).collect()
 }
