@@ -405,16 +405,19 @@ fn direction_masks<'a>(file: &str, m: &Value, mesh: &Mesh, view_bytes: &dyn Fn(u
     if grid != GRID as u64 {
         return Err(bad(format!(".grid is {grid}; this build reads {GRID} × {GRID} cells")));
     }
-    let words = |name: &str, expected: Option<u64>| -> Result<(Vec<u32>, &'a [u8]), AssetError> {
-        let b = view_bytes(field(name)?)?;
-        if expected.is_some_and(|n| b.len() as u64 != 4 * n) || b.len() % 4 != 0 {
-            return Err(bad(format!(".{name}: {} bytes, but the counts need {}", b.len(), 4 * expected.unwrap_or(0))));
+    let words = |name: &str, expected_words: u64| -> Result<(Vec<u32>, &'a [u8]), AssetError> {
+        let index = field(name)?;
+        let b = view_bytes(index).map_err(|_| bad(format!(".{name}: buffer view {index} does not exist or lies outside the binary chunk")))?;
+        if b.len() as u64 != 4 * expected_words {
+            return Err(bad(format!(".{name}: {} bytes, but the counts need {}", b.len(), 4 * expected_words)));
         }
         Ok((b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(), b))
     };
     let entries = field("entries")?;
-    let (index, index_bytes) = words("index", Some(2 * mesh.triangle_count() as u64))?;
-    let (pool, pool_bytes) = words("words", entries.checked_mul(WORDS as u64))?;
+    // (4 bytes a word: no count whose bytes overflow a u64 can match a view)
+    let pool_words = entries.checked_mul(4 * WORDS as u64).map(|_| entries * WORDS as u64).ok_or_else(|| bad(format!(".entries is {entries}: more masks than any file holds")))?;
+    let (index, index_bytes) = words("index", 2 * mesh.triangle_count() as u64)?;
+    let (pool, pool_bytes) = words("words", pool_words)?;
     let mut crc = crc32fast::Hasher::new();
     crc.update(index_bytes);
     crc.update(pool_bytes);

@@ -218,6 +218,15 @@ fn direction_masks_round_trip_and_are_refused_when_damaged() {
     // A pool entry count the words do not hold
     let entries = format!("\"entries\":{}", masks.entries());
     expect_err(&with_json(&glb, &json.replace(&entries, &format!("\"entries\":{}", masks.entries() + 1))), "bytes, but the counts need");
+    // Counts whose bytes overflow 64 bits (a check that overflowed would accept or panic)
+    for huge in [1u64 << 58, 1 << 59, 1 << 60, 1 << 61, u64::MAX] {
+        let edited = with_json(&glb, &json.replace(&entries, &format!("\"entries\":{huge}")));
+        // 2^58 masks are 2^63 bytes, which a u64 still counts
+        expect_err(&edited, if huge == 1 << 58 { "bytes, but the counts need 9223372036854775808" } else { "more masks than any file holds" });
+    }
+    // A view that is not there
+    let index_view = format!("\"index\":{}", json.split("\"index\":").nth(1).unwrap().split(&[',', '}'][..]).next().unwrap());
+    expect_err(&with_json(&glb, &json.replace(&index_view, "\"index\":999")), ".index: buffer view 999 does not exist");
     // An index past the pool, resealed so that only the structure is wrong
     // (the index and then the words end the binary chunk, which needs no padding: all words)
     let index_at = glb.len() - 4 * (masks.words.len() + masks.index.len());

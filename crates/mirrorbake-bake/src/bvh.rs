@@ -2,7 +2,7 @@
 //! (PLOC + reinsertion over every node: [`binary_tree`]); we collapse it into a 4-wide BVH with
 //! uncompressed f32 child boxes and leaves of up to 4 triangles, and traverse it with 4-wide SIMD
 //! box and triangle tests (SSE2 on x86-64, which every x86-64 CPU has; plain arrays elsewhere).
-//! On CPUs with AVX2 closest hits walk an 8-wide tree over the same leaves instead (`bvh/wide.rs`,
+//! On CPUs with AVX2 closest and any hits walk an 8-wide tree over the same leaves instead (`bvh/wide.rs`,
 //! chosen at run time; `MIRRORBAKE_BVH_WIDTH=4` keeps the 4-wide one): 1.14 × the bake's rays/s
 //! on the teapot, the same tables byte for byte (docs/figures.md).
 //! Closest-hit queries return the triangle, its barycentrics and the distance.

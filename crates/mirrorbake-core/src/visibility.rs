@@ -12,7 +12,7 @@
 //!
 //! This module is what every renderer shares: the map ([`cell_of_local`]), the frame
 //! ([`triangle_frame`]), the stored masks ([`DirectionMasks`]) and their test
-//! ([`DirectionMasks::may_hit`]). WGSL (`mirrorbake-gpu/src/shaders/hybrid.wgsl`) and GLSL
+//! ([`DirectionMasks::may_hit`]). WGSL (`mirrorbake-gpu/src/shaders/direction_masks.wgsl`) and GLSL
 //! (`web/src/shaders/table.glsl.js`) repeat `cell_of_local` and `triangle_frame` line for line.
 
 use crate::glam::Vec3;

@@ -57,15 +57,19 @@ pub fn run(a: Args) -> Result<()> {
         Some(path) => inputs::read_table(path)?,
         None => inputs::bake_with_progress(&mesh, &inputs::bake_params(&a.samples, a.max_bounces)?, a.threads, masks)?.table,
     };
-    if masks && table.masks.is_none() {
-        table.masks = Some(inputs::compute_direction_masks(&mesh, Some(&table)));
-    }
     if contents == Some(Contents::FlagOnly) && !table.is_flag_only() {
         table = table.to_flag_only();
     } else if contents == Some(Contents::Full) && table.is_flag_only() {
         anyhow::bail!("--preset compact: {} is a flag-only table, which has no exit directions; bake with --preset compact", a.table.as_ref().map(|p| p.display().to_string()).unwrap_or_default());
     }
     let table_name = a.table.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "the table".into());
+    if masks && table.masks.is_none() {
+        // Seconds to minutes of work: only for a table that is this mesh's
+        if table.header.mesh_fingerprint != mesh.fingerprint() {
+            anyhow::bail!("{table_name} was baked from another mesh (fingerprint {:016x}) than {} ({:016x})", table.header.mesh_fingerprint, mesh.source(), mesh.fingerprint());
+        }
+        table.masks = Some(inputs::compute_direction_masks(&mesh, Some(&table), "into the GLB"));
+    }
     let bytes = mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &table, &stem).map_err(anyhow::Error::msg).with_context(|| format!("exporting {} with {table_name}", mesh.source()))?;
     mirrorbake_core::table::format::write_atomic(&output, &bytes).with_context(|| format!("{}: cannot write", output.display()))?;
     let layout = mirrorbake_assets::baked_glb::TextureLayout::of(&table);
@@ -77,7 +81,7 @@ pub fn run(a: Args) -> Result<()> {
         mesh.vertex_count(),
         mesh.triangle_count(),
         if table.is_flag_only() { "flags" } else { "compact" },
-        if table.masks.is_some() { format!(" with hybrid's direction masks ({mask_bytes} bytes)") } else { String::new() },
+        if table.masks.is_some() { format!(" with hybrid's direction masks of {mask_bytes} bytes") } else { String::new() },
         table.sample_count(),
         table.header.params.max_bounces,
         bytes.len(),

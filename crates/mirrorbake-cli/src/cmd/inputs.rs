@@ -112,13 +112,19 @@ pub fn embedded_table(mesh_spec: &str) -> Option<std::path::PathBuf> {
 
 /// The table at `path`, or one baked now with the bake's defaults when `path` is `None`.
 /// Hybrid's direction masks for a table that lacks them (or for no table), with a line on
-/// stderr saying what they cost and how to store them.
-pub fn compute_direction_masks(mesh: &Mesh, table: Option<&Table>) -> mirrorbake_core::visibility::DirectionMasks {
+/// stderr saying what they cost and where they go: `stored` (e.g. "into the GLB"), or "" for
+/// masks used once and how to store them.
+pub fn compute_direction_masks(mesh: &Mesh, table: Option<&Table>, stored: &str) -> mirrorbake_core::visibility::DirectionMasks {
     let start = std::time::Instant::now();
     let bvh = mirrorbake_bake::bvh::Bvh::build(mesh);
     let offset_scale = table.map_or(mirrorbake_core::table::DEFAULT_OFFSET_SCALE, |t| t.header.params.offset_scale);
     let masks = mirrorbake_bake::visibility::direction_masks(mesh, &bvh, offset_scale);
-    eprintln!("computed hybrid's direction masks in {:.2} s (bake with --masks to store them in the table)", start.elapsed().as_secs_f64());
+    let secs = start.elapsed().as_secs_f64();
+    if stored.is_empty() {
+        eprintln!("computed hybrid's direction masks in {secs:.2} s (bake with --masks to store them in the table)");
+    } else {
+        eprintln!("computed hybrid's direction masks in {secs:.2} s, {stored}");
+    }
     masks
 }
 

@@ -295,7 +295,7 @@ fn render_gpu(
     let mut renderer = mirrorbake_gpu::GpuRenderer::new(mesh, table, env)?;
     renderer.material = material;
     if conservative && !renderer.has_direction_masks() {
-        renderer.set_direction_masks(&super::inputs::compute_direction_masks(mesh, table))?;
+        renderer.set_direction_masks(&super::inputs::compute_direction_masks(mesh, table, ""))?;
     }
     renderer.render_counted(mode, view)
 }

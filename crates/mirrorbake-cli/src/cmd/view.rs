@@ -39,7 +39,7 @@ pub fn run(a: Args) -> Result<()> {
     let (mut table, _) = inputs::table_for(&mesh, table_path.as_deref(), 8, None)?;
     // Hybrid's conservative flag (docs/hybrid.md): the table's masks, else computed now
     if table.masks.is_none() {
-        table.masks = Some(inputs::compute_direction_masks(&mesh, Some(&table)));
+        table.masks = Some(inputs::compute_direction_masks(&mesh, Some(&table), ""));
     }
     let mode = a.mode.as_deref().map(str::parse::<Mode>).transpose().map_err(anyhow::Error::msg)?;
     let screenshot = match a.screenshot {
