@@ -303,7 +303,8 @@ pub fn read_baked_glb(file: &str, bytes: &[u8]) -> Result<(Mesh, Table), AssetEr
     let params = BakeParams {
         layout: SampleLayout::LatLong { azimuths: sub_field(&ext, "sampleLayout", "azimuths").map_err(bad)?, rings: sub_field(&ext, "sampleLayout", "rings").map_err(bad)? },
         quantizer: ExitQuantizer { azimuths: sub_field(&ext, "exitDirections", "azimuths").map_err(bad)?, rings: sub_field(&ext, "exitDirections", "rings").map_err(bad)? },
-        max_bounces: u8::try_from(field("maxBounces")?).map_err(|_| bad(format!("{EXTENSION}.maxBounces must be at most 255")))?,
+        // K = 0 would make every k = 1 sample one past K (the spec: 1..=255)
+        max_bounces: u8::try_from(field("maxBounces")?).ok().filter(|&k| k >= 1).ok_or_else(|| bad(format!("{EXTENSION}.maxBounces must be 1..=255")))?,
         offset_scale: ext.get("offsetScale").and_then(Value::as_f64).ok_or_else(|| bad(format!("{EXTENSION}.offsetScale is missing")))? as f32,
     };
     params.layout.validate().map_err(|e| bad(format!("{EXTENSION}.sampleLayout: {e}")))?;

@@ -146,6 +146,15 @@ fn synthetic_table(mesh: &Mesh, params: BakeParams) -> Table {
     Table { header, k, exit, masks: None }
 }
 
+/// `synthetic_table` with direction masks (hybrid's, per triangle side): empty, full and a few
+/// patterns, pooled as the bake pools them.
+fn with_masks(mesh: &Mesh, mut table: Table) -> Table {
+    let masks: Vec<[u32; mirrorbake_core::visibility::WORDS]> =
+        (0..2 * mesh.triangle_count()).map(|i| std::array::from_fn(|w| [0, u32::MAX, 0x0f0f_0f0f << (w % 4), 1 << w][i % 4])).collect();
+    table.masks = Some(mirrorbake_core::visibility::DirectionMasks::from_masks(&masks));
+    table
+}
+
 fn small_params() -> BakeParams {
     BakeParams { layout: SampleLayout::LatLong { azimuths: 4, rings: 4 }, max_bounces: 4, quantizer: ExitQuantizer { azimuths: 16, rings: 7 }, offset_scale: 1e-4 }
 }
@@ -206,6 +215,7 @@ fn seeds(target: &str) -> Vec<Seed> {
             let table = synthetic_table(&mesh, small_params());
             add("corner.glb", mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &table, "corner").unwrap());
             add("corner-flags.glb", mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &table.to_flag_only(), "corner").unwrap());
+            add("corner-masks.glb", mirrorbake_assets::baked_glb::write_baked_glb(&mesh, &with_masks(&mesh, table.to_flag_only()), "corner").unwrap());
         }
         "table" | "table_crc" => {
             let table = synthetic_table(&corner(), small_params());
@@ -213,6 +223,7 @@ fn seeds(target: &str) -> Vec<Seed> {
                 add(&format!("corner-{enc}.mbt"), table.encode(Encoding::parse(enc).unwrap()));
             }
             add("corner-v1.mbt", table.to_bytes_v1());
+            add("corner-compact-masks.mbt", with_masks(&corner(), table.clone()).encode(Encoding::parse("compact").unwrap()));
         }
         "env_image" => {
             let dir = tempfile::tempdir().unwrap();
