@@ -57,6 +57,15 @@ struct Node {
     valid: u32,
 }
 
+/// The mesh's triangles in obvhs's form, in the mesh's order: what [`binary_tree`] takes.
+pub fn mesh_triangles(mesh: &Mesh) -> Vec<Triangle> {
+    let p = mesh.positions();
+    mesh.triangles()
+        .iter()
+        .map(|t| Triangle { v0: p[t[0] as usize].into(), v1: p[t[1] as usize].into(), v2: p[t[2] as usize].into() })
+        .collect()
+}
+
 /// obvhs's binary tree over `triangles` (non-empty): PLOC with `medium_build`'s search
 /// settings, no pre-splits, one triangle per leaf, `primitive_indices` into `triangles`; then
 /// reinsertion over every node (batch ratio 1.0, where `medium_build` takes 5 %). The bake
@@ -142,16 +151,7 @@ impl Bvh {
     /// benchmarks compare the two in one process).
     pub fn build_with(mesh: &Mesh, wide: bool) -> Bvh {
         let want_wide = wide && wide::cpu_has_avx2();
-        let p = mesh.positions();
-        let triangles: Vec<Triangle> = mesh
-            .triangles()
-            .iter()
-            .map(|t| Triangle {
-                v0: p[t[0] as usize].into(),
-                v1: p[t[1] as usize].into(),
-                v2: p[t[2] as usize].into(),
-            })
-            .collect();
+        let triangles = mesh_triangles(mesh);
         let tris: Vec<RtTriangle> = triangles.iter().map(RtTriangle::from).collect();
         let mut b = Builder {
             nodes: vec![],

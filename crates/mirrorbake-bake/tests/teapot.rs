@@ -329,12 +329,7 @@ fn hits_name_the_triangle_and_barycentrics_where_the_ray_meets_the_surface() {
 #[test]
 fn the_binary_tree_is_the_same_on_any_number_of_threads() {
     let mesh = &mirrorbake_assets::load_mesh("teapot:90").unwrap();
-    let p = mesh.positions();
-    let triangles: Vec<obvhs::triangle::Triangle> = mesh
-        .triangles()
-        .iter()
-        .map(|t| obvhs::triangle::Triangle { v0: p[t[0] as usize].into(), v1: p[t[1] as usize].into(), v2: p[t[2] as usize].into() })
-        .collect();
+    let triangles = mirrorbake_bake::bvh::mesh_triangles(mesh);
     let on = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let tree = pool.install(|| mirrorbake_bake::bvh::binary_tree(&triangles));

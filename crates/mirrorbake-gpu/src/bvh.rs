@@ -2,7 +2,6 @@
 //! reinsertion, before the bake collapses it to 4 and 8 wide), flattened into the two storage
 //! buffers that `shaders/trace.wgsl` traverses.
 
-use glam::Vec3A;
 use mirrorbake_core::mesh::Mesh;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::{node::Bvh2Node, Bvh2};
@@ -52,20 +51,12 @@ pub struct GpuBvh {
 
 impl GpuBvh {
     pub fn build(mesh: &Mesh) -> GpuBvh {
-        let (p, tri_ids) = (mesh.positions(), mesh.triangles());
-        if tri_ids.is_empty() {
+        if mesh.triangles().is_empty() {
             // One degenerate triangle (det 0: never hit) in both children of the root
             let child = GpuChild { lo: [0.0; 3], index: LEAF, hi: [0.0; 3], pad: 0 };
             return GpuBvh { nodes: vec![GpuBvhNode { children: [child; 2] }], tris: vec![[0.0; 4]; 6], leaf_triangles: vec![u32::MAX], depth: 1 };
         }
-        let triangles: Vec<Triangle> = tri_ids
-            .iter()
-            .map(|t| Triangle {
-                v0: Vec3A::from(p[t[0] as usize]),
-                v1: Vec3A::from(p[t[1] as usize]),
-                v2: Vec3A::from(p[t[2] as usize]),
-            })
-            .collect();
+        let triangles = mirrorbake_bake::bvh::mesh_triangles(mesh);
         GpuBvh::from_tree(mesh, &triangles, mirrorbake_bake::bvh::binary_tree(&triangles))
     }
 
@@ -228,8 +219,9 @@ mod tests {
 
     #[test]
     fn a_tree_too_deep_for_the_walk_is_built_by_median_splits() {
-        let mesh = mirrorbake_assets::builtin_mesh("teapot").expect("teapot");
-        let triangles: Vec<Triangle> = mesh.triangles()[..300].iter().map(|t| Triangle { v0: Vec3A::from(mesh.positions()[t[0] as usize]), v1: Vec3A::from(mesh.positions()[t[1] as usize]), v2: Vec3A::from(mesh.positions()[t[2] as usize]) }).collect();
+        let teapot = mirrorbake_assets::builtin_mesh("teapot").expect("teapot");
+        let sub = Mesh::new("part", teapot.positions().to_vec(), Some(teapot.normals().to_vec()), teapot.triangles()[..300].to_vec()).expect("mesh");
+        let triangles = mirrorbake_bake::bvh::mesh_triangles(&sub);
         let leaf = |i: usize| Bvh2Node { aabb: triangles[i].aabb(), prim_count: 1, first_index: i as u32, ..Default::default() };
         // A chain (each inner node a leaf and the next inner node), 299 levels deep
         let mut nodes = vec![Bvh2Node { aabb: Aabb::empty(), prim_count: 0, first_index: 1, ..Default::default() }];
@@ -239,7 +231,6 @@ mod tests {
         }
         let chain = Bvh2 { nodes, primitive_indices: (0..300).collect(), ..Default::default() };
         assert_eq!(flatten(&chain, 0.0).1, 299);
-        let sub = Mesh::new("part", mesh.positions().to_vec(), Some(mesh.normals().to_vec()), mesh.triangles()[..300].to_vec()).expect("mesh");
         let b = GpuBvh::from_tree(&sub, &triangles, chain);
         check(&b, 300);
         assert_eq!(b.depth, 9, "a median split of 300 triangles has 9 levels of inner nodes");
