@@ -6,10 +6,11 @@
 //! baked on its own ([`bake_shard`]) and the shards joined ([`mirrorbake_core::table::merge`])
 //! into the same bytes as one bake.
 
-use crate::bvh::{Bvh, LeafSkip};
+use crate::bvh::Bvh;
+use crate::first_hit::FirstRays;
 use crate::report::BakeReport;
 use crate::trace::{PathEnd, Tracer};
-use mirrorbake_core::frame::{reflect, Frame};
+use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::table::ENCODING_DENSE;
 use mirrorbake_core::table::{BakeParams, Shard, Table, TableHeader, FORMAT_VERSION, TRAPPED};
@@ -192,14 +193,14 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
                 return;
             }
             let mut chunk_rays = 0u64;
-            let mut skip = LeafSkip::default();
+            let mut first = FirstRays::default();
             for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
                 // Checked before every vertex, so a Ctrl-C stops the bake within one vertex's work
                 if cancelled() {
                     return;
                 }
                 let v = vertices.start + chunk * CHUNK + i;
-                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut skip);
+                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut first);
             }
             rays.fetch_add(chunk_rays, Ordering::Relaxed);
             let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed) + k_chunk.len() as u64 / s as u64;
@@ -262,20 +263,17 @@ fn spread_key(i: usize, n: usize) -> usize {
 
 /// One vertex: S sample rays, each reflected at the vertex and followed on the object.
 #[allow(clippy::too_many_arguments)]
-fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[mirrorbake_core::glam::Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64, skip: &mut LeafSkip) {
-    let p = tracer.mesh.positions()[v];
-    let n = tracer.mesh.normals()[v];
-    let frame = Frame::from_normal(n);
-    // All samples leave from the same point: the vertex offset along its normal (every sample's
-    // reflected ray lies in the normal's hemisphere, so that is the side it leaves from).
-    let origin = p + tracer.offset * n;
-    // Every first ray r has r · n ≥ 0 (up to round-off on the horizon ring) and starts
-    // `offset` above the tangent plane: leaves wholly below the plane halfway up can be skipped.
-    tracer.bvh.leaves_below(origin, n, p.dot(n) + 0.5 * tracer.offset, skip);
-    for (s, wo_local) in sample_dirs.iter().enumerate() {
-        let wo = frame.to_world(*wo_local);
-        let r = reflect(-wo, n);
-        match tracer.follow_skipping(origin, r, params.max_bounces, rays, skip) {
+fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64, first: &mut FirstRays) {
+    first.prepare(tracer, sample_dirs, v);
+    for (s, &r) in first.dirs.iter().enumerate() {
+        if first.escapes(s) {
+            // The path the walk would have traced: one ray, no hit (k = 1)
+            *rays += 1;
+            k[s] = 1;
+            exit[s] = 0;
+            continue;
+        }
+        match tracer.follow_skipping(first.origin, r, params.max_bounces, rays, &first.skip) {
             PathEnd::Exit { k: ks, dir } => {
                 k[s] = ks;
                 exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };

@@ -26,7 +26,9 @@ use obvhs::{
 };
 use std::mem::MaybeUninit;
 
+mod escape;
 mod wide;
+pub use escape::EscapeCut;
 pub use wide::wide_enabled;
 
 /// A closest hit: triangle index (into `Mesh::triangles`), distance and barycentrics (b1, b2) of
@@ -138,6 +140,8 @@ pub struct Bvh {
     stack_need: usize,
     /// The 8-wide tree over the same leaves, on CPUs with AVX2 (`bvh/wide.rs`).
     wide: Option<wide::Wide>,
+    /// [`coordinate_scale`] of the mesh: what f32 round-off in its tests scales with.
+    scale: f32,
 }
 
 impl Bvh {
@@ -190,6 +194,7 @@ impl Bvh {
             root,
             stack_need,
             wide,
+            scale: coordinate_scale(mesh),
         }
     }
 
@@ -273,13 +278,7 @@ impl Bvh {
                     }
                 }
             } else {
-                let leaf = &self.leaves[(cur & !LEAF) as usize];
-                let below = (0..W).all(|l| {
-                    let v0 = Vec3::new(leaf.v0[0][l], leaf.v0[1][l], leaf.v0[2][l]);
-                    let e1 = Vec3::new(leaf.e1[0][l], leaf.e1[1][l], leaf.e1[2][l]);
-                    let e2 = Vec3::new(leaf.e2[0][l], leaf.e2[1][l], leaf.e2[2][l]);
-                    [v0, v0 - e1, v0 + e2].iter().all(|x| x.dot(n) < plane)
-                });
+                let below = self.leaf_below(cur, n, plane);
                 if below {
                     skip.leaves.push(cur);
                 }
@@ -622,6 +621,14 @@ impl Builder<'_> {
     }
 }
 
+/// A direction component's reciprocal as every slab test takes it: a zero component gets a
+/// huge, finite reciprocal of the right sign, so (b − o) · inv never makes NaN and the box test
+/// stays exact for every other axis.
+#[inline(always)]
+fn reciprocal(d: f32) -> f32 {
+    1.0 / if d.abs() < 1e-30 { 1e-30f32.copysign(d) } else { d }
+}
+
 /// A ray prepared for the SIMD tests.
 struct RayData {
     o: [F4; 3],
@@ -634,16 +641,7 @@ struct RayData {
 impl RayData {
     #[inline(always)]
     fn new(origin: Vec3, dir: Vec3) -> RayData {
-        // A zero component gets a huge, finite reciprocal of the right sign: (b − o) · inv then
-        // never makes NaN, and the box test stays exact for every other axis.
-        let inv = |d: f32| {
-            1.0 / if d.abs() < 1e-30 {
-                1e-30f32.copysign(d)
-            } else {
-                d
-            }
-        };
-        let i = [inv(dir.x), inv(dir.y), inv(dir.z)];
+        let i = [reciprocal(dir.x), reciprocal(dir.y), reciprocal(dir.z)];
         RayData {
             o: [
                 F4::splat(origin.x),

@@ -11,7 +11,8 @@
 //! confirm itself.
 
 use mirrorbake_bake::bvh::LeafSkip;
-use mirrorbake_bake::{bake, BakeOptions, Bvh};
+use mirrorbake_bake::first_hit::FirstRays;
+use mirrorbake_bake::{bake, BakeOptions, Bvh, Tracer};
 use mirrorbake_core::dirs::SampleLayout;
 use mirrorbake_core::frame::{reflect, Frame};
 use mirrorbake_core::glam::Vec3;
@@ -416,4 +417,43 @@ fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
     let (lo, hi) = mesh.bounds();
     let d = spread_direction(i).1;
     (0.5 * (lo + hi) - 2.0 * (hi - lo).length() * d, d)
+}
+
+#[test]
+fn a_first_ray_the_escape_cut_lets_go_hits_nothing() {
+    // The cut must only let go rays the walk finds no hit for (then the bake writes the k = 1
+    // the walk would have), at the bake's offset and at one too small for the cut's margin,
+    // and it must let go most of the rays that do leave at once, or it is no use
+    let params = BakeParams::paper();
+    let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
+    for (name, offset_scale) in [("teapot", DEFAULT_OFFSET_SCALE), ("teapot:6", DEFAULT_OFFSET_SCALE), ("corner", DEFAULT_OFFSET_SCALE), ("teapot", 1e-7)] {
+        let mesh = mirrorbake_assets::load_mesh(name).unwrap();
+        let bvh = Bvh::build_with(&mesh, true);
+        if !bvh.is_wide() {
+            eprintln!("no AVX2 here: the escape cut is not used");
+            return;
+        }
+        let tracer = Tracer::with_offset_scale(&mesh, &bvh, offset_scale);
+        let mut first = FirstRays::default();
+        let (mut let_go, mut leave) = (0usize, 0usize);
+        for v in 0..mesh.vertex_count() {
+            first.prepare(&tracer, &dirs, v);
+            for (s, &d) in first.dirs.iter().enumerate() {
+                let hit = bvh.intersect(first.origin, d, f32::INFINITY);
+                leave += usize::from(hit.is_none());
+                if first.escapes(s) {
+                    let_go += 1;
+                    assert!(hit.is_none(), "{name}: vertex {v} sample {s} was let go but hits triangle {}", hit.unwrap().triangle);
+                }
+            }
+        }
+        let share = let_go as f64 / leave as f64;
+        eprintln!("{name}, offset scale {offset_scale}: the cut let go {let_go} of the {leave} first rays that hit nothing ({:.1} %)", 100.0 * share);
+        if name.starts_with("teapot") && offset_scale == DEFAULT_OFFSET_SCALE {
+            assert!(share > 0.5, "{name}: the cut let go only {:.1} % of the rays that leave at once", 100.0 * share);
+        }
+        if offset_scale < 1e-5 {
+            assert_eq!(let_go, 0, "an offset below the cut's margin leaves no vertex a cut");
+        }
+    }
 }

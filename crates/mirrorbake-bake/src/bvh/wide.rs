@@ -18,16 +18,16 @@ pub(super) const W8: usize = 8;
 #[derive(Clone, Copy)]
 #[repr(C, align(32))]
 pub(super) struct Node8 {
-    b: [[f32; W8]; 6],
-    child: [u32; W8],
-    valid: u32,
+    pub(super) b: [[f32; W8]; 6],
+    pub(super) child: [u32; W8],
+    pub(super) valid: u32,
 }
 
 /// The 8-wide tree: its nodes, root (a node, or a leaf for a mesh of ≤ 4 triangles) and the
 /// stack its deepest path needs.
 pub(super) struct Wide {
-    nodes: Vec<Node8>,
-    root: u32,
+    pub(super) nodes: Vec<Node8>,
+    pub(super) root: u32,
     pub(super) stack_need: usize,
 }
 
@@ -100,9 +100,9 @@ fn collapse(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32, i: usize, de
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(super) mod avx2 {
     use super::*;
-    use crate::bvh::{pop_nearer, RayData};
+    use crate::bvh::{pop_nearer, reciprocal, RayData};
     use mirrorbake_core::glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -111,6 +111,53 @@ mod avx2 {
         o: [__m256; 3],
         inv: [__m256; 3],
         near: [usize; 3],
+    }
+
+    impl Ray8 {
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        unsafe fn new(origin: Vec3, dir: Vec3) -> Ray8 {
+            let inv = [reciprocal(dir.x), reciprocal(dir.y), reciprocal(dir.z)];
+            Ray8 {
+                o: [_mm256_set1_ps(origin.x), _mm256_set1_ps(origin.y), _mm256_set1_ps(origin.z)],
+                inv: [_mm256_set1_ps(inv[0]), _mm256_set1_ps(inv[1]), _mm256_set1_ps(inv[2])],
+                near: inv.map(|i| usize::from(i < 0.0)),
+            }
+        }
+    }
+
+    /// Which of the rays leaving one origin enter any of the boxes `relative` over t in
+    /// [0, ∞): per 8 rays a mask in `enters`, bit i for ray 8c + i. The boxes are given less the
+    /// origin (x min, x max, y min, y max, z min, z max: the f32 differences the walk's slab
+    /// test forms first) and the rays by their reciprocal directions ([`reciprocal`]), `inv`,
+    /// padded to a multiple of 8. It is the walk's own test ([`boxes8`]) with rays in the lanes
+    /// instead of boxes: min and max of the two planes' products are the near and far products
+    /// the walk picks by the direction's sign (rounding keeps their order), so where a ray
+    /// misses here, the walk, whose t_max is never larger, does not enter that box either.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `inv`'s arrays hold at least `8 · enters.len()` values.
+    #[target_feature(enable = "avx2")]
+    pub(in crate::bvh) unsafe fn rays_entering(relative: &[[f32; 6]], inv: [&[f32]; 3], enters: &mut [u8]) {
+        for (c, mask) in enters.iter_mut().enumerate() {
+            let inv = inv.map(|i| _mm256_loadu_ps(i[8 * c..8 * c + 8].as_ptr()));
+            let mut hit = 0u32;
+            for b in relative {
+                let mut tn = _mm256_setzero_ps();
+                let mut tf = _mm256_set1_ps(f32::INFINITY);
+                for a in 0..3 {
+                    let t0 = _mm256_mul_ps(_mm256_set1_ps(b[2 * a]), inv[a]);
+                    let t1 = _mm256_mul_ps(_mm256_set1_ps(b[2 * a + 1]), inv[a]);
+                    tn = _mm256_max_ps(tn, _mm256_min_ps(t0, t1));
+                    tf = _mm256_min_ps(tf, _mm256_max_ps(t0, t1));
+                }
+                hit |= _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+                if hit == 0xff {
+                    break;
+                }
+            }
+            *mask = hit as u8;
+        }
     }
 
     /// The slab test of `r` against the eight boxes of `node` over t in [0, t_max]: the hit mask
@@ -148,14 +195,7 @@ mod avx2 {
         #[target_feature(enable = "avx2")]
         pub(in crate::bvh) unsafe fn closest8<const ANY: bool>(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
             let r4 = RayData::new(origin, dir);
-            // The reciprocal as RayData::new takes it: zero components huge and finite
-            let recip = |d: f32| 1.0 / if d.abs() < 1e-30 { 1e-30f32.copysign(d) } else { d };
-            let inv = [recip(dir.x), recip(dir.y), recip(dir.z)];
-            let r = Ray8 {
-                o: [_mm256_set1_ps(origin.x), _mm256_set1_ps(origin.y), _mm256_set1_ps(origin.z)],
-                inv: [_mm256_set1_ps(inv[0]), _mm256_set1_ps(inv[1]), _mm256_set1_ps(inv[2])],
-                near: inv.map(|i| usize::from(i < 0.0)),
-            };
+            let r = Ray8::new(origin, dir);
             let mut best_t = t_max;
             let mut best = u32::MAX;
             let mut sp = 0usize;

@@ -1,0 +1,231 @@
+//! The escape cut: a vertex's first rays all leave one point into one hemisphere, and most of
+//! them leave the object at once (81 % on the teapot). Per vertex, up to 32 of the 8-wide
+//! tree's boxes that hold every triangle not wholly below the vertex's tangent plane (a little
+//! below the rays' origin, as [`Bvh::leaves_below`] takes it) make the cut. A ray that misses
+//! all of them leaves the object: slab tests of 8 rays at a time against each box prove it,
+//! about two instructions per ray and box, where a walk down to the leaves around the vertex
+//! costs some 600. On the teapot the cut lets 57 % of all first rays go (71 % of those that
+//! leave at once): the bake runs about 10 % fewer instructions (docs/figures.md).
+//!
+//! Why it is exact: the cut's boxes are the walk's boxes, tested by the walk's own slab test
+//! over t in [0, ∞) on the same numbers ([`super::wide::avx2::rays_entering`]), so a ray that
+//! misses one is a ray the walk never takes into it; every triangle outside the cut lies wholly
+//! below the plane, which a ray leaving `offset` above the tangent plane into its hemisphere
+//! cannot reach (the argument of [`Bvh::leaves_below`], here with a margin of the coordinates'
+//! round-off below it too, as those triangles may lie anywhere on the mesh). So a ray the cut
+//! lets go is one the walk finds no hit for: the tables are the same bytes.
+//!
+//! The cut is found by opening boxes from the root: first every box around the origin, down to
+//! the leaves; then, while the cut has room, the widest-looking box (its bounding sphere's
+//! radius against its distance). Opening replaces a box by its children, less those wholly
+//! below the plane. A vertex whose cut would still hold a leaf around the origin (a concave
+//! spot, where the surface rises above its own tangent plane) or more boxes than it has room
+//! for gets none: its rays are walked as before.
+
+use super::wide::W8;
+use super::{Bvh, LEAF, W};
+use arrayvec::ArrayVec;
+use mirrorbake_core::glam::Vec3;
+
+// The sizes were chosen by callgrind's instruction count of `bake teapot --threads 1`
+// (docs/figures.md): 16 or 24 boxes leave more vertices without a cut, 48 or 64 cost their rays
+// more than they let go; opening more or wider-looking boxes was a wash.
+/// Boxes a cut may hold: each costs every ray about two instructions (8 rays a test).
+const CUT_BOXES: usize = 32;
+/// Boxes held while the boxes around the origin are opened, before the cut must fit.
+const WORK_BOXES: usize = 64;
+/// Boxes opened per vertex at most once those around the origin are (each costs a node's
+/// eight plane tests).
+const MAX_OPENS: usize = 16;
+/// A box is opened while its bounding sphere's radius is above this times its distance from
+/// the origin (a half-angle of 45°): smaller-looking ones are kept whole.
+const OPEN_RATIO: f32 = 1.0;
+
+/// The boxes a vertex's first rays must miss to leave the object (see the module docs), or
+/// none when the vertex has no useful cut.
+#[derive(Default)]
+pub struct EscapeCut {
+    /// The boxes less the origin (x min, x max, y min, …), as the walk's slab test forms them.
+    boxes: ArrayVec<[f32; 6], CUT_BOXES>,
+    active: bool,
+    /// The rays' reciprocal directions, per axis, padded to a multiple of 8.
+    inv: [Vec<f32>; 3],
+    /// Per 8 rays, bit i set: ray 8c + i enters a box of the cut (it must be walked).
+    enters: Vec<u8>,
+}
+
+impl EscapeCut {
+    /// Whether the cut can let any ray go (a vertex without one walks every ray).
+    pub fn is_active(&self) -> bool {
+        self.active
+    }
+
+    /// Whether ray `i` of those given to [`Bvh::mark_escaping`] is proven to leave the object.
+    #[inline]
+    pub fn escapes(&self, i: usize) -> bool {
+        self.active && self.enters[i / 8] & (1 << (i % 8)) == 0
+    }
+}
+
+/// A box of the cut being built: slot `slot` of `node`, the child it bounds, and how wide it
+/// looks from the origin (its bounding sphere's squared radius against its squared distance).
+#[derive(Clone, Copy)]
+struct Entry {
+    node: u32,
+    slot: u8,
+    child: u32,
+    /// Squared distance from the origin to the box (0: the origin is in it).
+    gap: f32,
+    r2: f32,
+    /// Whether it may still be opened (a node that did not fit stays whole).
+    open: bool,
+}
+
+impl Bvh {
+    /// The plane to give [`Bvh::escape_cut`] for rays leaving `offset` above `p` along the unit
+    /// normal `n`: halfway up, as the bake gives [`Bvh::leaves_below`], less 1e-5 of the
+    /// coordinates' scale (10× what the triangle test accepts past a triangle's edges), as the
+    /// cut's triangles may lie anywhere on the mesh. Below `p` for an offset too small to
+    /// clear that margin: then the triangles around the vertex stay in the cut, and it lets no
+    /// ray go.
+    pub fn escape_plane(&self, p: Vec3, n: Vec3, offset: f32) -> f32 {
+        p.dot(n) + 0.5 * offset - 1e-5 * self.scale
+    }
+
+    /// The escape cut of the rays leaving `origin` into the hemisphere of `n`, for the triangles
+    /// not wholly below the plane `x · n = plane` (see the module docs for the plane to take).
+    /// Only the 8-wide tree has one: on other CPUs the cut stays inactive.
+    pub fn escape_cut(&self, origin: Vec3, n: Vec3, plane: f32, cut: &mut EscapeCut) {
+        cut.boxes.clear();
+        cut.active = false;
+        let Some(wide) = &self.wide else { return };
+        if wide.root & LEAF != 0 {
+            return;
+        }
+        let (n_hi, n_lo) = (n.max(Vec3::ZERO), n.min(Vec3::ZERO));
+        // A node's children not wholly below the plane, as entries (or `Err` when a leaf around
+        // the origin rises above it: every ray enters that box, so no cut lets any go). Lane by
+        // lane over the node's arrays first, which the compiler turns into SIMD
+        let children = |index: u32, out: &mut ArrayVec<Entry, W8>| -> Result<(), ()> {
+            out.clear();
+            let node = &wide.nodes[index as usize];
+            let b = &node.b;
+            let (mut top, mut gap, mut r2) = ([0.0f32; W8], [0.0f32; W8], [0.0f32; W8]);
+            for l in 0..W8 {
+                // The box's highest corner over the plane: below it, nothing in it is reached
+                top[l] = n_hi.x * b[1][l] + n_lo.x * b[0][l] + n_hi.y * b[3][l] + n_lo.y * b[2][l] + n_hi.z * b[5][l] + n_lo.z * b[4][l];
+                let d = |a: usize, o: f32| (b[2 * a][l] - o).max(o - b[2 * a + 1][l]).max(0.0);
+                let (dx, dy, dz) = (d(0, origin.x), d(1, origin.y), d(2, origin.z));
+                gap[l] = dx * dx + dy * dy + dz * dz;
+                let e = |a: usize| b[2 * a + 1][l] - b[2 * a][l];
+                r2[l] = 0.25 * (e(0) * e(0) + e(1) * e(1) + e(2) * e(2));
+            }
+            for slot in 0..W8 {
+                if node.valid & (1 << slot) == 0 || top[slot] < plane {
+                    continue;
+                }
+                let child = node.child[slot];
+                if child & LEAF != 0 && self.leaf_below(child, n, plane) {
+                    continue;
+                }
+                if gap[slot] == 0.0 && child & LEAF != 0 {
+                    return Err(());
+                }
+                out.push(Entry { node: index, slot: slot as u8, child, gap: gap[slot], r2: r2[slot], open: child & LEAF == 0 });
+            }
+            Ok(())
+        };
+        let mut entries: ArrayVec<Entry, { WORK_BOXES + W8 }> = ArrayVec::new();
+        let mut kids = ArrayVec::new();
+        // First every box around the origin, down to the leaves (which must all be below the
+        // plane); their other children wait in `entries`
+        let mut around = ArrayVec::<u32, WORK_BOXES>::new();
+        around.push(wide.root);
+        while let Some(node) = around.pop() {
+            if children(node, &mut kids).is_err() {
+                return;
+            }
+            for e in &kids {
+                if e.gap == 0.0 {
+                    if around.try_push(e.child).is_err() {
+                        return;
+                    }
+                } else if entries.try_push(*e).is_err() {
+                    return;
+                }
+            }
+        }
+        // Then the widest-looking boxes, while the cut has room
+        for _ in 0..MAX_OPENS {
+            let widest = entries
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.open && e.r2 > OPEN_RATIO * OPEN_RATIO * e.gap)
+                .max_by(|a, b| (a.1.r2 * b.1.gap).total_cmp(&(b.1.r2 * a.1.gap)))
+                .map(|(i, _)| i);
+            let Some(i) = widest else { break };
+            if children(entries[i].child, &mut kids).is_err() {
+                return;
+            }
+            // (Past a full cut, only opens that shrink it: a box straddling the plane whose
+            // children fall below it)
+            if entries.len() - 1 + kids.len() > CUT_BOXES.max(entries.len() - 1) || kids.iter().any(|e| e.gap == 0.0) {
+                entries[i].open = false;
+                continue;
+            }
+            entries.swap_remove(i);
+            entries.extend(kids.iter().copied());
+        }
+        if entries.len() > CUT_BOXES {
+            return;
+        }
+        // The boxes less the origin, as the walk's slab test forms them first
+        for e in &entries {
+            let b = &wide.nodes[e.node as usize].b;
+            cut.boxes.push(std::array::from_fn(|i| b[i][e.slot as usize] - origin[i / 2]));
+        }
+        cut.active = true;
+    }
+
+    /// Marks which of the rays along `dirs` (from the cut's origin, into its hemisphere) the
+    /// cut proves leave the object without a walk: those that miss every box of an active cut
+    /// ([`EscapeCut::escapes`]).
+    pub fn mark_escaping(&self, cut: &mut EscapeCut, dirs: &[Vec3]) {
+        if !cut.active {
+            return;
+        }
+        let chunks = dirs.len().div_ceil(8);
+        for (a, inv) in cut.inv.iter_mut().enumerate() {
+            inv.clear();
+            inv.extend(dirs.iter().map(|d| super::reciprocal(d[a])));
+            inv.resize(8 * chunks, 1.0);
+        }
+        cut.enters.clear();
+        cut.enters.resize(chunks, 0);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a cut is active only when the 8-wide tree was built, which needs AVX2; the
+        // reciprocals are padded to 8 per mask
+        unsafe {
+            super::wide::avx2::rays_entering(&cut.boxes, [&cut.inv[0], &cut.inv[1], &cut.inv[2]], &mut cut.enters);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        cut.enters.fill(0xff);
+    }
+
+    /// Whether every triangle of leaf `leaf` (a child reference) lies wholly below the plane:
+    /// the test [`Bvh::leaves_below`] makes, lane by lane.
+    pub(super) fn leaf_below(&self, leaf: u32, n: Vec3, plane: f32) -> bool {
+        let t = &self.leaves[(leaf & !LEAF) as usize];
+        let mut high = [0.0f32; W];
+        for (l, high) in high.iter_mut().enumerate() {
+            let (x, y, z) = (t.v0[0][l], t.v0[1][l], t.v0[2][l]);
+            let (e1, e2) = ([t.e1[0][l], t.e1[1][l], t.e1[2][l]], [t.e2[0][l], t.e2[1][l], t.e2[2][l]]);
+            // The corners v0, v1 = v0 − e1, v2 = v0 + e2, each dotted as glam's dot does
+            let d0 = x * n.x + y * n.y + z * n.z;
+            let d1 = (x - e1[0]) * n.x + (y - e1[1]) * n.y + (z - e1[2]) * n.z;
+            let d2 = (x + e2[0]) * n.x + (y + e2[1]) * n.y + (z + e2[2]) * n.z;
+            *high = d0.max(d1).max(d2);
+        }
+        high.iter().all(|&h| h < plane)
+    }
+}
