@@ -117,10 +117,27 @@ pub trait BoxVisitor {
     fn triangle(&mut self, triangle: u32, state: &Self::State);
 }
 
-/// Leaves a traversal does not test: see [`Bvh::leaves_below`].
-#[derive(Clone, Debug, Default)]
+/// What a vertex's first rays need not walk: the leaves around the vertex below its tangent
+/// plane ([`Bvh::leaves_below`]) and, when the vertex has an escape cut
+/// ([`Bvh::escape_cut`]), the whole tree outside the cut: the walk starts from the cut's boxes.
+#[derive(Clone, Default)]
 pub struct LeafSkip {
     leaves: Vec<u32>,
+    /// The escape cut's boxes as 8-wide nodes (absolute, children the cut's subtrees), or none.
+    start: arrayvec::ArrayVec<wide::Node8, { wide::START_NODES }>,
+}
+
+impl LeafSkip {
+    /// Whether the walk starts from an escape cut's boxes instead of the root.
+    pub fn starts_from_cut(&self) -> bool {
+        !self.start.is_empty()
+    }
+}
+
+impl std::fmt::Debug for LeafSkip {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LeafSkip").field("leaves", &self.leaves).field("start_nodes", &self.start.len()).finish()
+    }
 }
 
 impl LeafSkip {
@@ -218,7 +235,7 @@ impl Bvh {
         t_max: f32,
         skip: &LeafSkip,
     ) -> Option<Hit> {
-        let (slot, t) = if let Some(hit) = self.closest_wide::<false>(origin, dir, t_max, &skip.leaves) {
+        let (slot, t) = if let Some(hit) = self.closest_wide::<false>(origin, dir, t_max, skip) {
             hit
         } else if self.stack_need <= STACK {
             self.closest(
@@ -264,6 +281,7 @@ impl Bvh {
     /// around the vertex are such leaves: skipping them saves most of a first ray's triangle tests.
     pub fn leaves_below(&self, origin: Vec3, n: Vec3, plane: f32, skip: &mut LeafSkip) {
         skip.leaves.clear();
+        skip.start.clear();
         let mut stack = vec![self.root];
         while let Some(cur) = stack.pop() {
             if cur & LEAF == 0 {
@@ -327,7 +345,7 @@ impl Bvh {
     /// [`Bvh::intersect_skipping`] would find a hit, at the cost of an any-hit walk.
     #[inline]
     pub fn occluded_skipping(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &LeafSkip) -> bool {
-        if let Some((slot, _)) = self.closest_wide::<true>(origin, dir, t_max, &skip.leaves) {
+        if let Some((slot, _)) = self.closest_wide::<true>(origin, dir, t_max, skip) {
             return slot != u32::MAX;
         }
         if !skip.is_empty() {

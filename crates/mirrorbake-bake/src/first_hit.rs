@@ -40,7 +40,7 @@ impl FirstRays {
         tracer.bvh.leaves_below(self.origin, n, p.dot(n) + 0.5 * tracer.offset, &mut self.skip);
         self.dirs.clear();
         self.dirs.extend(sample_dirs.iter().map(|wo_local| reflect(-frame.to_world(*wo_local), n)));
-        tracer.bvh.escape_cut(self.origin, n, tracer.bvh.escape_plane(p, n, tracer.offset), &mut self.cut);
+        tracer.bvh.escape_cut(self.origin, n, tracer.bvh.escape_plane(p, n, tracer.offset), &mut self.cut, &mut self.skip);
         tracer.bvh.mark_escaping(&mut self.cut, &self.dirs);
     }
 

@@ -6,9 +6,9 @@
 //! later reflections for one material, and the mean cosine of those reflections (material
 //! independent).
 
-use crate::bvh::{Bvh, LeafSkip};
+use crate::bvh::Bvh;
+use crate::first_hit::FirstRays;
 use crate::trace::{PathEnd, Tracer};
-use mirrorbake_core::frame::{reflect, Frame};
 use mirrorbake_core::glam::Vec3;
 use mirrorbake_core::material::Material;
 use mirrorbake_core::mesh::Mesh;
@@ -39,18 +39,16 @@ pub fn later_bounces(mesh: &Mesh, table: &Table, material: &Material) -> LaterBo
         if k.iter().all(|&ks| ks < 2) {
             return;
         }
-        // The bake's origin and sample rays (bake.rs, bake_vertex)
-        let n = mesh.normals()[v];
-        let frame = Frame::from_normal(n);
-        let origin = mesh.positions()[v] + tracer.offset * n;
+        // The bake's origin, sample rays and first-ray walk (bake.rs, bake_vertex)
+        let mut first = FirstRays::default();
+        first.prepare(&tracer, &sample_dirs, v);
         let mut rays = 0;
-        for (si, wo_local) in sample_dirs.iter().enumerate() {
+        for (si, &r) in first.dirs.iter().enumerate() {
             if k[si] < 2 {
                 continue;
             }
-            let r = reflect(-frame.to_world(*wo_local), n);
             let (mut t, mut sum, mut count) = (Vec3::ONE, 0.0f32, 0u32);
-            let end = tracer.follow_with(origin, r, params.max_bounces, &mut rays, &LeafSkip::default(), |sp, dir| {
+            let end = tracer.follow_with(first.origin, r, params.max_bounces, &mut rays, &first.skip, |sp, dir| {
                 let c = dir.dot(sp.n).abs();
                 t *= material.reflectance(c);
                 sum += c;

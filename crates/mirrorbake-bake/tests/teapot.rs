@@ -420,10 +420,11 @@ fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
 }
 
 #[test]
-fn a_first_ray_the_escape_cut_lets_go_hits_nothing() {
+fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hits() {
     // The cut must only let go rays the walk finds no hit for (then the bake writes the k = 1
     // the walk would have), at the bake's offset and at one too small for the cut's margin,
-    // and it must let go most of the rays that do leave at once, or it is no use
+    // and it must let go most of the rays that do leave at once, or it is no use. The rays it
+    // does not let go walk from its boxes: they must find the walk from the root's hit
     let params = BakeParams::paper();
     let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
     for (name, offset_scale) in [("teapot", DEFAULT_OFFSET_SCALE), ("teapot:6", DEFAULT_OFFSET_SCALE), ("corner", DEFAULT_OFFSET_SCALE), ("teapot", 1e-7)] {
@@ -435,12 +436,19 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing() {
         }
         let tracer = Tracer::with_offset_scale(&mesh, &bvh, offset_scale);
         let mut first = FirstRays::default();
-        let (mut let_go, mut leave) = (0usize, 0usize);
+        let (mut let_go, mut leave, mut started, mut ties) = (0usize, 0usize, 0usize, 0usize);
         for v in 0..mesh.vertex_count() {
             first.prepare(&tracer, &dirs, v);
             for (s, &d) in first.dirs.iter().enumerate() {
                 let hit = bvh.intersect(first.origin, d, f32::INFINITY);
                 leave += usize::from(hit.is_none());
+                // The walk from the cut's boxes (and past the leaves below the plane) finds the
+                // walk from the root's hit, at the same distance bit for bit; only between
+                // triangles hit at exactly that distance (a shared edge) may the one named differ
+                let from_cut = bvh.intersect_skipping(first.origin, d, f32::INFINITY, &first.skip);
+                assert_eq!(from_cut.map(|h| h.t.to_bits()), hit.map(|h| h.t.to_bits()), "{name}: vertex {v} sample {s}");
+                ties += usize::from(from_cut.map(|h| h.triangle) != hit.map(|h| h.triangle));
+                started += usize::from(!first.escapes(s) && first.skip.starts_from_cut());
                 if first.escapes(s) {
                     let_go += 1;
                     assert!(hit.is_none(), "{name}: vertex {v} sample {s} was let go but hits triangle {}", hit.unwrap().triangle);
@@ -451,7 +459,9 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing() {
         eprintln!("{name}, offset scale {offset_scale}: the cut let go {let_go} of the {leave} first rays that hit nothing ({:.1} %)", 100.0 * share);
         if name.starts_with("teapot") && offset_scale == DEFAULT_OFFSET_SCALE {
             assert!(share > 0.5, "{name}: the cut let go only {:.1} % of the rays that leave at once", 100.0 * share);
+            assert!(started > 10_000, "{name}: only {started} rays walked from a cut");
         }
+        eprintln!("{name}: {started} first rays walked from a cut, {ties} of them to another triangle at the same distance");
         if offset_scale < 1e-5 {
             assert_eq!(let_go, 0, "an offset below the cut's margin leaves no vertex a cut");
         }

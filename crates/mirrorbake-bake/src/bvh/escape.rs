@@ -22,8 +22,8 @@
 //! spot, where the surface rises above its own tangent plane) or more boxes than it has room
 //! for gets none: its rays are walked as before.
 
-use super::wide::W8;
-use super::{Bvh, LEAF, W};
+use super::wide::{Node8, START_BOXES, W8};
+use super::{Bvh, LeafSkip, LEAF, W};
 use arrayvec::ArrayVec;
 use mirrorbake_core::glam::Vec3;
 
@@ -31,7 +31,7 @@ use mirrorbake_core::glam::Vec3;
 // (docs/figures.md): 16 or 24 boxes leave more vertices without a cut, 48 or 64 cost their rays
 // more than they let go; opening more or wider-looking boxes was a wash.
 /// Boxes a cut may hold: each costs every ray about two instructions (8 rays a test).
-const CUT_BOXES: usize = 32;
+const CUT_BOXES: usize = START_BOXES;
 /// Boxes held while the boxes around the origin are opened, before the cut must fit.
 const WORK_BOXES: usize = 64;
 /// Boxes opened per vertex at most once those around the origin are (each costs a node's
@@ -95,9 +95,13 @@ impl Bvh {
     /// The escape cut of the rays leaving `origin` into the hemisphere of `n`, for the triangles
     /// not wholly below the plane `x · n = plane` (see the module docs for the plane to take).
     /// Only the 8-wide tree has one: on other CPUs the cut stays inactive.
-    pub fn escape_cut(&self, origin: Vec3, n: Vec3, plane: f32, cut: &mut EscapeCut) {
+    ///
+    /// With a cut, `skip` (the same rays' [`Bvh::leaves_below`]) also gets the cut's boxes for
+    /// the rays' walks to start from: every triangle they can hit is in them.
+    pub fn escape_cut(&self, origin: Vec3, n: Vec3, plane: f32, cut: &mut EscapeCut, skip: &mut LeafSkip) {
         cut.boxes.clear();
         cut.active = false;
+        skip.start.clear();
         let Some(wide) = &self.wide else { return };
         if wide.root & LEAF != 0 {
             return;
@@ -179,10 +183,22 @@ impl Bvh {
         if entries.len() > CUT_BOXES {
             return;
         }
-        // The boxes less the origin, as the walk's slab test forms them first
+        // The boxes less the origin, as the walk's slab test forms them first; and as they are,
+        // in nodes of eight, for the walks to start from
         for e in &entries {
             let b = &wide.nodes[e.node as usize].b;
             cut.boxes.push(std::array::from_fn(|i| b[i][e.slot as usize] - origin[i / 2]));
+        }
+        for boxes in entries.chunks(W8) {
+            let mut node = Node8 { b: [[0.0; W8]; 6], child: [0; W8], valid: 0 };
+            for (slot, e) in boxes.iter().enumerate() {
+                for (i, plane) in node.b.iter_mut().enumerate() {
+                    plane[slot] = wide.nodes[e.node as usize].b[i][e.slot as usize];
+                }
+                node.child[slot] = e.child;
+                node.valid |= 1 << slot;
+            }
+            skip.start.push(node);
         }
         cut.active = true;
     }

@@ -12,6 +12,9 @@ use obvhs::bvh2::Bvh2;
 use std::mem::MaybeUninit;
 
 pub(super) const W8: usize = 8;
+/// The most boxes a walk may start from (an escape cut's, `bvh/escape.rs`): four nodes' worth.
+pub(super) const START_NODES: usize = 4;
+pub(super) const START_BOXES: usize = START_NODES * W8;
 
 /// An 8-wide node, laid out as [`super::Node`]: `b[2 * axis]` the children's minima,
 /// `b[2 * axis + 1]` their maxima.
@@ -190,16 +193,49 @@ pub(super) mod avx2 {
         /// t, not the closest). Until that hit it is the closest-hit walk step for step, so the
         /// two agree exactly on whether anything is hit.
         ///
+        /// With `start` (a vertex's escape cut, as nodes whose children are the cut's boxes) it
+        /// walks from those boxes instead of the root.
+        ///
         /// # Safety
-        /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries.
+        /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries
+        /// plus [`START_BOXES`].
         #[target_feature(enable = "avx2")]
-        pub(in crate::bvh) unsafe fn closest8<const ANY: bool>(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
+        pub(in crate::bvh) unsafe fn closest8<const ANY: bool>(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], start: &[Node8], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
             let r4 = RayData::new(origin, dir);
             let r = Ray8::new(origin, dir);
             let mut best_t = t_max;
             let mut best = u32::MAX;
             let mut sp = 0usize;
             let mut cur = wide.root;
+            if !start.is_empty() {
+                // From the boxes of a vertex's escape cut (which hold every triangle the ray can
+                // hit): the ones it enters, nearest taken first, the rest pushed farthest first
+                let mut order = [(0u32, 0.0f32); START_BOXES];
+                let mut n = 0;
+                for node in start {
+                    let (mut mask, tn) = boxes8(node, &r, best_t);
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let e = (node.child[i], tn[i]);
+                        let mut j = n;
+                        while j > 0 && order[j - 1].1 < e.1 {
+                            order[j] = order[j - 1];
+                            j -= 1;
+                        }
+                        order[j] = e;
+                        n += 1;
+                    }
+                }
+                if n == 0 {
+                    return (best, best_t);
+                }
+                for &e in &order[..n - 1] {
+                    stack[sp].write(e);
+                    sp += 1;
+                }
+                cur = order[n - 1].0;
+            }
             'walk: loop {
                 while cur & LEAF == 0 {
                     let node = &wide.nodes[cur as usize];
@@ -262,16 +298,18 @@ impl Bvh {
     /// The closest hit by the 8-wide walk (as [`Bvh::closest`]: leaf lane and t), when this BVH
     /// has the 8-wide tree: `None` otherwise. With `ANY`, the first hit found instead.
     #[inline]
-    pub(super) fn closest_wide<const ANY: bool>(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &[u32]) -> Option<(u32, f32)> {
+    pub(super) fn closest_wide<const ANY: bool>(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &super::LeafSkip) -> Option<(u32, f32)> {
         #[cfg(target_arch = "x86_64")]
         if let Some(w) = &self.wide {
             // SAFETY: `wide` is built only when the CPU has AVX2 (wide_enabled); the stacks
-            // have the entries the tree needs
+            // have the entries the tree needs, and those a start from a cut adds
+            let need = w.stack_need + START_BOXES;
+            let (leaves, start) = (&skip.leaves[..], &skip.start[..]);
             return Some(unsafe {
-                if w.stack_need <= STACK {
-                    self.closest8::<ANY>(w, origin, dir, t_max, skip, &mut [const { MaybeUninit::uninit() }; STACK])
+                if need <= STACK {
+                    self.closest8::<ANY>(w, origin, dir, t_max, leaves, start, &mut [const { MaybeUninit::uninit() }; STACK])
                 } else {
-                    self.closest8::<ANY>(w, origin, dir, t_max, skip, &mut vec![MaybeUninit::uninit(); w.stack_need])
+                    self.closest8::<ANY>(w, origin, dir, t_max, leaves, start, &mut vec![MaybeUninit::uninit(); need])
                 }
             });
         }
