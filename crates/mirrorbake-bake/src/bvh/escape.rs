@@ -5,7 +5,8 @@
 //! all of them leaves the object: slab tests of 8 rays at a time against each box prove it,
 //! about two instructions per ray and box, where a walk down to the leaves around the vertex
 //! costs some 600. On the teapot the cut lets 57 % of all first rays go (71 % of those that
-//! leave at once): the bake runs about 10 % fewer instructions (docs/figures.md).
+//! leave at once); with the walks that start from it, the bake runs 12 % fewer instructions
+//! (docs/figures.md, "The escape cut").
 //!
 //! Why it is exact: the cut's boxes are the walk's boxes, tested by the walk's own slab test
 //! over t in [0, ∞) on the same numbers ([`super::wide::avx2::rays_entering`]), so a ray that
@@ -14,6 +15,14 @@
 //! cannot reach (the argument of [`Bvh::leaves_below`], here with a margin of the coordinates'
 //! round-off below it too, as those triangles may lie anywhere on the mesh). So a ray the cut
 //! lets go is one the walk finds no hit for: the tables are the same bytes.
+//!
+//! The rays the cut does not let go walk from its boxes ([`LeafSkip`] carries them) instead of
+//! the root: the tree above them and the boxes around the vertex below the plane, which every
+//! first ray used to enter, are not walked at all. The closest hit is the same distance bit for
+//! bit (the same box and triangle tests below the cut); as between the 4- and 8-wide walks, only
+//! between triangles hit at exactly the same distance may the one named differ, which on the
+//! meshes tried changed no table (test
+//! `a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hits`).
 //!
 //! The cut is found by opening boxes from the root: first every box around the origin, down to
 //! the leaves; then, while the cut has room, the widest-looking box (its bounding sphere's

@@ -15,6 +15,9 @@ pub(super) const W8: usize = 8;
 /// The most boxes a walk may start from (an escape cut's, `bvh/escape.rs`): four nodes' worth.
 pub(super) const START_NODES: usize = 4;
 pub(super) const START_BOXES: usize = START_NODES * W8;
+/// A ray that enters more of a cut's boxes than this walks from the root instead (callgrind,
+/// `bake teapot` and slices of `teapot:56`: 8 beats 4, and more is no better).
+const START_WALKS: usize = 8;
 
 /// An 8-wide node, laid out as [`super::Node`]: `b[2 * axis]` the children's minima,
 /// `b[2 * axis + 1]` their maxima.
@@ -209,32 +212,41 @@ pub(super) mod avx2 {
             let mut cur = wide.root;
             if !start.is_empty() {
                 // From the boxes of a vertex's escape cut (which hold every triangle the ray can
-                // hit): the ones it enters, nearest taken first, the rest pushed farthest first
-                let mut order = [(0u32, 0.0f32); START_BOXES];
+                // hit): the ones it enters, nearest taken first, the rest pushed farthest first.
+                // A ray that enters many of them walks from the root instead, where whole
+                // subtrees of them are passed over with one box test once a hit is found
+                let mut hits = [(0u32, [0.0f32; W8]); START_NODES];
                 let mut n = 0;
-                for node in start {
-                    let (mut mask, tn) = boxes8(node, &r, best_t);
-                    while mask != 0 {
-                        let i = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let e = (node.child[i], tn[i]);
-                        let mut j = n;
-                        while j > 0 && order[j - 1].1 < e.1 {
-                            order[j] = order[j - 1];
-                            j -= 1;
-                        }
-                        order[j] = e;
-                        n += 1;
-                    }
+                for (node, hit) in start.iter().zip(&mut hits) {
+                    *hit = boxes8(node, &r, best_t);
+                    n += hit.0.count_ones() as usize;
                 }
                 if n == 0 {
                     return (best, best_t);
                 }
-                for &e in &order[..n - 1] {
-                    stack[sp].write(e);
-                    sp += 1;
+                if n <= START_WALKS {
+                    let mut order = [(0u32, 0.0f32); START_BOXES];
+                    let mut n = 0;
+                    for (node, &(mut mask, tn)) in start.iter().zip(&hits) {
+                        while mask != 0 {
+                            let i = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            let e = (node.child[i], tn[i]);
+                            let mut j = n;
+                            while j > 0 && order[j - 1].1 < e.1 {
+                                order[j] = order[j - 1];
+                                j -= 1;
+                            }
+                            order[j] = e;
+                            n += 1;
+                        }
+                    }
+                    for &e in &order[..n - 1] {
+                        stack[sp].write(e);
+                        sp += 1;
+                    }
+                    cur = order[n - 1].0;
                 }
-                cur = order[n - 1].0;
             }
             'walk: loop {
                 while cur & LEAF == 0 {

@@ -158,7 +158,7 @@ fn bench_bake(meshes: Vec<String>, repeat: usize, threads: Vec<usize>, embree: O
     let scratch = scratch_dir("mirrorbake-bench-")?;
     let dir = scratch.path();
     if !json {
-        println!("Rays/s, median of {repeat}. First rays: each vertex's 257 reflected sample rays, closest hit only (the rays embree_rays.py traces); bake: whole paths, K = 8.\n");
+        println!("Rays/s, median of {repeat}. First rays: each vertex's 257 reflected sample rays, closest hit only (the rays embree_rays.py traces, each walked; ours, as the bake's, prove most of those that leave at once without a walk: the escape cut); bake: whole paths, K = 8.\n");
         println!("| mesh | vertices | threads | first rays/s | bake rays/s | bake (s) | Embree rays/s | first rays × Embree |\n|---|---|---|---|---|---|---|---|");
     }
     for spec in &meshes {
