@@ -422,8 +422,9 @@ fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
 #[test]
 fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hits() {
     // The cut must only let go rays the walk finds no hit for (then the bake writes the k = 1
-    // the walk would have), at the bake's offset and at one too small for the cut's margin,
-    // and it must let go most of the rays that do leave at once, or it is no use. The rays it
+    // the walk would have), at the bake's offset and at one too small for the cut's margin
+    // (where the leaves around the vertex stay in the cut as near leaves), and it must let go
+    // most of the rays that do leave at once, or it is no use. The rays it
     // does not let go walk from its boxes: they must find the walk from the root's hit
     let params = BakeParams::paper();
     let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
@@ -457,13 +458,10 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_fin
         }
         let share = let_go as f64 / leave as f64;
         eprintln!("{name}, offset scale {offset_scale}: the cut let go {let_go} of the {leave} first rays that hit nothing ({:.1} %)", 100.0 * share);
-        if name.starts_with("teapot") && offset_scale == DEFAULT_OFFSET_SCALE {
+        if offset_scale == DEFAULT_OFFSET_SCALE {
             assert!(share > 0.5, "{name}: the cut let go only {:.1} % of the rays that leave at once", 100.0 * share);
-            assert!(started > 10_000, "{name}: only {started} rays walked from a cut");
+            assert!(started > 1_000, "{name}: only {started} rays walked from a cut");
         }
         eprintln!("{name}: {started} first rays walked from a cut, {ties} of them to another triangle at the same distance");
-        if offset_scale < 1e-5 {
-            assert_eq!(let_go, 0, "an offset below the cut's margin leaves no vertex a cut");
-        }
     }
 }

@@ -4,7 +4,7 @@
 //! below the rays' origin, as [`Bvh::leaves_below`] takes it) make the cut. A ray that misses
 //! all of them leaves the object: slab tests of 8 rays at a time against each box prove it,
 //! about two instructions per ray and box, where a walk down to the leaves around the vertex
-//! costs some 600. On the teapot the cut lets 57 % of all first rays go (71 % of those that
+//! costs some 600. On the teapot the cut lets 61 % of all first rays go (76 % of those that
 //! leave at once); with the walks that start from it, the bake runs 12 % fewer instructions
 //! (docs/figures.md, "The escape cut").
 //!
@@ -27,9 +27,11 @@
 //! The cut is found by opening boxes from the root: first every box around the origin, down to
 //! the leaves; then, while the cut has room, the widest-looking box (its bounding sphere's
 //! radius against its distance). Opening replaces a box by its children, less those wholly
-//! below the plane. A vertex whose cut would still hold a leaf around the origin (a concave
-//! spot, where the surface rises above its own tangent plane) or more boxes than it has room
-//! for gets none: its rays are walked as before.
+//! below the plane. A leaf around the origin that rises above the plane (a concave spot, where
+//! the surface rises above its own tangent plane) is entered by every ray, so the cut keeps it
+//! (up to two) and tests each ray against its triangles instead, by the walk's own triangle
+//! test. A vertex whose cut would need more boxes than it has room for gets none: its rays are
+//! walked as before.
 
 use super::wide::{Node8, START_BOXES, W8};
 use super::{Bvh, LeafSkip, LEAF, W};
@@ -41,6 +43,9 @@ use mirrorbake_core::glam::Vec3;
 // more than they let go; opening more or wider-looking boxes was a wash.
 /// Boxes a cut may hold: each costs every ray about two instructions (8 rays a test).
 const CUT_BOXES: usize = START_BOXES;
+/// Leaves around the origin rising above the plane that a cut may keep (tested per ray, about
+/// 50 instructions each).
+const NEAR_LEAVES: usize = 2;
 /// Boxes held while the boxes around the origin are opened, before the cut must fit.
 const WORK_BOXES: usize = 64;
 /// Boxes opened per vertex at most once those around the origin are (each costs a node's
@@ -56,6 +61,10 @@ const OPEN_RATIO: f32 = 1.0;
 pub struct EscapeCut {
     /// The boxes less the origin (x min, x max, y min, …), as the walk's slab test forms them.
     boxes: ArrayVec<[f32; 6], CUT_BOXES>,
+    /// Leaves around the origin that rise above the plane, whose triangles every ray is
+    /// tested against (their boxes would take every ray).
+    near: ArrayVec<u32, NEAR_LEAVES>,
+    origin: Vec3,
     active: bool,
     /// The rays' reciprocal directions, per axis, padded to a multiple of 8.
     inv: [Vec<f32>; 3],
@@ -95,8 +104,7 @@ impl Bvh {
     /// normal `n`: halfway up, as the bake gives [`Bvh::leaves_below`], less 1e-5 of the
     /// coordinates' scale (10× what the triangle test accepts past a triangle's edges), as the
     /// cut's triangles may lie anywhere on the mesh. Below `p` for an offset too small to
-    /// clear that margin: then the triangles around the vertex stay in the cut, and it lets no
-    /// ray go.
+    /// clear that margin: then the leaves around the vertex stay in the cut, as near leaves.
     pub fn escape_plane(&self, p: Vec3, n: Vec3, offset: f32) -> f32 {
         p.dot(n) + 0.5 * offset - 1e-5 * self.scale
     }
@@ -116,10 +124,9 @@ impl Bvh {
             return;
         }
         let (n_hi, n_lo) = (n.max(Vec3::ZERO), n.min(Vec3::ZERO));
-        // A node's children not wholly below the plane, as entries (or `Err` when a leaf around
-        // the origin rises above it: every ray enters that box, so no cut lets any go). Lane by
-        // lane over the node's arrays first, which the compiler turns into SIMD
-        let children = |index: u32, out: &mut ArrayVec<Entry, W8>| -> Result<(), ()> {
+        // A node's children not wholly below the plane, as entries. Lane by lane over the
+        // node's arrays first, which the compiler turns into SIMD
+        let children = |index: u32, out: &mut ArrayVec<Entry, W8>| {
             out.clear();
             let node = &wide.nodes[index as usize];
             let b = &node.b;
@@ -141,29 +148,25 @@ impl Bvh {
                 if child & LEAF != 0 && self.leaf_below(child, n, plane) {
                     continue;
                 }
-                if gap[slot] == 0.0 && child & LEAF != 0 {
-                    return Err(());
-                }
                 out.push(Entry { node: index, slot: slot as u8, child, gap: gap[slot], r2: r2[slot], open: child & LEAF == 0 });
             }
-            Ok(())
         };
         let mut entries: ArrayVec<Entry, { WORK_BOXES + W8 }> = ArrayVec::new();
         let mut kids = ArrayVec::new();
-        // First every box around the origin, down to the leaves (which must all be below the
-        // plane); their other children wait in `entries`
+        // First every box around the origin, down to the leaves; their other children wait in
+        // `entries`. A leaf around the origin that rises above the plane (a concave spot) stays
+        // in the cut: every ray enters its box, so its triangles are tested instead
         let mut around = ArrayVec::<u32, WORK_BOXES>::new();
         around.push(wide.root);
+        cut.near.clear();
         while let Some(node) = around.pop() {
-            if children(node, &mut kids).is_err() {
-                return;
-            }
+            children(node, &mut kids);
             for e in &kids {
-                if e.gap == 0.0 {
+                if e.gap == 0.0 && e.child & LEAF == 0 {
                     if around.try_push(e.child).is_err() {
                         return;
                     }
-                } else if entries.try_push(*e).is_err() {
+                } else if entries.try_push(*e).is_err() || (e.gap == 0.0 && cut.near.try_push(e.child).is_err()) {
                     return;
                 }
             }
@@ -177,12 +180,10 @@ impl Bvh {
                 .max_by(|a, b| (a.1.r2 * b.1.gap).total_cmp(&(b.1.r2 * a.1.gap)))
                 .map(|(i, _)| i);
             let Some(i) = widest else { break };
-            if children(entries[i].child, &mut kids).is_err() {
-                return;
-            }
+            children(entries[i].child, &mut kids);
             // (Past a full cut, only opens that shrink it: a box straddling the plane whose
             // children fall below it)
-            if entries.len() - 1 + kids.len() > CUT_BOXES.max(entries.len() - 1) || kids.iter().any(|e| e.gap == 0.0) {
+            if entries.len() - 1 + kids.len() > CUT_BOXES.max(entries.len() - 1) {
                 entries[i].open = false;
                 continue;
             }
@@ -194,10 +195,11 @@ impl Bvh {
         }
         // The boxes less the origin, as the walk's slab test forms them first; and as they are,
         // in nodes of eight, for the walks to start from
-        for e in &entries {
+        for e in entries.iter().filter(|e| e.gap > 0.0) {
             let b = &wide.nodes[e.node as usize].b;
             cut.boxes.push(std::array::from_fn(|i| b[i][e.slot as usize] - origin[i / 2]));
         }
+        cut.origin = origin;
         for boxes in entries.chunks(W8) {
             let mut node = Node8 { b: [[0.0; W8]; 6], child: [0; W8], valid: 0 };
             for (slot, e) in boxes.iter().enumerate() {
@@ -235,6 +237,19 @@ impl Bvh {
         }
         #[cfg(not(target_arch = "x86_64"))]
         cut.enters.fill(0xff);
+        // The rays that miss every box: against the near leaves' triangles, by the walk's own
+        // test (the same ray data, any t), so a ray that misses them is one the walk finds no
+        // hit in them for
+        if !cut.near.is_empty() {
+            for (i, &d) in dirs.iter().enumerate() {
+                if cut.enters[i / 8] & (1 << (i % 8)) == 0 {
+                    let r = super::RayData::new(cut.origin, d);
+                    if cut.near.iter().any(|&leaf| r.triangles(&self.leaves[(leaf & !LEAF) as usize], f32::INFINITY).is_some()) {
+                        cut.enters[i / 8] |= 1 << (i % 8);
+                    }
+                }
+            }
+        }
     }
 
     /// Whether every triangle of leaf `leaf` (a child reference) lies wholly below the plane:
