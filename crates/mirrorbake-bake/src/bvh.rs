@@ -119,7 +119,8 @@ pub trait BoxVisitor {
 
 /// What a vertex's first rays need not walk: the leaves around the vertex below its tangent
 /// plane ([`Bvh::leaves_below`]) and, when the vertex has an escape cut
-/// ([`Bvh::escape_cut`]), the whole tree outside the cut: the walk starts from the cut's boxes.
+/// ([`Bvh::escape_cut`]), the whole tree outside the cut: the 8-wide walk tests the cut's boxes
+/// first and walks from those the ray enters (from the root if it enters more than 8).
 #[derive(Clone, Default)]
 pub struct LeafSkip {
     leaves: Vec<u32>,
@@ -141,9 +142,11 @@ impl std::fmt::Debug for LeafSkip {
 }
 
 impl LeafSkip {
+    /// The leaves skipped (the cut's start does not count).
     pub fn len(&self) -> usize {
         self.leaves.len()
     }
+    /// Whether no leaf is skipped (the walk may still start from a cut).
     pub fn is_empty(&self) -> bool {
         self.leaves.is_empty()
     }

@@ -23,7 +23,8 @@ pub struct FirstRays {
     pub origin: Vec3,
     /// Sample s's ray, the view direction reflected about the vertex normal.
     pub dirs: Vec<Vec3>,
-    /// The leaves wholly below the tangent plane that the rays would test ([`crate::Bvh::leaves_below`]).
+    /// What the rays' walks skip: the leaves wholly below the tangent plane that they would
+    /// test ([`crate::Bvh::leaves_below`]) and the tree outside the escape cut.
     pub skip: LeafSkip,
     cut: EscapeCut,
 }

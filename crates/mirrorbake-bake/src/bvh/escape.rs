@@ -14,7 +14,7 @@
 //! below the plane, which a ray leaving `offset` above the tangent plane into its hemisphere
 //! cannot reach (the argument of [`Bvh::leaves_below`], here with a margin of the coordinates'
 //! round-off below it too, as those triangles may lie anywhere on the mesh). So a ray the cut
-//! lets go is one the walk finds no hit for: the tables are the same bytes.
+//! lets go is one the walk finds no hit for, and the k = 1 the bake writes for it is the walk's.
 //!
 //! The rays the cut does not let go walk from its boxes ([`LeafSkip`] carries them) instead of
 //! the root: the tree above them and the boxes around the vertex below the plane, which every
@@ -41,7 +41,8 @@ use mirrorbake_core::glam::Vec3;
 // The sizes were chosen by callgrind's instruction count of `bake teapot --threads 1`
 // (docs/figures.md): 16 or 24 boxes leave more vertices without a cut, 48 or 64 cost their rays
 // more than they let go; opening more or wider-looking boxes was a wash.
-/// Boxes a cut may hold: each costs every ray about two instructions (8 rays a test).
+/// Boxes a cut may hold, its near leaves' included: each other box costs every ray about two
+/// instructions (8 rays a test).
 const CUT_BOXES: usize = START_BOXES;
 /// Leaves around the origin rising above the plane that a cut may keep (tested per ray, about
 /// 50 instructions each).
@@ -97,6 +98,8 @@ struct Entry {
     r2: f32,
     /// Whether it may still be opened (a node that did not fit stays whole).
     open: bool,
+    /// A leaf around the origin (its triangles are tested, not its box).
+    near: bool,
 }
 
 impl Bvh {
@@ -104,7 +107,9 @@ impl Bvh {
     /// normal `n`: halfway up, as the bake gives [`Bvh::leaves_below`], less 1e-5 of the
     /// coordinates' scale (10× what the triangle test accepts past a triangle's edges), as the
     /// cut's triangles may lie anywhere on the mesh. Below `p` for an offset too small to
-    /// clear that margin: then the leaves around the vertex stay in the cut, as near leaves.
+    /// clear that margin (or a mesh far from the coordinates' origin, whose round-off is
+    /// larger): then the leaves around the vertex stay in the cut as near leaves, and with
+    /// more than [`NEAR_LEAVES`] of them the vertex has no cut.
     pub fn escape_plane(&self, p: Vec3, n: Vec3, offset: f32) -> f32 {
         p.dot(n) + 0.5 * offset - 1e-5 * self.scale
     }
@@ -148,7 +153,7 @@ impl Bvh {
                 if child & LEAF != 0 && self.leaf_below(child, n, plane) {
                     continue;
                 }
-                out.push(Entry { node: index, slot: slot as u8, child, gap: gap[slot], r2: r2[slot], open: child & LEAF == 0 });
+                out.push(Entry { node: index, slot: slot as u8, child, gap: gap[slot], r2: r2[slot], open: child & LEAF == 0, near: gap[slot] == 0.0 && child & LEAF != 0 });
             }
         };
         let mut entries: ArrayVec<Entry, { WORK_BOXES + W8 }> = ArrayVec::new();
@@ -166,7 +171,7 @@ impl Bvh {
                     if around.try_push(e.child).is_err() {
                         return;
                     }
-                } else if entries.try_push(*e).is_err() || (e.gap == 0.0 && cut.near.try_push(e.child).is_err()) {
+                } else if entries.try_push(*e).is_err() || (e.near && cut.near.try_push(e.child).is_err()) {
                     return;
                 }
             }
@@ -182,8 +187,9 @@ impl Bvh {
             let Some(i) = widest else { break };
             children(entries[i].child, &mut kids);
             // (Past a full cut, only opens that shrink it: a box straddling the plane whose
-            // children fall below it)
-            if entries.len() - 1 + kids.len() > CUT_BOXES.max(entries.len() - 1) {
+            // children fall below it. A child around the origin, which nesting boxes rule out
+            // but for round-off, keeps its parent whole: near leaves come from the first pass)
+            if entries.len() - 1 + kids.len() > CUT_BOXES.max(entries.len() - 1) || kids.iter().any(|e| e.gap == 0.0) {
                 entries[i].open = false;
                 continue;
             }
@@ -195,7 +201,7 @@ impl Bvh {
         }
         // The boxes less the origin, as the walk's slab test forms them first; and as they are,
         // in nodes of eight, for the walks to start from
-        for e in entries.iter().filter(|e| e.gap > 0.0) {
+        for e in entries.iter().filter(|e| !e.near) {
             let b = &wide.nodes[e.node as usize].b;
             cut.boxes.push(std::array::from_fn(|i| b[i][e.slot as usize] - origin[i / 2]));
         }
@@ -216,7 +222,7 @@ impl Bvh {
 
     /// Marks which of the rays along `dirs` (from the cut's origin, into its hemisphere) the
     /// cut proves leave the object without a walk: those that miss every box of an active cut
-    /// ([`EscapeCut::escapes`]).
+    /// and every triangle of its near leaves ([`EscapeCut::escapes`]).
     pub fn mark_escaping(&self, cut: &mut EscapeCut, dirs: &[Vec3]) {
         if !cut.active {
             return;

@@ -15,7 +15,8 @@ pub(super) const W8: usize = 8;
 /// The most boxes a walk may start from (an escape cut's, `bvh/escape.rs`): four nodes' worth.
 pub(super) const START_NODES: usize = 4;
 pub(super) const START_BOXES: usize = START_NODES * W8;
-/// A ray that enters more of a cut's boxes than this walks from the root instead (callgrind,
+/// A ray that enters more of a cut's boxes than this walks from the root instead (so a start
+/// pushes at most this many less one; callgrind,
 /// `bake teapot` and slices of `teapot:56`: 8 beats 4, and more is no better).
 const START_WALKS: usize = 8;
 
@@ -197,11 +198,13 @@ pub(super) mod avx2 {
         /// two agree exactly on whether anything is hit.
         ///
         /// With `start` (a vertex's escape cut, as nodes whose children are the cut's boxes) it
-        /// walks from those boxes instead of the root.
+        /// tests the ray against those boxes first: no hit if it enters none, the walk from the
+        /// boxes it enters if there are at most [`START_WALKS`], else the walk from the root.
         ///
         /// # Safety
-        /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries
-        /// plus [`START_BOXES`].
+        /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries,
+        /// and [`START_WALKS`] more with a `start` (its boxes lie below the root, so it needs
+        /// fewer, but the bound is cheap).
         #[target_feature(enable = "avx2")]
         pub(in crate::bvh) unsafe fn closest8<const ANY: bool>(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], start: &[Node8], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
             let r4 = RayData::new(origin, dir);
@@ -315,7 +318,7 @@ impl Bvh {
         if let Some(w) = &self.wide {
             // SAFETY: `wide` is built only when the CPU has AVX2 (wide_enabled); the stacks
             // have the entries the tree needs, and those a start from a cut adds
-            let need = w.stack_need + START_BOXES;
+            let need = w.stack_need + if skip.start.is_empty() { 0 } else { START_WALKS };
             let (leaves, start) = (&skip.leaves[..], &skip.start[..]);
             return Some(unsafe {
                 if need <= STACK {
