@@ -430,20 +430,10 @@ impl Bvh {
                 while m != 0 {
                     let i = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let e = (node.child[i], tn[i]);
-                    let mut j = n;
-                    while j > 0 && order[j - 1].1 < e.1 {
-                        order[j] = order[j - 1];
-                        j -= 1;
-                    }
-                    order[j] = e;
+                    insert_farthest_first(&mut order, n, (node.child[i], tn[i]));
                     n += 1;
                 }
-                for &e in &order[..n - 1] {
-                    stack[sp].write(e);
-                    sp += 1;
-                }
-                cur = order[n - 1].0;
+                cur = push_all_but_nearest(&order[..n], stack, &mut sp);
             }
             // A leaf: four triangles at once
             if !skip.contains(&cur) {
@@ -490,6 +480,30 @@ impl Bvh {
         }
         false
     }
+}
+
+/// Puts the child `e` (reference, entry distance) into `order[..n]`, which is kept sorted by
+/// entry distance, farthest first; `order` has room for one more.
+#[inline(always)]
+fn insert_farthest_first(order: &mut [(u32, f32)], n: usize, e: (u32, f32)) {
+    let mut j = n;
+    while j > 0 && order[j - 1].1 < e.1 {
+        order[j] = order[j - 1];
+        j -= 1;
+    }
+    order[j] = e;
+}
+
+/// Pushes every child of `order` (farthest first, non-empty) but the nearest, which it returns:
+/// the walk goes on into the nearest and comes back for the rest.
+#[inline(always)]
+fn push_all_but_nearest(order: &[(u32, f32)], stack: &mut [MaybeUninit<(u32, f32)>], sp: &mut usize) -> u32 {
+    let (nearest, rest) = order.split_last().expect("a child to walk into");
+    for &e in rest {
+        stack[*sp].write(e);
+        *sp += 1;
+    }
+    nearest.0
 }
 
 /// The closest-hit walks' pop: the next pushed node whose entry distance is not past the

@@ -109,7 +109,7 @@ fn collapse(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32, i: usize, de
 #[cfg(target_arch = "x86_64")]
 pub(super) mod avx2 {
     use super::*;
-    use crate::bvh::{pop_nearer, reciprocal, RayData};
+    use crate::bvh::{insert_farthest_first, pop_nearer, push_all_but_nearest, reciprocal, RayData};
     use mirrorbake_core::glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -234,21 +234,11 @@ pub(super) mod avx2 {
                         while mask != 0 {
                             let i = mask.trailing_zeros() as usize;
                             mask &= mask - 1;
-                            let e = (node.child[i], tn[i]);
-                            let mut j = n;
-                            while j > 0 && order[j - 1].1 < e.1 {
-                                order[j] = order[j - 1];
-                                j -= 1;
-                            }
-                            order[j] = e;
+                            insert_farthest_first(&mut order, n, (node.child[i], tn[i]));
                             n += 1;
                         }
                     }
-                    for &e in &order[..n - 1] {
-                        stack[sp].write(e);
-                        sp += 1;
-                    }
-                    cur = order[n - 1].0;
+                    cur = push_all_but_nearest(&order[..n], stack, &mut sp);
                 }
             }
             'walk: loop {
@@ -274,20 +264,10 @@ pub(super) mod avx2 {
                     while mask != 0 {
                         let i = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
-                        let e = (node.child[i], tn[i]);
-                        let mut j = n;
-                        while j > 0 && order[j - 1].1 < e.1 {
-                            order[j] = order[j - 1];
-                            j -= 1;
-                        }
-                        order[j] = e;
+                        insert_farthest_first(&mut order, n, (node.child[i], tn[i]));
                         n += 1;
                     }
-                    for &e in &order[..n - 1] {
-                        stack[sp].write(e);
-                        sp += 1;
-                    }
-                    cur = order[n - 1].0;
+                    cur = push_all_but_nearest(&order[..n], stack, &mut sp);
                 }
                 if !skip.contains(&cur) {
                     let leaf = &self.leaves[(cur & !LEAF) as usize];
