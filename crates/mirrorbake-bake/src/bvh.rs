@@ -388,6 +388,7 @@ impl Bvh {
         let r = RayData::new(origin, dir);
         let mut best_t = t_max;
         let mut best = u32::MAX;
+        let mut best_id = u32::MAX;
         let mut sp = 0usize;
         let mut cur = self.root;
         'walk: loop {
@@ -438,9 +439,10 @@ impl Bvh {
             // A leaf: four triangles at once
             if !skip.contains(&cur) {
                 let leaf = &self.leaves[(cur & !LEAF) as usize];
-                if let Some((lane, t)) = r.triangles(leaf, best_t) {
+                if let Some((lane, t)) = r.nearer_triangle(leaf, best_t, best_id) {
                     best_t = t;
                     best = (cur & !LEAF) * W as u32 + lane as u32;
+                    best_id = leaf.id[lane];
                 }
             }
             match pop_nearer(stack, &mut sp, best_t) {
@@ -721,6 +723,17 @@ impl RayData {
     /// exactly. Returns the lane and t of the closest hit with t in (0, t_max).
     #[inline(always)]
     fn triangles(&self, p: &Tri4, t_max: f32) -> Option<(usize, f32)> {
+        self.nearer_triangle(p, t_max, u32::MAX)
+    }
+
+    /// As [`RayData::triangles`], for a closest-hit walk whose closest hit so far is triangle
+    /// `best_id` at `t_max` (`u32::MAX`: none yet): a hit at exactly `t_max` counts as nearer
+    /// when its triangle's index is lower, and so does a lane's against another's at the same
+    /// t. So between triangles hit at the same distance (a shared edge) every walk names the
+    /// lowest index, whatever order it visits them in: the 4- and 8-wide walks and the walks
+    /// from an escape cut find the same hit.
+    #[inline(always)]
+    fn nearer_triangle(&self, p: &Tri4, t_max: f32, best_id: u32) -> Option<(usize, f32)> {
         const BARY_TOLERANCE: f32 = -1e-6;
         let ld = |v: &[[f32; W]; 3]| [F4::load(&v[0]), F4::load(&v[1]), F4::load(&v[2])];
         let (v0, e1, e2, ng) = (ld(&p.v0), ld(&p.e1), ld(&p.e2), ld(&p.ng));
@@ -746,21 +759,21 @@ impl RayData {
             .and(v.ge(tol))
             .and(w.ge(tol))
             .and(t.gt(F4::splat(0.0)))
-            .and(t.lt(F4::splat(t_max)));
+            .and(if best_id == u32::MAX { t.lt(F4::splat(t_max)) } else { t.le(F4::splat(t_max)) });
         let mut m = ok.mask();
         if m == 0 {
             return None;
         }
         let ts = t.to_array();
-        let mut best = (m.trailing_zeros() as usize, f32::INFINITY);
+        let (mut best, mut near_t, mut near_id) = (None, t_max, best_id);
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
-            if ts[i] < best.1 {
-                best = (i, ts[i]);
+            if ts[i] < near_t || (ts[i] == near_t && p.id[i] < near_id) {
+                (best, near_t, near_id) = (Some((i, ts[i])), ts[i], p.id[i]);
             }
         }
-        Some(best)
+        best
     }
 }
 

@@ -246,51 +246,45 @@ fn teapot_self_reflecting_share_is_reported() {
 }
 
 /// The 8-wide AVX2 walk (`bvh/wide.rs`) against the 4-wide one on every first ray of the
-/// teapot's bake and on rays from all around it: the same closest distance bit for bit and,
-/// but for exact ties between triangles, the same triangle and barycentrics.
+/// bake and on rays from all around the mesh: the same triangle, distance and barycentrics bit
+/// for bit, also where two triangles are hit at exactly the same distance (both walks name the
+/// lower index, `RayData::nearer_triangle`), so the tables do not depend on the CPU's width.
 #[test]
 fn the_8_wide_walk_finds_the_4_wide_walks_hits() {
-    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
-    let wide = Bvh::build_with(&mesh, true);
-    if !wide.is_wide() {
-        eprintln!("SKIP the_8_wide_walk_finds_the_4_wide_walks_hits: this CPU has no AVX2");
-        return;
-    }
-    let narrow = Bvh::build_with(&mesh, false);
-    assert!(!narrow.is_wide());
-    let params = BakeParams::paper();
-    let offset = params.offset_scale * mesh.extent();
-    let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
-    let (mut rays, mut ties) = (0usize, 0usize);
-    let mut check = |o: Vec3, d: Vec3| {
-        let (a, b) = (narrow.intersect(o, d, f32::INFINITY), wide.intersect(o, d, f32::INFINITY));
-        rays += 1;
-        match (a, b) {
-            (None, None) => {}
-            (Some(a), Some(b)) => {
-                assert_eq!(a.t.to_bits(), b.t.to_bits(), "ray {d} from {o}");
-                if a.triangle != b.triangle {
-                    ties += 1;
-                } else {
-                    assert_eq!((a.b1.to_bits(), a.b2.to_bits()), (b.b1.to_bits(), b.b2.to_bits()));
-                }
+    // The teapot, and the corner, whose flat walls and symmetric rays meet many shared edges
+    // exactly (there the two walks used to name different triangles, and the tables differed)
+    for name in ["teapot", "corner"] {
+        let mesh = mirrorbake_assets::load_mesh(name).unwrap();
+        let wide = Bvh::build_with(&mesh, true);
+        if !wide.is_wide() {
+            eprintln!("SKIP the_8_wide_walk_finds_the_4_wide_walks_hits: this CPU has no AVX2");
+            return;
+        }
+        let narrow = Bvh::build_with(&mesh, false);
+        assert!(!narrow.is_wide());
+        let params = BakeParams::paper();
+        let offset = params.offset_scale * mesh.extent();
+        let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
+        let mut hits = 0usize;
+        let mut check = |o: Vec3, d: Vec3| {
+            let (a, b) = (narrow.intersect(o, d, f32::INFINITY), wide.intersect(o, d, f32::INFINITY));
+            assert_eq!(a.map(|h| (h.triangle, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits())), b.map(|h| (h.triangle, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits())), "{name}: ray {d} from {o}");
+            hits += usize::from(a.is_some());
+        };
+        for v in (0..mesh.vertex_count()).step_by(if name == "teapot" { 3 } else { 1 }) {
+            let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
+            let frame = Frame::from_normal(n);
+            for w in &dirs {
+                check(p + offset * n, reflect(-frame.to_world(*w), n));
             }
-            (a, b) => panic!("ray {d} from {o}: 4-wide {a:?}, 8-wide {b:?}"),
         }
-    };
-    for v in (0..mesh.vertex_count()).step_by(3) {
-        let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
-        let frame = Frame::from_normal(n);
-        for w in &dirs {
-            check(p + offset * n, reflect(-frame.to_world(*w), n));
+        // From outside, toward the mesh
+        for i in 0..20_000 {
+            let (o, d) = ray_from_outside(&mesh, i);
+            check(o, d);
         }
+        assert!(hits > 10_000, "{name}: {hits} hits");
     }
-    // From outside, toward the teapot
-    for i in 0..20_000 {
-        let (o, d) = ray_from_outside(&mesh, i);
-        check(o, d);
-    }
-    assert!(ties * 100_000 <= rays, "{ties} of {rays} rays hit another triangle at the same distance");
 }
 
 /// A hit's triangle and barycentrics, which the walks read from the leaf lane they hit, name
@@ -420,7 +414,7 @@ fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
 }
 
 #[test]
-fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hits() {
+fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hit() {
     // The cut must only let go rays the walk finds no hit for (then the bake writes the k = 1
     // the walk would have), at the bake's offset and at one too small for the cut's margin
     // (where the leaves around the vertex stay in the cut as near leaves), and it must let go
@@ -437,18 +431,17 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_fin
         }
         let tracer = Tracer::with_offset_scale(&mesh, &bvh, offset_scale);
         let mut first = FirstRays::default();
-        let (mut let_go, mut leave, mut started, mut ties) = (0usize, 0usize, 0usize, 0usize);
+        let (mut let_go, mut leave, mut started) = (0usize, 0usize, 0usize);
         for v in 0..mesh.vertex_count() {
             first.prepare(&tracer, &dirs, v);
             for (s, &d) in first.dirs.iter().enumerate() {
                 let hit = bvh.intersect(first.origin, d, f32::INFINITY);
                 leave += usize::from(hit.is_none());
                 // The walk from the cut's boxes (and past the leaves below the plane) finds the
-                // walk from the root's hit, at the same distance bit for bit; only between
-                // triangles hit at exactly that distance (a shared edge) may the one named differ
+                // walk from the root's hit: the same triangle (at a shared edge, the lower
+                // index, whichever the walk reaches first) at the same distance bit for bit
                 let from_cut = bvh.intersect_skipping(first.origin, d, f32::INFINITY, &first.skip);
-                assert_eq!(from_cut.map(|h| h.t.to_bits()), hit.map(|h| h.t.to_bits()), "{name}: vertex {v} sample {s}");
-                ties += usize::from(from_cut.map(|h| h.triangle) != hit.map(|h| h.triangle));
+                assert_eq!(from_cut.map(|h| (h.triangle, h.t.to_bits())), hit.map(|h| (h.triangle, h.t.to_bits())), "{name}: vertex {v} sample {s}");
                 started += usize::from(!first.escapes(s) && first.skip.starts_from_cut());
                 if first.escapes(s) {
                     let_go += 1;
@@ -462,6 +455,6 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_fin
             assert!(share > 0.5, "{name}: the cut let go only {:.1} % of the rays that leave at once", 100.0 * share);
             assert!(started > 1_000, "{name}: only {started} rays walked from a cut");
         }
-        eprintln!("{name}: {started} first rays walked from a cut, {ties} of them to another triangle at the same distance");
+        eprintln!("{name}: {started} first rays walked from a cut");
     }
 }

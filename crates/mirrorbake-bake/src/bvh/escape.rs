@@ -18,11 +18,10 @@
 //!
 //! The rays the cut does not let go walk from its boxes ([`LeafSkip`] carries them) instead of
 //! the root: the tree above them and the boxes around the vertex below the plane, which every
-//! first ray used to enter, are not walked at all. The closest hit is the same distance bit for
-//! bit (the same box and triangle tests below the cut); as between the 4- and 8-wide walks, only
-//! between triangles hit at exactly the same distance may the one named differ, which on the
-//! meshes tried changed no table (test
-//! `a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hits`).
+//! first ray used to enter, are not walked at all. The closest hit is the same: the same box and
+//! triangle tests below the cut give the same distance bit for bit, and between triangles hit at
+//! exactly that distance every walk names the lower index, in whatever order it reaches them
+//! (test `a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hit`).
 //!
 //! The cut is found by opening boxes from the root: first every box around the origin, down to
 //! the leaves; then, while the cut has room, the widest-looking box (its bounding sphere's

@@ -5,7 +5,8 @@
 //! four triangles, tested with the same SSE2 code): the walk visits fewer, wider nodes, and one
 //! AVX2 slab test covers all eight boxes. Box tests only cull (the boxes are padded), and the
 //! triangle tests are the same operations, so every hit distance is the 4-wide walk's bit for bit;
-//! only between triangles hit at exactly the same distance may the one reported differ.
+//! between triangles hit at exactly the same distance both walks name the lower index
+//! (`RayData::nearer_triangle`), so every hit is the 4-wide walk's.
 
 use super::{Bvh, LEAF, STACK, W};
 use obvhs::bvh2::Bvh2;
@@ -211,6 +212,7 @@ pub(super) mod avx2 {
             let r = Ray8::new(origin, dir);
             let mut best_t = t_max;
             let mut best = u32::MAX;
+            let mut best_id = u32::MAX;
             let mut sp = 0usize;
             let mut cur = wide.root;
             if !start.is_empty() {
@@ -271,9 +273,10 @@ pub(super) mod avx2 {
                 }
                 if !skip.contains(&cur) {
                     let leaf = &self.leaves[(cur & !LEAF) as usize];
-                    if let Some((lane, t)) = r4.triangles(leaf, best_t) {
+                    if let Some((lane, t)) = r4.nearer_triangle(leaf, best_t, best_id) {
                         best_t = t;
                         best = (cur & !LEAF) * W as u32 + lane as u32;
+                        best_id = leaf.id[lane];
                         if ANY {
                             break 'walk;
                         }
