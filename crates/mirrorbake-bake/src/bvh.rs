@@ -129,19 +129,6 @@ pub struct LeafSkip {
 }
 
 impl LeafSkip {
-    /// Whether the walk starts from an escape cut's boxes instead of the root.
-    pub fn starts_from_cut(&self) -> bool {
-        !self.start.is_empty()
-    }
-}
-
-impl std::fmt::Debug for LeafSkip {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LeafSkip").field("leaves", &self.leaves).field("start_nodes", &self.start.len()).finish()
-    }
-}
-
-impl LeafSkip {
     /// The leaves skipped (the cut's start does not count).
     pub fn len(&self) -> usize {
         self.leaves.len()
@@ -149,6 +136,17 @@ impl LeafSkip {
     /// Whether no leaf is skipped (the walk may still start from a cut).
     pub fn is_empty(&self) -> bool {
         self.leaves.is_empty()
+    }
+    /// Whether the walk starts from an escape cut's boxes instead of the root.
+    pub fn starts_from_cut(&self) -> bool {
+        !self.start.is_empty()
+    }
+}
+
+// By hand: the cut's nodes are 200 bytes of boxes each, which say less than their count
+impl std::fmt::Debug for LeafSkip {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LeafSkip").field("leaves", &self.leaves).field("start_nodes", &self.start.len()).finish()
     }
 }
 
