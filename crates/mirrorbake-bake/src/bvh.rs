@@ -424,14 +424,7 @@ impl Bvh {
                 }
                 // Three or four hits: sort them, farthest pushed first
                 let mut order = [far, near, (0, 0.0), (0, 0.0)];
-                let mut n = 2;
-                let mut m = rest;
-                while m != 0 {
-                    let i = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    insert_farthest_first(&mut order, n, (node.child[i], tn[i]));
-                    n += 1;
-                }
+                let n = insert_hits(&mut order, 2, &node.child, rest, &tn);
                 cur = push_all_but_nearest(&order[..n], stack, &mut sp);
             }
             // A leaf: four triangles at once
@@ -492,6 +485,19 @@ fn insert_farthest_first(order: &mut [(u32, f32)], n: usize, e: (u32, f32)) {
         j -= 1;
     }
     order[j] = e;
+}
+
+/// Puts the children of the slots set in `mask` (references `child`, entry distances `tn`)
+/// into `order[..n]` by [`insert_farthest_first`]; returns how many `order` then holds.
+#[inline(always)]
+fn insert_hits(order: &mut [(u32, f32)], mut n: usize, child: &[u32], mut mask: u32, tn: &[f32]) -> usize {
+    while mask != 0 {
+        let i = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        insert_farthest_first(order, n, (child[i], tn[i]));
+        n += 1;
+    }
+    n
 }
 
 /// Pushes every child of `order` (farthest first, non-empty) but the nearest, which it returns:

@@ -73,11 +73,6 @@ pub struct EscapeCut {
 }
 
 impl EscapeCut {
-    /// Whether the cut can let any ray go (a vertex without one walks every ray).
-    pub fn is_active(&self) -> bool {
-        self.active
-    }
-
     /// Whether ray `i` of those given to [`Bvh::mark_escaping`] is proven to leave the object.
     #[inline]
     pub fn escapes(&self, i: usize) -> bool {

@@ -110,7 +110,7 @@ fn collapse(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32, i: usize, de
 #[cfg(target_arch = "x86_64")]
 pub(super) mod avx2 {
     use super::*;
-    use crate::bvh::{insert_farthest_first, pop_nearer, push_all_but_nearest, reciprocal, RayData};
+    use crate::bvh::{insert_hits, pop_nearer, push_all_but_nearest, reciprocal, RayData};
     use mirrorbake_core::glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -232,13 +232,8 @@ pub(super) mod avx2 {
                 if n <= START_WALKS {
                     let mut order = [(0u32, 0.0f32); START_BOXES];
                     let mut n = 0;
-                    for (node, &(mut mask, tn)) in start.iter().zip(&hits) {
-                        while mask != 0 {
-                            let i = mask.trailing_zeros() as usize;
-                            mask &= mask - 1;
-                            insert_farthest_first(&mut order, n, (node.child[i], tn[i]));
-                            n += 1;
-                        }
+                    for (node, (mask, tn)) in start.iter().zip(&hits) {
+                        n = insert_hits(&mut order, n, &node.child, *mask, tn);
                     }
                     cur = push_all_but_nearest(&order[..n], stack, &mut sp);
                 }
@@ -246,7 +241,7 @@ pub(super) mod avx2 {
             'walk: loop {
                 while cur & LEAF == 0 {
                     let node = &wide.nodes[cur as usize];
-                    let (mut mask, tn) = boxes8(node, &r, best_t);
+                    let (mask, tn) = boxes8(node, &r, best_t);
                     if mask == 0 {
                         match pop_nearer(stack, &mut sp, best_t) {
                             Some(c) => {
@@ -262,13 +257,7 @@ pub(super) mod avx2 {
                     }
                     // Two or more hits: sort them by entry distance, farthest pushed first
                     let mut order = [(0u32, 0.0f32); W8];
-                    let mut n = 0;
-                    while mask != 0 {
-                        let i = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        insert_farthest_first(&mut order, n, (node.child[i], tn[i]));
-                        n += 1;
-                    }
+                    let n = insert_hits(&mut order, 0, &node.child, mask, &tn);
                     cur = push_all_but_nearest(&order[..n], stack, &mut sp);
                 }
                 if !skip.contains(&cur) {
