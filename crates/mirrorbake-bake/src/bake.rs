@@ -45,7 +45,7 @@ pub struct BakeOptions {
     pub threads: Option<usize>,
     pub progress: Option<ProgressFn>,
     /// Set it from any thread (a Ctrl-C handler) to stop the bake: workers check it before every
-    /// vertex, so it returns [`BakeError::Cancelled`] within one vertex's work.
+    /// tile of 16 vertices, so it returns [`BakeError::Cancelled`] within a few vertices' work.
     pub cancel: Option<Arc<AtomicBool>>,
     /// Also compute the hybrid's direction masks ([`crate::visibility::direction_masks`]) and
     /// store them in the table (a whole bake only: masks are per triangle, shards per vertex).
@@ -193,14 +193,16 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
                 return;
             }
             let mut chunk_rays = 0u64;
-            let mut first = FirstRays::default();
-            for (i, (kv, ev)) in k_chunk.chunks_mut(s).zip(exit_chunk.chunks_mut(s)).enumerate() {
-                // Checked before every vertex, so a Ctrl-C stops the bake within one vertex's work
+            let mut firsts: Vec<FirstRays> = vec![];
+            let chunk_vertices = k_chunk.len() / s;
+            for tile in (0..chunk_vertices).step_by(TILE) {
+                // Checked before every tile, so a Ctrl-C stops the bake within a few vertices' work
                 if cancelled() {
                     return;
                 }
-                let v = vertices.start + chunk * CHUNK + i;
-                bake_vertex(&tracer, params, &sample_dirs, v, kv, ev, &mut chunk_rays, &mut first);
+                let tile = tile..(tile + TILE).min(chunk_vertices);
+                let v0 = vertices.start + chunk * CHUNK;
+                bake_tile(&tracer, params, &sample_dirs, v0, tile, k_chunk, exit_chunk, &mut chunk_rays, &mut firsts);
             }
             rays.fetch_add(chunk_rays, Ordering::Relaxed);
             let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed) + k_chunk.len() as u64 / s as u64;
@@ -261,26 +263,43 @@ fn spread_key(i: usize, n: usize) -> usize {
     i.reverse_bits() >> (usize::BITS - bits)
 }
 
-/// One vertex: S sample rays, each reflected at the vertex and followed on the object.
+/// Vertices of a chunk baked together, sample by sample ([`bake_tile`]). Against vertex by
+/// vertex, `bake teapot:177 --vertices 0..20000` (the rim, 2 threads) traced in 0.86× the time
+/// and vertices 600,000..640,000 in 0.93×, the teapot within noise; 8 to 64 differ by less than
+/// the runs' noise (docs/figures.md, "Sample by sample").
+const TILE: usize = 16;
+
+/// The vertices `tile` of a chunk whose first vertex is `v0` (rows of `k` and `exit`): S sample
+/// rays each, reflected at the vertex and followed on the object. Sample by sample across the
+/// tile rather than vertex by vertex: neighbouring vertices' rays for one sample leave in
+/// nearly the same direction and follow nearly the same path, so each path finds the last
+/// one's nodes and leaves in the cache (a big mesh's tree is many times the cache).
 #[allow(clippy::too_many_arguments)]
-fn bake_vertex(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], v: usize, k: &mut [u8], exit: &mut [u16], rays: &mut u64, first: &mut FirstRays) {
-    first.prepare(tracer, sample_dirs, v);
-    for (s, &r) in first.dirs.iter().enumerate() {
-        if first.escapes(s) {
-            // The path the walk would have traced: one ray, no hit (k = 1)
-            *rays += 1;
-            k[s] = 1;
-            exit[s] = 0;
-            continue;
-        }
-        match tracer.follow_skipping(first.origin, r, params.max_bounces, rays, &first.skip) {
-            PathEnd::Exit { k: ks, dir } => {
-                k[s] = ks;
-                exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
+fn bake_tile(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], v0: usize, tile: Range<usize>, k: &mut [u8], exit: &mut [u16], rays: &mut u64, firsts: &mut Vec<FirstRays>) {
+    let s_count = sample_dirs.len();
+    firsts.resize_with(firsts.len().max(tile.len()), FirstRays::default);
+    for (first, i) in firsts.iter_mut().zip(tile.clone()) {
+        first.prepare(tracer, sample_dirs, v0 + i);
+    }
+    for s in 0..s_count {
+        for (first, i) in firsts.iter().zip(tile.clone()) {
+            let at = i * s_count + s;
+            if first.escapes(s) {
+                // The path the walk would have traced: one ray, no hit (k = 1)
+                *rays += 1;
+                k[at] = 1;
+                exit[at] = 0;
+                continue;
             }
-            PathEnd::Trapped => {
-                k[s] = TRAPPED;
-                exit[s] = 0;
+            match tracer.follow_skipping(first.origin, first.dirs[s], params.max_bounces, rays, &first.skip) {
+                PathEnd::Exit { k: ks, dir } => {
+                    k[at] = ks;
+                    exit[at] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
+                }
+                PathEnd::Trapped => {
+                    k[at] = TRAPPED;
+                    exit[at] = 0;
+                }
             }
         }
     }

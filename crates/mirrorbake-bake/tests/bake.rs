@@ -268,3 +268,35 @@ fn table_refuses_another_mesh() {
     assert!(matches!(err, TableError::MeshMismatch { .. }));
     assert!(err.to_string().contains("corner.mbt") && err.to_string().contains("mirrors"));
 }
+
+#[test]
+fn every_sample_of_a_shard_is_its_path_traced_alone_from_the_root() {
+    // The bake takes a tile of vertices sample by sample, proves most first rays leave with the
+    // escape cut and walks the rest from the cut, skipping the leaves below the tangent plane.
+    // Each sample of a shard whose start and end cut through chunks and tiles must be the path
+    // traced on its own, one ray after another from the root, with nothing skipped
+    use mirrorbake_bake::{bake_shard, Bvh, PathEnd, Tracer};
+    let mesh = mirrorbake_assets::builtin::teapot::teapot_with_segments(6);
+    let params = BakeParams::paper();
+    let vertices = 37..1_101;
+    let shard = bake_shard(&mesh, &params, vertices.clone(), &BakeOptions { threads: Some(2), ..Default::default() }).unwrap().shard;
+    let (bvh, s_count) = (Bvh::build(&mesh), params.layout.count());
+    let tracer = Tracer::with_offset_scale(&mesh, &bvh, params.offset_scale);
+    let (mut rays, mut self_reflecting) = (0, 0);
+    for (row, v) in vertices.enumerate() {
+        let (p, n) = (mesh.positions()[v], mesh.normals()[v]);
+        let frame = Frame::from_normal(n);
+        for s in 0..s_count {
+            let r = reflect(-frame.to_world(params.layout.direction(s as u32)), n);
+            let (k, exit) = match tracer.follow(p + tracer.offset * n, r, params.max_bounces, &mut rays) {
+                PathEnd::Exit { k, dir } => (k, if k >= 2 { params.quantizer.encode(dir) as u16 } else { 0 }),
+                PathEnd::Trapped => (TRAPPED, 0),
+            };
+            let at = row * s_count + s;
+            assert_eq!((shard.table.k[at], shard.table.exit[at]), (k, exit), "vertex {v}, sample {s}");
+            self_reflecting += usize::from(k != 1);
+        }
+    }
+    assert!(self_reflecting > 10_000, "the shard should self-reflect in places: {self_reflecting} samples");
+    assert_eq!(rays, shard.table.header.rays_traced, "the bake counts each path's rays as traced");
+}

@@ -1,4 +1,4 @@
-//! `BakeOptions::cancel`: a bake stops within one vertex's work once the flag is set, returns
+//! `BakeOptions::cancel`: a bake stops within one tile's work (16 vertices) once the flag is set, returns
 //! `BakeError::Cancelled` and no table; an unset flag changes nothing.
 
 use mirrorbake_bake::{bake, BakeError, BakeOptions};
