@@ -172,7 +172,7 @@ pub(super) mod avx2 {
     /// and the entry distances (the 4-wide test's operations, eight lanes at a time).
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn boxes8(node: &Node8, r: &Ray8, t_max: f32) -> (u32, [f32; W8]) {
+    unsafe fn boxes8(node: &Node8, r: &Ray8, t_max: f32) -> (u32, __m256) {
         let mut tn = _mm256_setzero_ps();
         let mut tf = _mm256_set1_ps(t_max);
         for a in 0..3 {
@@ -183,9 +183,100 @@ pub(super) mod avx2 {
             tf = _mm256_min_ps(tf, _mm256_mul_ps(_mm256_sub_ps(f, r.o[a]), r.inv[a]));
         }
         let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32 & node.valid;
+        (mask, tn)
+    }
+
+    /// The entry distances of [`boxes8`] as an array.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn to_array(tn: __m256) -> [f32; W8] {
         let mut out = [0.0f32; W8];
         _mm256_storeu_ps(out.as_mut_ptr(), tn);
-        (mask, out)
+        out
+    }
+
+    /// One layer of [`push_hits_nearest_last`]'s sorting network: each lane i against lane
+    /// i ^ m, which `partner` holds in lane i; the lanes i > i ^ m (bits set in `UPPER`) keep
+    /// the larger key, the others the smaller.
+    #[inline(always)]
+    unsafe fn compare_exchange<const UPPER: i32>(keys: __m256i, partner: __m256i) -> __m256i {
+        _mm256_blend_epi32::<UPPER>(_mm256_min_epi32(keys, partner), _mm256_max_epi32(keys, partner))
+    }
+
+    /// Pushes the children of `node` whose boxes the ray enters (`mask`, at least two; entry
+    /// distances `tn`) but the nearest, farthest first, and returns the nearest, as
+    /// [`insert_hits`] and [`push_all_but_nearest`] do, without their branches: each slot's key
+    /// is its entry distance's bits (a non-negative f32 orders as its bits do as an integer)
+    /// with the slot in the low three bits, the slots missed last, and a sorting network of six
+    /// layers orders the eight keys (bitonic, each layer lane i against lane i ^ 1, 3, 1, 7, 2, 1).
+    /// A pushed entry distance loses those three bits, so it is never larger than the box's:
+    /// the pop takes every node it would have, and the walk finds the same hits.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn push_hits_nearest_last(node: &Node8, mask: u32, tn: __m256, stack: &mut [MaybeUninit<(u32, f32)>], sp: &mut usize) -> u32 {
+        let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let entered = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask as i32), bits), bits);
+        let slots = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let keys = _mm256_or_si256(_mm256_andnot_si256(_mm256_set1_epi32(7), _mm256_castps_si256(tn)), slots);
+        let mut k = _mm256_blendv_epi8(_mm256_set1_epi32(i32::MAX), keys, entered);
+        let reverse = _mm256_setr_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+        k = compare_exchange::<0xAA>(k, _mm256_shuffle_epi32::<0xB1>(k));
+        k = compare_exchange::<0xCC>(k, _mm256_shuffle_epi32::<0x1B>(k));
+        k = compare_exchange::<0xAA>(k, _mm256_shuffle_epi32::<0xB1>(k));
+        k = compare_exchange::<0xF0>(k, _mm256_permutevar8x32_epi32(k, reverse));
+        k = compare_exchange::<0xCC>(k, _mm256_shuffle_epi32::<0x4E>(k));
+        k = compare_exchange::<0xAA>(k, _mm256_shuffle_epi32::<0xB1>(k));
+        let mut sorted = [0i32; W8];
+        _mm256_storeu_si256(sorted.as_mut_ptr().cast(), k);
+        let n = mask.count_ones() as usize;
+        for &key in sorted[1..n].iter().rev() {
+            stack[*sp].write((node.child[(key & 7) as usize], f32::from_bits(key as u32 & !7)));
+            *sp += 1;
+        }
+        node.child[(sorted[0] & 7) as usize]
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn the_sorting_network_pushes_every_entered_child_but_the_nearest_farthest_first() {
+            if !cpu_has_avx2() {
+                return;
+            }
+            // Every mask of two or more slots, with distances drawn by a fixed LCG (ties and
+            // zeros included), against a sort by the keys' distances
+            let mut seed = 12345u32;
+            let mut draw = || {
+                seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                [0.0, 1.0, 2.5, 1e-3, 7.0e3, (seed >> 8) as f32 / 4096.0][(seed >> 29) as usize % 6]
+            };
+            for round in 0..64 {
+                for mask in 1u32..256 {
+                    if mask.count_ones() < 2 {
+                        continue;
+                    }
+                    let tn: [f32; W8] = std::array::from_fn(|_| draw());
+                    let node = Node8 { b: [[0.0; W8]; 6], child: std::array::from_fn(|i| 100 + i as u32), valid: 0xff };
+                    let mut stack = [MaybeUninit::uninit(); W8];
+                    let mut sp = 0;
+                    // SAFETY: the CPU has AVX2 (checked above); the stack has room for 8
+                    let nearest = unsafe { push_hits_nearest_last(&node, mask, _mm256_loadu_ps(tn.as_ptr()), &mut stack, &mut sp) };
+                    let pushed: Vec<(u32, f32)> = stack[..sp].iter().map(|e| unsafe { e.assume_init() }).collect();
+                    let mut all: Vec<u32> = pushed.iter().map(|e| e.0).chain([nearest]).collect();
+                    all.sort();
+                    let entered: Vec<u32> = (0..8).filter(|i| mask & (1 << i) != 0).map(|i| 100 + i).collect();
+                    assert_eq!(all, entered, "round {round}, mask {mask:#x}: each entered child once");
+                    let t_of = |c: u32| tn[(c - 100) as usize];
+                    for (c, t) in &pushed {
+                        assert!(*t <= t_of(*c) && t_of(*c) - t <= t_of(*c) * 1e-6, "round {round}, mask {mask:#x}: child {c}'s pushed distance {t} against {}", t_of(*c));
+                    }
+                    let order: Vec<f32> = pushed.iter().map(|e| t_of(e.0)).chain([t_of(nearest)]).collect();
+                    assert!(order.windows(2).all(|w| w[0] >= w[1]), "round {round}, mask {mask:#x}: farthest pushed first, nearest last: {order:?}");
+                }
+            }
+        }
     }
 
     impl Bvh {
@@ -223,7 +314,8 @@ pub(super) mod avx2 {
                 let mut hits = [(0u32, [0.0f32; W8]); START_NODES];
                 let mut n = 0;
                 for (node, hit) in start.iter().zip(&mut hits) {
-                    *hit = boxes8(node, &r, best_t);
+                    let (mask, tn) = boxes8(node, &r, best_t);
+                    *hit = (mask, to_array(tn));
                     n += hit.0.count_ones() as usize;
                 }
                 if n == 0 {
@@ -255,10 +347,8 @@ pub(super) mod avx2 {
                         cur = node.child[mask.trailing_zeros() as usize];
                         continue;
                     }
-                    // Two or more hits: sort them by entry distance, farthest pushed first
-                    let mut order = [(0u32, 0.0f32); W8];
-                    let n = insert_hits(&mut order, 0, &node.child, mask, &tn);
-                    cur = push_all_but_nearest(&order[..n], stack, &mut sp);
+                    // Two or more hits: sorted by entry distance, farthest pushed first
+                    cur = push_hits_nearest_last(node, mask, tn, stack, &mut sp);
                 }
                 if !skip.contains(&cur) {
                     let leaf = &self.leaves[(cur & !LEAF) as usize];
