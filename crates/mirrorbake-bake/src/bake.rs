@@ -71,7 +71,7 @@ pub struct ShardOutput {
 /// [`BakeError`] for K = 0, an invalid sample layout, a table larger than the machine's memory,
 /// a thread pool that cannot start, or a cancelled bake.
 pub fn bake(mesh: &Mesh, params: &BakeParams, options: &BakeOptions) -> Result<BakeOutput, BakeError> {
-    let (table, report) = bake_range(mesh, params, 0..mesh.vertex_count(), options, options.direction_masks)?;
+    let (table, report) = bake_range(mesh, params, 0..mesh.vertex_count(), options, options.direction_masks, None)?;
     Ok(BakeOutput { table, report })
 }
 
@@ -90,7 +90,7 @@ pub fn bake_shard(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, opti
         return Err(range_err(format!("the mesh has only {n} vertices (0..{n})")));
     }
     let first_vertex = vertices.start as u32;
-    let (table, mut report) = bake_range(mesh, params, vertices.clone(), options, false)?;
+    let (table, mut report) = bake_range(mesh, params, vertices.clone(), options, false, None)?;
     report.shard = Some([vertices.start, vertices.end]);
     Ok(ShardOutput { shard: Shard { table, first_vertex, mesh_vertex_count: n as u32 }, report })
 }
@@ -147,8 +147,9 @@ pub fn check_memory(vertices: usize, params: &BakeParams) -> Result<(), BakeErro
     Ok(())
 }
 
-/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's).
-fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool) -> Result<(Table, BakeReport), BakeError> {
+/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's), in tiles of
+/// `tile` vertices ([`bake_tile`]; `None`: [`tile_for`] the tree).
+fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool, tile: Option<usize>) -> Result<(Table, BakeReport), BakeError> {
     let start = Instant::now();
     check_params(params)?;
     if options.threads == Some(0) {
@@ -172,6 +173,7 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     // Trace every vertex's samples
     let trace_start = Instant::now();
     let tracer = Tracer::with_offset_scale(mesh, &bvh, params.offset_scale);
+    let tile_len = tile.unwrap_or_else(|| tile_for(&bvh)).max(1);
     let mut k = vec![0u8; v_count * s];
     let mut exit = vec![0u16; v_count * s];
     let rays = AtomicU64::new(0);
@@ -195,12 +197,12 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
             let mut chunk_rays = 0u64;
             let mut firsts: Vec<FirstRays> = vec![];
             let chunk_vertices = k_chunk.len() / s;
-            for tile in (0..chunk_vertices).step_by(TILE) {
+            for tile in (0..chunk_vertices).step_by(tile_len) {
                 // Checked before every tile, so a Ctrl-C stops the bake within a few vertices' work
                 if cancelled() {
                     return;
                 }
-                let tile = tile..(tile + TILE).min(chunk_vertices);
+                let tile = tile..(tile + tile_len).min(chunk_vertices);
                 let v0 = vertices.start + chunk * CHUNK;
                 bake_tile(&tracer, params, &sample_dirs, v0, tile, k_chunk, exit_chunk, &mut chunk_rays, &mut firsts);
             }
@@ -263,11 +265,26 @@ fn spread_key(i: usize, n: usize) -> usize {
     i.reverse_bits() >> (usize::BITS - bits)
 }
 
-/// Vertices of a chunk baked together, sample by sample ([`bake_tile`]). Against vertex by
-/// vertex, `bake teapot:177 --vertices 0..20000` (the rim, 2 threads) traced in 0.86× the time
-/// and vertices 600,000..640,000 in 0.93×, the teapot within noise; 8 to 64 differ by less than
-/// the runs' noise (docs/figures.md, "Sample by sample").
+/// Vertices of a chunk baked together, sample by sample ([`bake_tile`]), on a tree larger than
+/// [`TILE_TREE_BYTES`]. Against vertex by vertex, `bake teapot:177 --vertices 0..20000` (the
+/// rim, 2 threads) traced in 0.86× the time and vertices 600,000..640,000 in 0.93×; 8 to 64
+/// differ by less than the runs' noise (docs/figures.md, "Sample by sample").
 const TILE: usize = 16;
+
+/// The tree size from which a bake takes [`TILE`] vertices sample by sample: below it the tree
+/// stays in the caches anyway, and the teapot's trace (2 MB of tree) was 2 % slower in tiles
+/// (the 16 vertices' rays and cuts, some 130 KB, do not stay in the first-level cache).
+const TILE_TREE_BYTES: usize = 8 << 20;
+
+/// The tile a bake on `bvh` takes: [`TILE`] vertices on a tree larger than [`TILE_TREE_BYTES`],
+/// else one (vertex by vertex). The table does not depend on it.
+fn tile_for(bvh: &Bvh) -> usize {
+    if bvh.walk_bytes() > TILE_TREE_BYTES {
+        TILE
+    } else {
+        1
+    }
+}
 
 /// The vertices `tile` of a chunk whose first vertex is `v0` (rows of `k` and `exit`): S sample
 /// rays each, reflected at the vertex and followed on the object. Sample by sample across the
@@ -323,6 +340,28 @@ mod tests {
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by_key(|&c| bake_order(c, n, threads));
         order
+    }
+
+    #[test]
+    fn the_table_is_the_same_in_tiles_of_any_size() {
+        // Vertex by vertex (what a small mesh takes), in the big meshes' tiles, and in tiles
+        // that do not divide a chunk, on a shard that starts and ends inside chunks
+        let mesh = mirrorbake_assets::builtin::teapot::teapot_with_segments(6);
+        let params = BakeParams::paper();
+        let options = BakeOptions { threads: Some(2), ..Default::default() };
+        let bake_in = |tile| bake_range(&mesh, &params, 37..1_101, &options, false, Some(tile)).unwrap().0.to_bytes();
+        let one = bake_in(1);
+        assert_eq!(bake_in(TILE), one);
+        assert_eq!(bake_in(5), one);
+        assert_eq!(bake_in(1_000), one);
+    }
+
+    #[test]
+    fn only_a_tree_past_the_caches_is_baked_in_tiles() {
+        let small = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(20));
+        assert!(small.walk_bytes() < TILE_TREE_BYTES && tile_for(&small) == 1, "the teapot's tree: {} bytes", small.walk_bytes());
+        let big = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(64));
+        assert!(big.walk_bytes() > TILE_TREE_BYTES && tile_for(&big) == TILE, "teapot:64's tree: {} bytes", big.walk_bytes());
     }
 
     #[test]

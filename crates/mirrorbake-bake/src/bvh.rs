@@ -221,6 +221,16 @@ impl Bvh {
         self.wide.is_some()
     }
 
+    /// Bytes of the tree that closest-hit walks read: the 8-wide nodes (or the 4-wide ones
+    /// without AVX2) and the leaves.
+    pub fn walk_bytes(&self) -> usize {
+        let nodes = match &self.wide {
+            Some(w) => w.nodes.len() * std::mem::size_of::<wide::Node8>(),
+            None => self.nodes.len() * std::mem::size_of::<Node>(),
+        };
+        nodes + self.leaves.len() * std::mem::size_of::<Tri4>()
+    }
+
     /// Closest hit along `origin + t·dir`, t in (0, t_max).
     #[inline]
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Option<Hit> {

@@ -39,7 +39,7 @@ pub fn later_bounces(mesh: &Mesh, table: &Table, material: &Material) -> LaterBo
         if k.iter().all(|&ks| ks < 2) {
             return;
         }
-        // The bake's origin, sample rays and first-ray walk (bake.rs, bake_vertex)
+        // The bake's origin, sample rays and first-ray walk (bake.rs, bake_tile)
         let mut first = FirstRays::default();
         first.prepare(&tracer, &sample_dirs, v);
         let mut rays = 0;

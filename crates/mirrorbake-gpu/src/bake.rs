@@ -196,7 +196,7 @@ fn bake_range(ctx: &GpuContext, mesh: &Mesh, params: &BakeParams, vertices: Rang
         let results: &[BakeSample] = bytemuck::cast_slice(&bytes);
         let base = done * s;
         for (i, r) in results.iter().enumerate() {
-            // As bake_vertex: k reflections (k rays), or trapped (K rays); exits for k ≥ 2 only
+            // As the CPU bake (bake_tile): k reflections (k rays), or trapped (K rays); exits for k ≥ 2 only
             if r.k == GPU_TRAPPED {
                 k[base + i] = TRAPPED;
                 rays += params.max_bounces as u64;

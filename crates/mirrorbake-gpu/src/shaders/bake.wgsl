@@ -1,4 +1,4 @@
-// bake.wgsl: the bake (mirrorbake-bake's bake_vertex) in a compute pass, one invocation per
+// bake.wgsl: the bake (mirrorbake-bake's bake_tile) in a compute pass, one invocation per
 // (vertex, sample) of a batch of vertices: the sample's direction wo in the vertex's frame
 // (frame_from_normal), its first ray r = reflect(−wo, n) from the vertex offset along its
 // normal, and the mirror path from there (trace.wgsl's follow_path). The CPU quantises the exit
