@@ -271,10 +271,11 @@ fn table_refuses_another_mesh() {
 
 #[test]
 fn every_sample_of_a_shard_is_its_path_traced_alone_from_the_root() {
-    // The bake takes a tile of vertices sample by sample, proves most first rays leave with the
-    // escape cut and walks the rest from the cut, skipping the leaves below the tangent plane.
-    // Each sample of a shard whose start and end cut through chunks and tiles must be the path
-    // traced on its own, one ray after another from the root, with nothing skipped
+    // The bake proves most first rays leave with the escape cut and walks the rest from the
+    // cut, skipping the leaves below the tangent plane (and on a big tree takes tiles of
+    // vertices sample by sample, which give the same table: bake.rs's unit tests). Each sample
+    // of a shard whose start and end cut through chunks must be the path traced on its own,
+    // one ray after another from the root, with nothing skipped
     use mirrorbake_bake::{bake_shard, Bvh, PathEnd, Tracer};
     let mesh = mirrorbake_assets::builtin::teapot::teapot_with_segments(6);
     let params = BakeParams::paper();
