@@ -181,33 +181,40 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     let sample_dirs: Vec<_> = (0..s as u32).map(|i| params.layout.direction(i)).collect();
     const CHUNK: usize = 64;
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    // Each vertex's row of the table, taken in space-filling order ([`spatial_order`]) and cut
+    // into chunks of neighbouring vertices, whatever order the mesh lists them in
+    let mut free_rows: Vec<Option<(&mut [u8], &mut [u16])>> = k.chunks_mut(s).zip(exit.chunks_mut(s)).map(Some).collect();
+    let mut rows: Vec<Row> = spatial_order(mesh, vertices.clone())
+        .into_iter()
+        .map(|r| {
+            let (k, exit) = free_rows[r as usize].take().expect("spatial_order takes each row once");
+            Row { vertex: vertices.start + r as usize, k, exit }
+        })
+        .collect();
     // The chunks in an order that spreads each thread's stretch over a part of the mesh
     // ([`bake_order`]): a vertex's cost varies some 50× across a mesh (paths trapped inside it
     // trace K rays each, and they crowd in a few parts), so in mesh order the progress bar's
-    // rate and ETA would be a few parts'. Each chunk writes only its own rows: the table does
+    // rate and ETA would be a few parts'. Each vertex writes only its own row: the table does
     // not depend on the order.
-    let mut chunks: Vec<(usize, &mut [u8], &mut [u16])> = k.chunks_mut(s * CHUNK).zip(exit.chunks_mut(s * CHUNK)).enumerate().map(|(c, (kc, ec))| (c, kc, ec)).collect();
+    let mut chunks: Vec<(usize, &mut [Row])> = rows.chunks_mut(CHUNK).enumerate().collect();
     let chunk_count = chunks.len();
     chunks.sort_by_key(|c| bake_order(c.0, chunk_count, threads));
     pool.install(|| {
-        chunks.into_par_iter().for_each(|(chunk, k_chunk, exit_chunk)| {
+        chunks.into_par_iter().for_each(|(_, chunk)| {
             if cancelled() {
                 return;
             }
             let mut chunk_rays = 0u64;
             let mut firsts: Vec<FirstRays> = vec![];
-            let chunk_vertices = k_chunk.len() / s;
-            for tile in (0..chunk_vertices).step_by(tile_len) {
+            for tile in chunk.chunks_mut(tile_len) {
                 // Checked before every tile, so a Ctrl-C stops the bake within a few vertices' work
                 if cancelled() {
                     return;
                 }
-                let tile = tile..(tile + tile_len).min(chunk_vertices);
-                let v0 = vertices.start + chunk * CHUNK;
-                bake_tile(&tracer, params, &sample_dirs, v0, tile, k_chunk, exit_chunk, &mut chunk_rays, &mut firsts);
+                bake_tile(&tracer, params, &sample_dirs, tile, &mut chunk_rays, &mut firsts);
             }
             rays.fetch_add(chunk_rays, Ordering::Relaxed);
-            let now = done.fetch_add(k_chunk.len() as u64 / s as u64, Ordering::Relaxed) + k_chunk.len() as u64 / s as u64;
+            let now = done.fetch_add(chunk.len() as u64, Ordering::Relaxed) + chunk.len() as u64;
             if let Some(p) = &options.progress {
                 p(now, v_count as u64);
             }
@@ -286,36 +293,65 @@ fn tile_for(bvh: &Bvh) -> usize {
     }
 }
 
-/// The vertices `tile` of a chunk whose first vertex is `v0` (rows of `k` and `exit`): S sample
-/// rays each, reflected at the vertex and followed on the object. Sample by sample across the
-/// tile rather than vertex by vertex: neighbouring vertices' rays for one sample leave in
+/// A vertex and its row of the table.
+struct Row<'a> {
+    vertex: usize,
+    k: &'a mut [u8],
+    exit: &'a mut [u16],
+}
+
+/// The rows (0-based in `vertices`) in the order a bake takes them: by the Morton code of the
+/// vertex's position in the range's bounding box, 21 bits an axis, then by row. Neighbours in
+/// this order are neighbours on the surface, whose rays share the tree's nodes and leaves in
+/// the caches and follow nearly the same paths ([`bake_tile`]); a mesh that lists its
+/// vertices in another order (a scan, a mesh shuffled by an exporter) bakes as fast as one
+/// in order (`teapot:56` with its vertices shuffled took 1.6× the time in mesh order;
+/// docs/figures.md, "In space-filling order").
+fn spatial_order(mesh: &Mesh, vertices: Range<usize>) -> Vec<u32> {
+    let p = &mesh.positions()[vertices];
+    let (lo, hi) = p.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
+    const CELLS: f32 = ((1u32 << 21) - 1) as f32;
+    let scale = CELLS / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
+    let cell = |x: f32| x.clamp(0.0, CELLS) as u32;
+    let mut keyed: Vec<(u64, u32)> = p
+        .iter()
+        .enumerate()
+        .map(|(row, &q)| {
+            let c = (q - lo) * scale;
+            (obvhs::ploc::morton::morton_encode_u64(cell(c.x), cell(c.y), cell(c.z)), row as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, row)| row).collect()
+}
+
+/// The vertices of `tile` (neighbours in [`spatial_order`]): S sample rays each, reflected at
+/// the vertex and followed on the object, written to the vertex's row. Sample by sample across
+/// the tile rather than vertex by vertex: neighbouring vertices' rays for one sample leave in
 /// nearly the same direction and follow nearly the same path, so each path finds the last
 /// one's nodes and leaves in the cache (a big mesh's tree is many times the cache).
-#[allow(clippy::too_many_arguments)]
-fn bake_tile(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], v0: usize, tile: Range<usize>, k: &mut [u8], exit: &mut [u16], rays: &mut u64, firsts: &mut Vec<FirstRays>) {
-    let s_count = sample_dirs.len();
+fn bake_tile(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], tile: &mut [Row], rays: &mut u64, firsts: &mut Vec<FirstRays>) {
     firsts.resize_with(firsts.len().max(tile.len()), FirstRays::default);
-    for (first, i) in firsts.iter_mut().zip(tile.clone()) {
-        first.prepare(tracer, sample_dirs, v0 + i);
+    for (first, row) in firsts.iter_mut().zip(tile.iter()) {
+        first.prepare(tracer, sample_dirs, row.vertex);
     }
-    for s in 0..s_count {
-        for (first, i) in firsts.iter().zip(tile.clone()) {
-            let at = i * s_count + s;
+    for s in 0..sample_dirs.len() {
+        for (first, row) in firsts.iter().zip(tile.iter_mut()) {
             if first.escapes(s) {
                 // The path the walk would have traced: one ray, no hit (k = 1)
                 *rays += 1;
-                k[at] = 1;
-                exit[at] = 0;
+                row.k[s] = 1;
+                row.exit[s] = 0;
                 continue;
             }
             match tracer.follow_skipping(first.origin, first.dirs[s], params.max_bounces, rays, &first.skip) {
                 PathEnd::Exit { k: ks, dir } => {
-                    k[at] = ks;
-                    exit[at] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
+                    row.k[s] = ks;
+                    row.exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
                 }
                 PathEnd::Trapped => {
-                    k[at] = TRAPPED;
-                    exit[at] = 0;
+                    row.k[s] = TRAPPED;
+                    row.exit[s] = 0;
                 }
             }
         }
@@ -340,6 +376,36 @@ mod tests {
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by_key(|&c| bake_order(c, n, threads));
         order
+    }
+
+    #[test]
+    fn the_spatial_order_takes_every_row_once_and_neighbours_one_after_another() {
+        // `teapot:20` with its vertices shuffled: the order is a permutation of the rows, and
+        // consecutive vertices in it lie closer than consecutive ones in the mesh's own order
+        // (its patches' rows), and far closer than in the shuffled order
+        let mesh = mirrorbake_assets::builtin::teapot::teapot_with_segments(20);
+        let n = mesh.vertex_count();
+        let mut shuffled: Vec<usize> = (0..n).collect();
+        let mut seed = 11u64;
+        for i in (1..n).rev() {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            shuffled.swap(i, (seed >> 33) as usize % (i + 1));
+        }
+        let p: Vec<Vec3> = shuffled.iter().map(|&o| mesh.positions()[o]).collect();
+        let mut new_of = vec![0u32; n];
+        shuffled.iter().enumerate().for_each(|(new, &old)| new_of[old] = new as u32);
+        let triangles = mesh.triangles().iter().map(|t| t.map(|i| new_of[i as usize])).collect();
+        let mixed = Mesh::new("shuffled", p.clone(), Some(shuffled.iter().map(|&o| mesh.normals()[o]).collect()), triangles).unwrap();
+        let order = spatial_order(&mixed, 0..n);
+        let mut seen = vec![false; n];
+        order.iter().for_each(|&r| seen[r as usize] = true);
+        assert!(order.len() == n && seen.iter().all(|&s| s), "a permutation of the rows");
+        let step = |at: &dyn Fn(usize) -> Vec3| (1..n).map(|i| at(i).distance(at(i - 1))).sum::<f32>() / (n - 1) as f32;
+        let (spatial, listed, in_mesh) = (step(&|i| p[order[i] as usize]), step(&|i| p[i]), step(&|i| mesh.positions()[i]));
+        assert!(spatial < in_mesh && spatial * 10.0 < listed, "mean step {spatial} in the spatial order, {in_mesh} in the mesh's, {listed} shuffled");
+        // A range is ordered within itself
+        let part = spatial_order(&mixed, 100..200);
+        assert!(part.len() == 100 && part.iter().all(|&r| r < 100));
     }
 
     #[test]

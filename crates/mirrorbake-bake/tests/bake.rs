@@ -301,3 +301,42 @@ fn every_sample_of_a_shard_is_its_path_traced_alone_from_the_root() {
     assert!(self_reflecting > 10_000, "the shard should self-reflect in places: {self_reflecting} samples");
     assert_eq!(rays, shard.table.header.rays_traced, "the bake counts each path's rays as traced");
 }
+
+/// `teapot:6` rebuilt with its vertices listed in `order` (`order[new] = old`), normals given,
+/// and `order`'s inverse.
+fn teapot_in_order(order: &[usize]) -> (Mesh, Vec<u32>) {
+    let base = mirrorbake_assets::builtin::teapot::teapot_with_segments(6);
+    let mut new_of = vec![0u32; order.len()];
+    for (new, &old) in order.iter().enumerate() {
+        new_of[old] = new as u32;
+    }
+    let positions = order.iter().map(|&o| base.positions()[o]).collect();
+    let normals = order.iter().map(|&o| base.normals()[o]).collect();
+    let triangles = base.triangles().iter().map(|t| t.map(|i| new_of[i as usize])).collect();
+    (Mesh::new("teapot:6", positions, Some(normals), triangles).unwrap(), new_of)
+}
+
+#[test]
+fn a_mesh_bakes_to_the_same_rows_in_any_vertex_order() {
+    // The bake takes the vertices in space-filling order, not the mesh's: the same mesh with
+    // its vertices shuffled bakes to the same rows, shuffled alike, with the same ray count
+    let n = mirrorbake_assets::builtin::teapot::teapot_with_segments(6).vertex_count();
+    let mut shuffled: Vec<usize> = (0..n).collect();
+    let mut seed = 7u64;
+    for i in (1..n).rev() {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        shuffled.swap(i, (seed >> 33) as usize % (i + 1));
+    }
+    let (in_order, _) = teapot_in_order(&(0..n).collect::<Vec<_>>());
+    let (mixed, _) = teapot_in_order(&shuffled);
+    let params = BakeParams::paper();
+    let options = BakeOptions { threads: Some(2), ..Default::default() };
+    let (a, b) = (bake(&in_order, &params, &options).unwrap().table, bake(&mixed, &params, &options).unwrap().table);
+    let s = params.layout.count();
+    for (new, &old) in shuffled.iter().enumerate() {
+        assert_eq!(b.k[new * s..(new + 1) * s], a.k[old * s..(old + 1) * s], "vertex {old} (listed {new}th)");
+        assert_eq!(b.exit[new * s..(new + 1) * s], a.exit[old * s..(old + 1) * s], "vertex {old} (listed {new}th)");
+    }
+    assert_eq!(a.header.rays_traced, b.header.rays_traced);
+    assert!(a.k.iter().any(|&k| k != 1), "the teapot self-reflects");
+}
