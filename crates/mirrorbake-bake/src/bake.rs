@@ -275,7 +275,7 @@ fn spread_key(i: usize, n: usize) -> usize {
 /// Vertices of a chunk baked together, sample by sample ([`bake_tile`]), on a tree larger than
 /// [`TILE_TREE_BYTES`]. Against vertex by vertex, `bake teapot:177 --vertices 0..20000` (the
 /// rim, 2 threads) traced in 0.86× the time and vertices 600,000..640,000 in 0.93×; 8 to 64
-/// differ by less than the runs' noise (docs/figures.md, "Sample by sample").
+/// differ by less than the runs' noise (docs/figures.md, "In space-filling order, sample by sample, and a sorting network").
 const TILE: usize = 16;
 
 /// The tree size from which a bake takes [`TILE`] vertices sample by sample: below it the tree
@@ -306,7 +306,7 @@ struct Row<'a> {
 /// the caches and follow nearly the same paths ([`bake_tile`]); a mesh that lists its
 /// vertices in another order (a scan, a mesh shuffled by an exporter) bakes as fast as one
 /// in order (`teapot:56` with its vertices shuffled took 1.6× the time in mesh order;
-/// docs/figures.md, "In space-filling order").
+/// docs/figures.md, "In space-filling order, sample by sample, and a sorting network").
 fn spatial_order(mesh: &Mesh, vertices: Range<usize>) -> Vec<u32> {
     let p = &mesh.positions()[vertices];
     let (lo, hi) = p.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
