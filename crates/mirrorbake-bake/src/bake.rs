@@ -191,6 +191,7 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
             Row { vertex: vertices.start + r as usize, k, exit }
         })
         .collect();
+    drop(free_rows);
     // The chunks in an order that spreads each thread's stretch over a part of the mesh
     // ([`bake_order`]): a vertex's cost varies some 50× across a mesh (paths trapped inside it
     // trace K rays each, and they crowd in a few parts), so in mesh order the progress bar's
@@ -275,7 +276,8 @@ fn spread_key(i: usize, n: usize) -> usize {
 /// Vertices of a chunk baked together, sample by sample ([`bake_tile`]), on a tree larger than
 /// [`TILE_TREE_BYTES`]. Against vertex by vertex, `bake teapot:177 --vertices 0..20000` (the
 /// rim, 2 threads) traced in 0.86× the time and vertices 600,000..640,000 in 0.93×; 8 to 64
-/// differ by less than the runs' noise (docs/figures.md, "In space-filling order, sample by sample, and a sorting network").
+/// differ by less than the runs' noise (docs/figures.md, "In space-filling order, sample by
+/// sample, and a sorting network").
 const TILE: usize = 16;
 
 /// The tree size from which a bake takes [`TILE`] vertices sample by sample: below it the tree
