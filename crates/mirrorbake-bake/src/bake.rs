@@ -45,7 +45,8 @@ pub struct BakeOptions {
     pub threads: Option<usize>,
     pub progress: Option<ProgressFn>,
     /// Set it from any thread (a Ctrl-C handler) to stop the bake: workers check it before every
-    /// tile of 16 vertices, so it returns [`BakeError::Cancelled`] within a few vertices' work.
+    /// tile of vertices (one, or 16 on a big tree), so it returns [`BakeError::Cancelled`]
+    /// within a few vertices' work.
     pub cancel: Option<Arc<AtomicBool>>,
     /// Also compute the hybrid's direction masks ([`crate::visibility::direction_masks`]) and
     /// store them in the table (a whole bake only: masks are per triangle, shards per vertex).

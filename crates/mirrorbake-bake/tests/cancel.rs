@@ -1,5 +1,5 @@
-//! `BakeOptions::cancel`: a bake stops within one tile's work (16 vertices) once the flag is set, returns
-//! `BakeError::Cancelled` and no table; an unset flag changes nothing.
+//! `BakeOptions::cancel`: a bake stops within one tile's work (at most 16 vertices) once the
+//! flag is set, returns `BakeError::Cancelled` and no table; an unset flag changes nothing.
 
 use mirrorbake_bake::{bake, BakeError, BakeOptions};
 use mirrorbake_core::table::BakeParams;

@@ -1,6 +1,6 @@
 //! Ctrl-C (SIGINT) and SIGTERM: stop within a second and leave nothing behind.
 //!
-//! The first signal sets a flag that the bake checks before every tile of 16 vertices
+//! The first signal sets a flag that the bake checks before every tile of vertices (at most 16)
 //! ([`mirrorbake_bake::BakeOptions::cancel`]) and cancels every write
 //! ([`mirrorbake_core::output::cancel_writes`]: a write in progress deletes its temporary file
 //! instead of renaming it), so a command returns early and `main` exits with status 130. Work

@@ -36,7 +36,7 @@ pub enum Baker {
 }
 
 /// A progress bar on a terminal, the bake options that drive it (Ctrl-C cancels the bake
-/// within one tile of 16 vertices on the CPU, one batch on the GPU), for `total` vertices.
+/// within one tile of at most 16 vertices on the CPU, one batch on the GPU), for `total` vertices.
 fn progress_options(total: u64, threads: Option<usize>, masks: bool) -> (indicatif::ProgressBar, BakeOptions) {
     let pb = progress::bar(total, "baking");
     let pb2 = pb.clone();
