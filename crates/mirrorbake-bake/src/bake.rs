@@ -185,7 +185,7 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     // Each vertex's row of the table, taken in space-filling order ([`spatial_order`]) and cut
     // into chunks of neighbouring vertices, whatever order the mesh lists them in
     let mut free_rows: Vec<Option<(&mut [u8], &mut [u16])>> = k.chunks_mut(s).zip(exit.chunks_mut(s)).map(Some).collect();
-    let mut rows: Vec<Row> = spatial_order(mesh, vertices.clone())
+    let mut rows: Vec<Row> = spatial_order(&mesh.positions()[vertices.clone()])
         .into_iter()
         .map(|r| {
             let (k, exit) = free_rows[r as usize].take().expect("spatial_order takes each row once");
@@ -303,20 +303,19 @@ struct Row<'a> {
     exit: &'a mut [u16],
 }
 
-/// The rows (0-based in `vertices`) in the order a bake takes them: by the Morton code of the
-/// vertex's position in the range's bounding box, 21 bits an axis, then by row. Neighbours in
+/// The rows of the vertices at `positions` (0-based) in the order a bake takes them: by the
+/// Morton code of the position in their bounding box, 21 bits an axis, then by row. Neighbours in
 /// this order are neighbours on the surface, whose rays share the tree's nodes and leaves in
 /// the caches and follow nearly the same paths ([`bake_tile`]); a mesh that lists its
 /// vertices in another order (a scan, a mesh shuffled by an exporter) bakes as fast as one
 /// in order (`teapot:56` with its vertices shuffled took 1.6× the time in mesh order;
 /// docs/figures.md, "In space-filling order, sample by sample, and a sorting network").
-fn spatial_order(mesh: &Mesh, vertices: Range<usize>) -> Vec<u32> {
-    let p = &mesh.positions()[vertices];
-    let (lo, hi) = p.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
+fn spatial_order(positions: &[Vec3]) -> Vec<u32> {
+    let (lo, hi) = positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
     const CELLS: f32 = ((1u32 << 21) - 1) as f32;
     let scale = CELLS / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
     let cell = |x: f32| x.clamp(0.0, CELLS) as u32;
-    let mut keyed: Vec<(u64, u32)> = p
+    let mut keyed: Vec<(u64, u32)> = positions
         .iter()
         .enumerate()
         .map(|(row, &q)| {
@@ -395,11 +394,7 @@ mod tests {
             shuffled.swap(i, (seed >> 33) as usize % (i + 1));
         }
         let p: Vec<Vec3> = shuffled.iter().map(|&o| mesh.positions()[o]).collect();
-        let mut new_of = vec![0u32; n];
-        shuffled.iter().enumerate().for_each(|(new, &old)| new_of[old] = new as u32);
-        let triangles = mesh.triangles().iter().map(|t| t.map(|i| new_of[i as usize])).collect();
-        let mixed = Mesh::new("shuffled", p.clone(), Some(shuffled.iter().map(|&o| mesh.normals()[o]).collect()), triangles).unwrap();
-        let order = spatial_order(&mixed, 0..n);
+        let order = spatial_order(&p);
         let mut seen = vec![false; n];
         order.iter().for_each(|&r| seen[r as usize] = true);
         assert!(order.len() == n && seen.iter().all(|&s| s), "a permutation of the rows");
@@ -407,7 +402,7 @@ mod tests {
         let (spatial, listed, in_mesh) = (step(&|i| p[order[i] as usize]), step(&|i| p[i]), step(&|i| mesh.positions()[i]));
         assert!(spatial < in_mesh && spatial * 10.0 < listed, "mean step {spatial} in the spatial order, {in_mesh} in the mesh's, {listed} shuffled");
         // A range is ordered within itself
-        let part = spatial_order(&mixed, 100..200);
+        let part = spatial_order(&p[100..200]);
         assert!(part.len() == 100 && part.iter().all(|&r| r < 100));
     }
 
