@@ -150,6 +150,25 @@ impl std::fmt::Debug for LeafSkip {
     }
 }
 
+/// What a hit needs of its triangle to make a surface point ([`crate::Tracer::hit_point`]):
+/// its corners' positions and normals and its face normal, copied out of the mesh into one
+/// record per triangle. A hit reads one record, where the mesh takes a load of the triangle's
+/// indices and then six loads at those indices, a chain of two cache misses on a big mesh.
+#[derive(Clone, Copy, Debug)]
+pub struct Corners {
+    pub p: [Vec3; 3],
+    pub n: [Vec3; 3],
+    /// [`Mesh::face_normal`].
+    pub ng: Vec3,
+}
+
+impl Corners {
+    fn of(mesh: &Mesh, t: usize) -> Corners {
+        let c = mesh.triangles()[t].map(|i| i as usize);
+        Corners { p: c.map(|i| mesh.positions()[i]), n: c.map(|i| mesh.normals()[i]), ng: mesh.face_normal(t) }
+    }
+}
+
 pub struct Bvh {
     nodes: Vec<Node>,
     leaves: Vec<Tri4>,
@@ -158,6 +177,8 @@ pub struct Bvh {
     stack_need: usize,
     /// The 8-wide tree over the same leaves, on CPUs with AVX2 (`bvh/wide.rs`).
     wide: Option<wide::Wide>,
+    /// Per mesh triangle, its [`Corners`].
+    corners: Vec<Corners>,
     /// [`coordinate_scale`] of the mesh: what f32 round-off in its tests scales with.
     scale: f32,
 }
@@ -213,7 +234,14 @@ impl Bvh {
             stack_need,
             wide,
             scale: coordinate_scale(mesh),
+            corners: (0..mesh.triangles().len()).map(|t| Corners::of(mesh, t)).collect(),
         }
+    }
+
+    /// Triangle `t`'s corners, as the mesh the BVH was built from has them.
+    #[inline]
+    pub fn corners(&self, t: u32) -> &Corners {
+        &self.corners[t as usize]
     }
 
     /// Whether closest hits use the 8-wide AVX2 tree ([`wide_enabled`]).

@@ -5,7 +5,7 @@
 use crate::bvh::{Bvh, Hit, LeafSkip};
 use mirrorbake_core::frame::reflect;
 use mirrorbake_core::glam::Vec3;
-use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::mesh::{interpolate, interpolate_normal, Mesh};
 use mirrorbake_core::table::DEFAULT_OFFSET_SCALE;
 
 /// How a mirror path ended.
@@ -54,12 +54,11 @@ impl<'a> Tracer<'a> {
     #[inline]
     pub fn hit_point_skipping(&self, origin: Vec3, dir: Vec3, skip: &LeafSkip) -> Option<SurfacePoint> {
         let hit = self.bvh.intersect_skipping(origin, dir, f32::INFINITY, skip)?;
-        let t = hit.triangle as usize;
-        let [i0, i1, i2] = self.mesh.triangles()[t];
-        let pos = self.mesh.positions();
-        let p = pos[i0 as usize] * (1.0 - hit.b1 - hit.b2) + pos[i1 as usize] * hit.b1 + pos[i2 as usize] * hit.b2;
-        let mut ng = self.mesh.face_normal(t);
-        let mut n = self.mesh.shading_normal(t, hit.b1, hit.b2);
+        // The mesh's point and normals (Mesh::shading_normal), from the BVH's copy of them
+        let c = self.bvh.corners(hit.triangle);
+        let p = interpolate(c.p, hit.b1, hit.b2);
+        let mut ng = c.ng;
+        let mut n = interpolate_normal(c.n, hit.b1, hit.b2).unwrap_or(ng);
         // Two-sided: the side the ray arrives from is the front.
         if dir.dot(ng) > 0.0 {
             ng = -ng;

@@ -16,7 +16,7 @@ use mirrorbake_bake::{bake, BakeOptions, Bvh, Tracer};
 use mirrorbake_core::dirs::SampleLayout;
 use mirrorbake_core::frame::{reflect, Frame};
 use mirrorbake_core::glam::Vec3;
-use mirrorbake_core::mesh::Mesh;
+use mirrorbake_core::mesh::{interpolate, Mesh};
 use mirrorbake_core::table::{BakeParams, Table, DEFAULT_OFFSET_SCALE, TRAPPED};
 use std::sync::OnceLock;
 
@@ -315,6 +315,31 @@ fn hits_name_the_triangle_and_barycentrics_where_the_ray_meets_the_surface() {
         }
         assert!(hits > 5_000, "only {hits} of 20,000 rays hit the teapot");
     }
+}
+
+/// A surface point is made from the BVH's copy of each triangle's corners (`Corners`), not
+/// from the mesh: it must be the mesh's point, shading normal and face normal at the hit, bit
+/// for bit, facing the ray. A copy with a corner, a triangle or a normal out of place, or an
+/// order of operations of its own, gives other bits.
+#[test]
+fn a_surface_point_is_the_meshs_point_and_normals_at_the_hit() {
+    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
+    let bvh = Bvh::build(&mesh);
+    let tracer = Tracer::new(&mesh, &bvh);
+    let mut hits = 0;
+    for i in 0..5_000 {
+        let (o, d) = ray_from_outside(&mesh, i);
+        let Some(sp) = tracer.hit_point(o, d) else { continue };
+        hits += 1;
+        let (t, h) = (sp.hit.triangle as usize, sp.hit);
+        let p = interpolate(mesh.triangles()[t].map(|v| mesh.positions()[v as usize]), h.b1, h.b2);
+        let (mut n, mut ng) = (mesh.shading_normal(t, h.b1, h.b2), mesh.face_normal(t));
+        if d.dot(ng) > 0.0 {
+            (n, ng) = (-n, -ng);
+        }
+        assert_eq!((sp.p, sp.n, sp.ng), (p, n, ng), "ray {i}, triangle {t}");
+    }
+    assert!(hits > 1_000, "only {hits} of 5,000 rays hit the teapot");
 }
 
 /// The binary tree is built in parallel (obvhs's `parallel` feature: PLOC, reinsertion's

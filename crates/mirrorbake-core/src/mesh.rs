@@ -38,6 +38,20 @@ pub struct Mesh {
     file: String,
 }
 
+/// `c[0]·(1 − b1 − b2) + c[1]·b1 + c[2]·b2`: a triangle's corner values at barycentrics (b1, b2),
+/// in the one order of operations every caller shares (a hit point is the same bits wherever
+/// it is computed).
+#[inline]
+pub fn interpolate(c: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
+    c[0] * (1.0 - b1 - b2) + c[1] * b1 + c[2] * b2
+}
+
+/// Corner normals interpolated at (b1, b2) and renormalised; `None` where they cancel.
+#[inline]
+pub fn interpolate_normal(n: [Vec3; 3], b1: f32, b2: f32) -> Option<Vec3> {
+    interpolate(n, b1, b2).try_normalize()
+}
+
 impl Mesh {
     /// Builds a mesh from raw parts: checks that every coordinate is finite and every index is in
     /// range, drops zero-area triangles (counted in [`Mesh::degenerate_dropped`]), and uses
@@ -148,11 +162,8 @@ impl Mesh {
     /// The shading normal at barycentrics (b1, b2) of triangle `t`: the vertex normals
     /// interpolated and renormalised (SPEC "Material").
     pub fn shading_normal(&self, t: usize, b1: f32, b2: f32) -> Vec3 {
-        let [i0, i1, i2] = self.triangles[t];
-        let n = self.normals[i0 as usize] * (1.0 - b1 - b2)
-            + self.normals[i1 as usize] * b1
-            + self.normals[i2 as usize] * b2;
-        n.try_normalize().unwrap_or_else(|| self.face_normal(t))
+        let [i0, i1, i2] = self.triangles[t].map(|i| self.normals[i as usize]);
+        interpolate_normal([i0, i1, i2], b1, b2).unwrap_or_else(|| self.face_normal(t))
     }
 
     /// A 64-bit fingerprint of the geometry (positions, normals, triangles, as bit patterns), so
