@@ -1,7 +1,7 @@
 //! An 8-wide tree for closest-hit rays on x86-64 CPUs with AVX2, chosen at run time
 //! ([`wide_enabled`]); the 4-wide SSE2 tree stays for every other CPU and for the region queries
 //! (`walk`, `leaves_below`, `occluded`). The binary tree is collapsed a second time, eight
-//! children per node instead of four, over the same leaves (the 4-wide tree's packets of up to
+//! children per node instead of four, by the least-area plan ([`Plan`]), over the same leaves (the 4-wide tree's packets of up to
 //! four triangles, tested with the same SSE2 code): the walk visits fewer, wider nodes, and one
 //! AVX2 slab test covers all eight boxes. Box tests only cull (the boxes are padded), and the
 //! triangle tests are the same operations, so every hit distance is the 4-wide walk's bit for bit;
@@ -61,49 +61,120 @@ impl Wide {
     /// Collapses `bvh2` (`counts`: triangles under each node) into 8-wide nodes whose leaves are
     /// `leaf_of[i]`, the 4-wide tree's leaf for binary node i; boxes padded by `pad`.
     pub(super) fn build(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32) -> Wide {
+        let _ = counts;
+        let plan = Plan::new(bvh2, leaf_of);
         let mut nodes = vec![];
         let mut max_depth = 0;
-        let root = collapse(bvh2, counts, leaf_of, pad, 0, 1, &mut nodes, &mut max_depth);
+        let root = emit_node(bvh2, leaf_of, &plan, pad, 0, 1, &mut nodes, &mut max_depth);
         Wide { nodes, root, stack_need: (W8 - 1) * max_depth + 2 }
     }
 }
 
+/// Which binary nodes become the 8-wide nodes: the choice with the least surface area summed
+/// over them (the surface area heuristic with the leaves fixed: each leaf is tested as often
+/// whatever holds it, so a collapse only changes how often a ray enters a node), by dynamic
+/// programming over the binary tree (Ylitie et al. 2017, "Efficient incoherent ray traversal
+/// on GPUs through compressed wide BVHs", section 4, without their leaf choice). For a binary
+/// node n and j = 1..=8, `cost[n][j - 1]` is the least area of the nodes needed to stand for
+/// n's subtree in at most j child slots of its parent: n itself as one slot (an 8-wide node
+/// of its own), or its two children's subtrees in k and j − k slots. The greedy collapse it
+/// replaced opened the largest child until there were eight.
+struct Plan {
+    /// Per binary node, its entry in `cost` and `split` (u32::MAX: a leaf, whose cost is 0).
+    entry: Vec<u32>,
+    cost: Vec<[f32; W8]>,
+    /// Per j: 0 to keep the node whole, else the slots its first child's subtree takes.
+    split: Vec<[u8; W8]>,
+}
+
+impl Plan {
+    fn new(bvh2: &Bvh2, leaf_of: &[u32]) -> Plan {
+        let mut plan = Plan { entry: vec![u32::MAX; bvh2.nodes.len()], cost: vec![], split: vec![] };
+        // Children before parents, without recursion: a depth-first order reversed
+        let mut order = vec![];
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            if leaf_of[i] != u32::MAX {
+                continue;
+            }
+            order.push(i);
+            let first = bvh2.nodes[i].first_index as usize;
+            stack.extend([first, first + 1]);
+        }
+        for &i in order.iter().rev() {
+            let first = bvh2.nodes[i].first_index as usize;
+            let (a, b) = (plan.costs(first), plan.costs(first + 1));
+            let (mut cost, mut split) = ([0.0f32; W8], [0u8; W8]);
+            let whole = bvh2.nodes[i].aabb.half_area() + Plan::best_split(&a, &b).1;
+            for j in 1..=W8 {
+                (cost[j - 1], split[j - 1]) = (whole, 0);
+                for k in 1..j {
+                    let c = a[k - 1] + b[j - k - 1];
+                    if c < cost[j - 1] {
+                        (cost[j - 1], split[j - 1]) = (c, k as u8);
+                    }
+                }
+            }
+            plan.entry[i] = plan.cost.len() as u32;
+            plan.cost.push(cost);
+            plan.split.push(split);
+        }
+        plan
+    }
+
+    /// Node i's costs for 1..=8 slots (all 0 for a leaf).
+    fn costs(&self, i: usize) -> [f32; W8] {
+        match self.entry[i] {
+            u32::MAX => [0.0; W8],
+            e => self.cost[e as usize],
+        }
+    }
+
+    /// The slots (k, 8 − k) to share between two children whose subtrees cost `a` and `b`
+    /// when their parent is an 8-wide node, and the cost.
+    fn best_split(a: &[f32; W8], b: &[f32; W8]) -> (usize, f32) {
+        (1..W8).map(|k| (k, a[k - 1] + b[W8 - k - 1])).fold((1, f32::INFINITY), |best, c| if c.1 < best.1 { c } else { best })
+    }
+
+    /// The binary nodes that stand for node i's subtree in at most `j` slots, in tree order.
+    fn slots(&self, bvh2: &Bvh2, i: usize, j: usize, out: &mut Vec<usize>) {
+        let e = self.entry[i];
+        let k = if e == u32::MAX { 0 } else { self.split[e as usize][j - 1] as usize };
+        if k == 0 {
+            out.push(i);
+        } else {
+            let first = bvh2.nodes[i].first_index as usize;
+            self.slots(bvh2, first, k, out);
+            self.slots(bvh2, first + 1, j - k, out);
+        }
+    }
+}
+
+/// The 8-wide node for binary node i (no leaf), and below it those its plan holds.
 #[allow(clippy::too_many_arguments)]
-fn collapse(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32, i: usize, depth: usize, nodes: &mut Vec<Node8>, max_depth: &mut usize) -> u32 {
+fn emit_node(bvh2: &Bvh2, leaf_of: &[u32], plan: &Plan, pad: f32, i: usize, depth: usize, nodes: &mut Vec<Node8>, max_depth: &mut usize) -> u32 {
     *max_depth = (*max_depth).max(depth);
     if leaf_of[i] != u32::MAX {
         return leaf_of[i];
     }
-    // Open the largest child (by surface area) that is no leaf until there are eight
     let first = bvh2.nodes[i].first_index as usize;
-    let mut kids = vec![first, first + 1];
-    while kids.len() < W8 {
-        let open = kids
-            .iter()
-            .enumerate()
-            .filter(|(_, &k)| leaf_of[k] == u32::MAX)
-            .max_by(|a, b| bvh2.nodes[*a.1].aabb.half_area().total_cmp(&bvh2.nodes[*b.1].aabb.half_area()))
-            .map(|(j, _)| j);
-        let Some(j) = open else { break };
-        let k = kids.swap_remove(j);
-        let f = bvh2.nodes[k].first_index as usize;
-        kids.push(f);
-        kids.push(f + 1);
-    }
+    let (k, _) = Plan::best_split(&plan.costs(first), &plan.costs(first + 1));
+    let mut kids = Vec::with_capacity(W8);
+    plan.slots(bvh2, first, k, &mut kids);
+    plan.slots(bvh2, first + 1, W8 - k, &mut kids);
     let index = nodes.len();
     nodes.push(Node8 { b: [[0.0; W8]; 6], child: [0; W8], valid: 0 });
     let mut node = nodes[index];
-    for (slot, &k) in kids.iter().enumerate() {
-        let aabb = bvh2.nodes[k].aabb;
+    for (slot, &c) in kids.iter().enumerate() {
+        let aabb = bvh2.nodes[c].aabb;
         for axis in 0..3 {
             node.b[2 * axis][slot] = aabb.min[axis] - pad;
             node.b[2 * axis + 1][slot] = aabb.max[axis] + pad;
         }
-        node.child[slot] = collapse(bvh2, counts, leaf_of, pad, k, depth + 1, nodes, max_depth);
+        node.child[slot] = emit_node(bvh2, leaf_of, plan, pad, c, depth + 1, nodes, max_depth);
         node.valid |= 1 << slot;
     }
     nodes[index] = node;
-    let _ = counts;
     index as u32
 }
 
@@ -392,5 +463,86 @@ impl Bvh {
         }
         let _ = (origin, dir, t_max, skip);
         None
+    }
+}
+
+#[cfg(test)]
+mod collapse_tests {
+    use super::*;
+    use crate::bvh::{binary_tree, mesh_triangles, pad_of, subtree_counts, Builder};
+    use mirrorbake_core::mesh::Mesh;
+    use obvhs::aabb::Aabb;
+
+    /// The binary tree of `mesh`, its subtree counts and the 4-wide tree's leaves, as
+    /// `Bvh::build` makes them.
+    fn binary(mesh: &Mesh) -> (Bvh2, Vec<u32>, Vec<u32>, usize, f32) {
+        let triangles = mesh_triangles(mesh);
+        let tris: Vec<_> = triangles.iter().map(obvhs::rt_triangle::RtTriangle::from).collect();
+        let bvh2 = binary_tree(&triangles);
+        let counts = subtree_counts(&bvh2);
+        let mut b = Builder { nodes: vec![], leaves: vec![], tris: &tris, max_depth: 0, pad: pad_of(mesh), leaf_of: vec![u32::MAX; bvh2.nodes.len()] };
+        b.collapse(&bvh2, &counts, 0, 1);
+        let (leaves, pad) = (b.leaves.len(), b.pad);
+        (bvh2, counts, b.leaf_of, leaves, pad)
+    }
+
+    /// The summed half areas of the 8-wide nodes the greedy collapse (open the largest child
+    /// that is no leaf until there are eight) would make: the collapse the plan replaced.
+    fn greedy_area(bvh2: &Bvh2, leaf_of: &[u32], i: usize) -> f32 {
+        if leaf_of[i] != u32::MAX {
+            return 0.0;
+        }
+        let first = bvh2.nodes[i].first_index as usize;
+        let mut kids = vec![first, first + 1];
+        while kids.len() < W8 {
+            let open = kids.iter().enumerate().filter(|(_, &k)| leaf_of[k] == u32::MAX).max_by(|a, b| bvh2.nodes[*a.1].aabb.half_area().total_cmp(&bvh2.nodes[*b.1].aabb.half_area())).map(|(j, _)| j);
+            let Some(j) = open else { break };
+            let f = bvh2.nodes[kids.swap_remove(j)].first_index as usize;
+            kids.extend([f, f + 1]);
+        }
+        bvh2.nodes[i].aabb.half_area() + kids.iter().map(|&k| greedy_area(bvh2, leaf_of, k)).sum::<f32>()
+    }
+
+    /// The 8-wide tree holds every leaf once, in nodes of 2 to 8 children, and its nodes' summed
+    /// half areas (each node's box the union of its children's, less the padding) are the
+    /// plan's optimum, no more than the greedy collapse's. A plan that split its slots wrongly
+    /// would build another tree than it costs, or a worse one.
+    #[test]
+    fn the_wide_tree_is_the_plans_least_area_collapse_and_holds_every_leaf_once() {
+        let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets/mesh/bunny.obj");
+        for name in ["teapot", "teapot:6", bunny] {
+            // The bunny where ../shared is beside the checkout (as in CI); the teapots always
+            let Ok(mesh) = mirrorbake_assets::load_mesh(name) else {
+                assert_eq!(name, bunny, "the built-in {name} must load");
+                continue;
+            };
+            let (bvh2, counts, leaf_of, leaves, pad) = binary(&mesh);
+            let wide = Wide::build(&bvh2, &counts, &leaf_of, pad);
+            let mut seen = vec![0u32; leaves];
+            let mut area = 0.0f64;
+            for node in &wide.nodes {
+                let n = node.valid.count_ones() as usize;
+                assert!(node.valid == (1 << n) - 1 && (2..=W8).contains(&n), "{name}: a node with slots {:#b}", node.valid);
+                let mut union = Aabb::INVALID;
+                for slot in 0..n {
+                    let c = node.child[slot];
+                    if c & LEAF != 0 {
+                        seen[(c & !LEAF) as usize] += 1;
+                    }
+                    let lo = [0, 2, 4].map(|p| node.b[p][slot] + pad);
+                    let hi = [1, 3, 5].map(|p| node.b[p][slot] - pad);
+                    union = union.union(&Aabb::new(lo.into(), hi.into()));
+                }
+                area += union.half_area() as f64;
+            }
+            assert!(seen.iter().all(|&s| s == 1), "{name}: every leaf once");
+            let first = bvh2.nodes[0].first_index as usize;
+            let plan = Plan::new(&bvh2, &leaf_of);
+            let optimum = bvh2.nodes[0].aabb.half_area() + Plan::best_split(&plan.costs(first), &plan.costs(first + 1)).1;
+            assert!((area - optimum as f64).abs() <= 1e-4 * area, "{name}: the tree's {area} against the plan's {optimum}");
+            let greedy = greedy_area(&bvh2, &leaf_of, 0);
+            assert!(optimum <= greedy * (1.0 + 1e-6), "{name}: the plan's {optimum} above the greedy collapse's {greedy}");
+            eprintln!("{name}: {} nodes, area {optimum} against the greedy collapse's {greedy}", wide.nodes.len());
+        }
     }
 }
