@@ -162,8 +162,8 @@ impl Mesh {
     /// The shading normal at barycentrics (b1, b2) of triangle `t`: the vertex normals
     /// interpolated and renormalised (SPEC "Material").
     pub fn shading_normal(&self, t: usize, b1: f32, b2: f32) -> Vec3 {
-        let [i0, i1, i2] = self.triangles[t].map(|i| self.normals[i as usize]);
-        interpolate_normal([i0, i1, i2], b1, b2).unwrap_or_else(|| self.face_normal(t))
+        let corners = self.triangles[t].map(|i| self.normals[i as usize]);
+        interpolate_normal(corners, b1, b2).unwrap_or_else(|| self.face_normal(t))
     }
 
     /// A 64-bit fingerprint of the geometry (positions, normals, triangles, as bit patterns), so
