@@ -196,14 +196,7 @@ impl Bvh {
         let want_wide = wide && wide::cpu_has_avx2();
         let triangles = mesh_triangles(mesh);
         let tris: Vec<RtTriangle> = triangles.iter().map(RtTriangle::from).collect();
-        let mut b = Builder {
-            nodes: vec![],
-            leaves: vec![],
-            tris: &tris,
-            max_depth: 0,
-            pad: pad_of(mesh),
-            leaf_of: vec![],
-        };
+        let mut b = Builder::new(&tris, pad_of(mesh));
         let mut wide = None;
         let root = if triangles.is_empty() {
             b.nodes.push(Node {
@@ -219,7 +212,7 @@ impl Bvh {
             b.leaf_of = vec![u32::MAX; bvh2.nodes.len()];
             let root = b.collapse(&bvh2, &counts, 0, 1);
             if want_wide {
-                wide = Some(wide::Wide::build(&bvh2, &counts, &b.leaf_of, b.pad));
+                wide = Some(wide::Wide::build(&bvh2, &b.leaf_of, b.pad));
             }
             root
         };
@@ -608,7 +601,11 @@ struct Builder<'a> {
     leaf_of: Vec<u32>,
 }
 
-impl Builder<'_> {
+impl<'a> Builder<'a> {
+    fn new(tris: &'a [RtTriangle], pad: f32) -> Builder<'a> {
+        Builder { nodes: vec![], leaves: vec![], tris, max_depth: 0, pad, leaf_of: vec![] }
+    }
+
     /// The 4-wide subtree for binary node `i` at `depth` (the root is depth 1): a leaf packet when
     /// it holds at most 4 triangles, otherwise a node whose children are found by repeatedly
     /// opening the largest (by surface area) child that is too big for a leaf.

@@ -1,8 +1,8 @@
 //! An 8-wide tree for closest-hit rays on x86-64 CPUs with AVX2, chosen at run time
 //! ([`wide_enabled`]); the 4-wide SSE2 tree stays for every other CPU and for the region queries
 //! (`walk`, `leaves_below`, `occluded`). The binary tree is collapsed a second time, eight
-//! children per node instead of four, by the least-area plan ([`Plan`]), over the same leaves (the 4-wide tree's packets of up to
-//! four triangles, tested with the same SSE2 code): the walk visits fewer, wider nodes, and one
+//! children per node instead of four, by the least-area plan ([`Plan`]), over the same leaves
+//! (the 4-wide tree's packets of up to four triangles, tested with the same SSE2 code): the walk visits fewer, wider nodes, and one
 //! AVX2 slab test covers all eight boxes. Box tests only cull (the boxes are padded), and the
 //! triangle tests are the same operations, so every hit distance is the 4-wide walk's bit for bit;
 //! between triangles hit at exactly the same distance both walks name the lower index
@@ -58,10 +58,9 @@ pub(super) fn cpu_has_avx2() -> bool {
 }
 
 impl Wide {
-    /// Collapses `bvh2` (`counts`: triangles under each node) into 8-wide nodes whose leaves are
-    /// `leaf_of[i]`, the 4-wide tree's leaf for binary node i; boxes padded by `pad`.
-    pub(super) fn build(bvh2: &Bvh2, counts: &[u32], leaf_of: &[u32], pad: f32) -> Wide {
-        let _ = counts;
+    /// Collapses `bvh2` into 8-wide nodes whose leaves are `leaf_of[i]`, the 4-wide tree's leaf
+    /// for binary node i; boxes padded by `pad`.
+    pub(super) fn build(bvh2: &Bvh2, leaf_of: &[u32], pad: f32) -> Wide {
         let plan = Plan::new(bvh2, leaf_of);
         let mut nodes = vec![];
         let mut max_depth = 0;
@@ -473,17 +472,17 @@ mod collapse_tests {
     use mirrorbake_core::mesh::Mesh;
     use obvhs::aabb::Aabb;
 
-    /// The binary tree of `mesh`, its subtree counts and the 4-wide tree's leaves, as
+    /// The binary tree of `mesh` and the 4-wide tree's leaves (per binary node, and how many), as
     /// `Bvh::build` makes them.
-    fn binary(mesh: &Mesh) -> (Bvh2, Vec<u32>, Vec<u32>, usize, f32) {
+    fn binary(mesh: &Mesh) -> (Bvh2, Vec<u32>, usize, f32) {
         let triangles = mesh_triangles(mesh);
         let tris: Vec<_> = triangles.iter().map(obvhs::rt_triangle::RtTriangle::from).collect();
         let bvh2 = binary_tree(&triangles);
-        let counts = subtree_counts(&bvh2);
-        let mut b = Builder { nodes: vec![], leaves: vec![], tris: &tris, max_depth: 0, pad: pad_of(mesh), leaf_of: vec![u32::MAX; bvh2.nodes.len()] };
-        b.collapse(&bvh2, &counts, 0, 1);
+        let mut b = Builder::new(&tris, pad_of(mesh));
+        b.leaf_of = vec![u32::MAX; bvh2.nodes.len()];
+        b.collapse(&bvh2, &subtree_counts(&bvh2), 0, 1);
         let (leaves, pad) = (b.leaves.len(), b.pad);
-        (bvh2, counts, b.leaf_of, leaves, pad)
+        (bvh2, b.leaf_of, leaves, pad)
     }
 
     /// The summed half areas of the 8-wide nodes the greedy collapse (open the largest child
@@ -516,8 +515,8 @@ mod collapse_tests {
                 assert_eq!(name, bunny, "the built-in {name} must load");
                 continue;
             };
-            let (bvh2, counts, leaf_of, leaves, pad) = binary(&mesh);
-            let wide = Wide::build(&bvh2, &counts, &leaf_of, pad);
+            let (bvh2, leaf_of, leaves, pad) = binary(&mesh);
+            let wide = Wide::build(&bvh2, &leaf_of, pad);
             let mut seen = vec![0u32; leaves];
             let mut area = 0.0f64;
             for node in &wide.nodes {
