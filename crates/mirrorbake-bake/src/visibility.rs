@@ -39,7 +39,9 @@ use std::sync::OnceLock;
 const ANGLE_MARGIN: f32 = 1e-4;
 /// Triangles above the floor a side tests before it gives up and is traced in every direction:
 /// the work stays bounded on any mesh (the inside of a closed mesh, which sees everything, is
-/// all traced anyway; meshes are normally seen from the front of their winding).
+/// all traced anyway; meshes are normally seen from the front of their winding). A back side
+/// counts the triangles its walk reaches before it tests any (`Visitor::counting`), so one
+/// that ends full costs a walk of boxes only.
 const FRONT_BUDGET: u32 = 1500;
 const BACK_BUDGET: u32 = 64;
 /// A box whose bounding sphere, grown by T''s, subtends less than this (radians, about half a
@@ -274,7 +276,19 @@ fn side_mask(
         result: [0; WORDS],
         q: Vec::with_capacity(4),
         budget: if side == 0 { FRONT_BUDGET } else { BACK_BUDGET },
+        counting: side == 1,
     };
+    if v.counting {
+        // A back side mostly sees the inside of a closed mesh and ends full: count what its
+        // walk reaches above the floor (boxes tested, triangles not) before testing anything.
+        // Full when the budget ran out, or when far boxes alone set every cell (the full walk
+        // sets every cell this one does: cells are only ever added).
+        bvh.walk(&mut v, [u32::MAX; WORDS]);
+        if v.result == [u32::MAX; WORDS] {
+            return v.result;
+        }
+        (v.result, v.budget, v.counting) = ([0; WORDS], BACK_BUDGET, false);
+    }
     bvh.walk(&mut v, [u32::MAX; WORDS]);
     v.result
 }
@@ -297,6 +311,8 @@ struct Visitor<'a> {
     q: Vec<Vec3>,
     /// Triangles this side may still test before it gives up (and is all traced).
     budget: u32,
+    /// Whether triangles are only counted against the budget, not tested.
+    counting: bool,
 }
 
 impl Visitor<'_> {
@@ -321,8 +337,9 @@ impl Visitor<'_> {
 
     /// The cells of `candidates` that W may meet, block by block: those no edge plane of theirs
     /// separates from W (`range`), nor one of `hull`'s planes (n, m: W's directions have n · ŵ
-    /// ≤ m; a quad whose corners all have n · ĉ > m is disjoint from it). `hull` is computed
-    /// only when some block survives its edge planes.
+    /// ≤ m; a quad whose corners all have n · ĉ > m is disjoint from it). The edge planes go
+    /// first, over all blocks and cells: most tests end there, and `hull` (a few thousand
+    /// instructions) is computed only when some cell survives them.
     fn cells_met(
         &self,
         candidates: &Mask,
@@ -332,41 +349,48 @@ impl Visitor<'_> {
         fine: bool,
     ) -> Mask {
         let g = grid();
-        let mut met = [0u32; WORDS];
-        let mut hull = Some(hull);
-        let mut planes = HullPlanes::new();
+        let mut by_edges = [0u32; WORDS];
         for b in 0..BLOCKS * BLOCKS {
             let cand: Mask = {
                 let bc = block_cells(b);
                 std::array::from_fn(|w| bc[w] & candidates[w])
             };
-            let block = &g.blocks[b as usize];
-            if is_empty(&cand) || !self.quad_may_meet(block, margin, &range) {
-                continue;
-            }
-            if let Some(h) = hull.take() {
-                planes = h();
-            }
-            if separated(block, &planes) {
+            if is_empty(&cand) || !self.quad_may_meet(&g.blocks[b as usize], margin, &range) {
                 continue;
             }
             if !fine {
                 for w in 0..WORDS {
-                    met[w] |= cand[w];
+                    by_edges[w] |= cand[w];
                 }
                 continue;
             }
-            for (w, &word) in cand.iter().enumerate() {
-                let mut bits = word;
-                while bits != 0 {
-                    let c = w as u32 * 32 + bits.trailing_zeros();
-                    bits &= bits - 1;
-                    let cell = &g.cells[c as usize];
-                    if self.quad_may_meet(cell, margin, &range) && !separated(cell, &planes) {
-                        met[w] |= 1 << (c % 32);
-                    }
+            for_each_cell(&cand, |w, c| {
+                if self.quad_may_meet(&g.cells[c as usize], margin, &range) {
+                    by_edges[w] |= 1 << (c % 32);
                 }
+            });
+        }
+        if is_empty(&by_edges) {
+            return by_edges;
+        }
+        let planes = hull();
+        if planes.is_empty() {
+            return by_edges;
+        }
+        let mut met = [0u32; WORDS];
+        for b in 0..BLOCKS * BLOCKS {
+            let cand: Mask = {
+                let bc = block_cells(b);
+                std::array::from_fn(|w| bc[w] & by_edges[w])
+            };
+            if is_empty(&cand) || separated(&g.blocks[b as usize], &planes) {
+                continue;
             }
+            for_each_cell(&cand, |w, c| {
+                if !separated(&g.cells[c as usize], &planes) {
+                    met[w] |= 1 << (c % 32);
+                }
+            });
         }
         met
     }
@@ -495,6 +519,18 @@ fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
     hull
 }
 
+/// `f(word, cell)` for every cell set in `mask`.
+#[inline]
+fn for_each_cell(mask: &Mask, mut f: impl FnMut(usize, u32)) {
+    for (w, &word) in mask.iter().enumerate() {
+        let mut bits = word;
+        while bits != 0 {
+            f(w, w as u32 * 32 + bits.trailing_zeros());
+            bits &= bits - 1;
+        }
+    }
+}
+
 /// Whether one of `hull`'s planes has the whole quad on its far side.
 #[inline]
 fn separated(quad: &Quad, hull: &[(Vec3, f32)]) -> bool {
@@ -543,6 +579,11 @@ impl BoxVisitor for Visitor<'_> {
         Some(met)
     }
 
+    /// Nearest box first: near boxes meet the most cells, so far ones find theirs set already.
+    fn order(&self, lo: Vec3, hi: Vec3) -> f32 {
+        ((lo + hi) * 0.5 - self.centre).length_squared()
+    }
+
     fn triangle(&mut self, triangle: u32, state: &Mask) {
         if triangle == self.source {
             return;
@@ -574,6 +615,9 @@ impl BoxVisitor for Visitor<'_> {
             return;
         }
         self.budget -= 1;
+        if self.counting {
+            return;
+        }
         let reach = self
             .q
             .iter()
@@ -642,5 +686,27 @@ mod tests {
             "the upper one faces down (its winding)"
         );
         assert!(m.index[0] != FULL && m.index[0] != EMPTY);
+    }
+
+    #[test]
+    fn a_back_side_gives_up_past_its_budget_of_triangles_above_its_floor() {
+        // Triangle 0 faces up; below its back side, a sheet of n small triangles, each seen
+        // in its own few cells. The budget counts them without testing them (the walk only
+        // tests boxes first), so n = BACK_BUDGET still gets a real mask and one more is full.
+        let sheet = |n: u32| {
+            let mut p = vec![Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+            let mut t = vec![[0, 1, 2]];
+            for k in 0..n {
+                let c = Vec3::new((k % 9) as f32 * 0.3 - 1.2, (k / 9) as f32 * 0.3 - 1.2, -1.0);
+                let i = p.len() as u32;
+                p.extend([c, c + Vec3::new(0.1, 0.0, 0.0), c + Vec3::new(0.0, 0.1, 0.0)]);
+                t.push([i, i + 1, i + 2]);
+            }
+            let mesh = tri_mesh(p, t);
+            direction_masks(&mesh, &Bvh::build(&mesh), 1e-4).index[1]
+        };
+        let within = sheet(BACK_BUDGET);
+        assert!(within != FULL && within != EMPTY, "{BACK_BUDGET} triangles: a real mask");
+        assert_eq!(sheet(BACK_BUDGET + 1), FULL);
     }
 }
