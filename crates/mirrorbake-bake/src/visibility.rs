@@ -208,24 +208,13 @@ impl Scratch {
     }
 }
 
-/// The cells of block `b` as a mask (made once: every box and triangle test asks for them).
-fn block_cells(b: u32) -> &'static Mask {
-    static BLOCK_CELLS: OnceLock<Vec<Mask>> = OnceLock::new();
-    &BLOCK_CELLS.get_or_init(|| {
-        (0..BLOCKS * BLOCKS)
-            .map(|b| {
-                let mut m = [0u32; WORDS];
-                let (bi, bj) = ((b % BLOCKS) * BLOCK, (b / BLOCKS) * BLOCK);
-                for j in bj..bj + BLOCK {
-                    for i in bi..bi + BLOCK {
-                        let c = j * GRID + i;
-                        m[(c / 32) as usize] |= 1 << (c % 32);
-                    }
-                }
-                m
-            })
-            .collect()
-    })[b as usize]
+/// Block `b`'s cells: two whole rows of the grid per mask word, so a block's four rows are in
+/// words `first` and `first + 1`, at the same bits of each (`bits`).
+const _: () = assert!(GRID == 16 && BLOCK == 4 && WORDS == 8);
+#[inline]
+fn block_words(b: u32) -> (usize, u32) {
+    let (bi, bj) = (b % BLOCKS, b / BLOCKS);
+    (2 * bj as usize, 0x000F_000F << (BLOCK * bi))
 }
 
 fn and_not(a: &Mask, b: &Mask) -> Mask {
@@ -351,20 +340,17 @@ impl Visitor<'_> {
         let g = grid();
         let mut by_edges = [0u32; WORDS];
         for b in 0..BLOCKS * BLOCKS {
-            let cand: Mask = {
-                let bc = block_cells(b);
-                std::array::from_fn(|w| bc[w] & candidates[w])
-            };
-            if is_empty(&cand) || !self.quad_may_meet(&g.blocks[b as usize], margin, &range) {
+            let (first, bits) = block_words(b);
+            let cand = [candidates[first] & bits, candidates[first + 1] & bits];
+            if cand == [0, 0] || !self.quad_may_meet(&g.blocks[b as usize], margin, &range) {
                 continue;
             }
             if !fine {
-                for w in 0..WORDS {
-                    by_edges[w] |= cand[w];
-                }
+                by_edges[first] |= cand[0];
+                by_edges[first + 1] |= cand[1];
                 continue;
             }
-            for_each_cell(&cand, |w, c| {
+            for_each_cell(first, cand, |w, c| {
                 if self.quad_may_meet(&g.cells[c as usize], margin, &range) {
                     by_edges[w] |= 1 << (c % 32);
                 }
@@ -379,14 +365,12 @@ impl Visitor<'_> {
         }
         let mut met = [0u32; WORDS];
         for b in 0..BLOCKS * BLOCKS {
-            let cand: Mask = {
-                let bc = block_cells(b);
-                std::array::from_fn(|w| bc[w] & by_edges[w])
-            };
-            if is_empty(&cand) || separated(&g.blocks[b as usize], &planes) {
+            let (first, bits) = block_words(b);
+            let cand = [by_edges[first] & bits, by_edges[first + 1] & bits];
+            if cand == [0, 0] || separated(&g.blocks[b as usize], &planes) {
                 continue;
             }
-            for_each_cell(&cand, |w, c| {
+            for_each_cell(first, cand, |w, c| {
                 if !separated(&g.cells[c as usize], &planes) {
                     met[w] |= 1 << (c % 32);
                 }
@@ -519,11 +503,11 @@ fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
     hull
 }
 
-/// `f(word, cell)` for every cell set in `mask`.
+/// `f(word, cell)` for every cell set in words `first` and `first + 1` of a mask (`words`).
 #[inline]
-fn for_each_cell(mask: &Mask, mut f: impl FnMut(usize, u32)) {
-    for (w, &word) in mask.iter().enumerate() {
-        let mut bits = word;
+fn for_each_cell(first: usize, words: [u32; 2], mut f: impl FnMut(usize, u32)) {
+    for (k, mut bits) in words.into_iter().enumerate() {
+        let w = first + k;
         while bits != 0 {
             f(w, w as u32 * 32 + bits.trailing_zeros());
             bits &= bits - 1;
