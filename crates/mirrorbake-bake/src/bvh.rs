@@ -115,10 +115,6 @@ pub trait BoxVisitor {
     fn enter(&mut self, lo: Vec3, hi: Vec3, parent: &Self::State) -> Option<Self::State>;
     /// A triangle (index into `Mesh::triangles`) in an entered leaf, with the leaf's state.
     fn triangle(&mut self, triangle: u32, state: &Self::State);
-    /// The order to open entered boxes in: smallest first (by default, the tree's order).
-    fn order(&self, _lo: Vec3, _hi: Vec3) -> f32 {
-        0.0
-    }
 }
 
 /// What a vertex's first rays need not walk: the leaves around the vertex below its tangent
@@ -349,7 +345,6 @@ impl Bvh {
         while let Some((cur, state)) = stack.pop() {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let mut entered: arrayvec::ArrayVec<(f32, u32, V::State), W> = arrayvec::ArrayVec::new();
                 for slot in 0..W {
                     if node.valid & (1 << slot) == 0 {
                         continue;
@@ -357,12 +352,9 @@ impl Bvh {
                     let lo = Vec3::new(node.b[0][slot], node.b[2][slot], node.b[4][slot]);
                     let hi = Vec3::new(node.b[1][slot], node.b[3][slot], node.b[5][slot]);
                     if let Some(s) = visitor.enter(lo, hi, &state) {
-                        entered.push((visitor.order(lo, hi), node.child[slot], s));
+                        stack.push((node.child[slot], s));
                     }
                 }
-                // The stack pops the last pushed first: push the largest key first.
-                entered.sort_by(|a, b| b.0.total_cmp(&a.0));
-                stack.extend(entered.into_iter().map(|(_, child, s)| (child, s)));
             } else {
                 let leaf = &self.leaves[(cur & !LEAF) as usize];
                 for lane in 0..W {

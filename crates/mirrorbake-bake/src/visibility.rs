@@ -563,11 +563,6 @@ impl BoxVisitor for Visitor<'_> {
         Some(met)
     }
 
-    /// Nearest box first: near boxes meet the most cells, so far ones find theirs set already.
-    fn order(&self, lo: Vec3, hi: Vec3) -> f32 {
-        ((lo + hi) * 0.5 - self.centre).length_squared()
-    }
-
     fn triangle(&mut self, triangle: u32, state: &Mask) {
         if triangle == self.source {
             return;
