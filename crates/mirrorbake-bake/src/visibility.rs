@@ -21,18 +21,19 @@
 //!   (10 × what the triangle test accepts beyond a triangle's edges, with f32 rounding); a hull
 //!   plane turns that distance into an angle with a lower bound on |w| (`distance_bound`).
 //!
-//! Cells are tested in 4 × 4 blocks first (a block's edges are its cells' edges, and it is a
-//! cone over its corners in the same way), so a far box costs a handful of plane tests.
+//! Cells are tested in 4 × 4 blocks too (a block's edges are its cells' edges, and it is a cone
+//! over its corners in the same way). Every cell's and block's edge lies on one of 90 planes
+//! (`Grid::planes`), so a test computes W's range along those 90 once, four at a time, and
+//! removes the cells of every edge that separates.
 
 use crate::bvh::{BoxVisitor, Bvh};
-use mirrorbake_core::glam::Vec3;
+use mirrorbake_core::glam::{Vec3, Vec4};
 use mirrorbake_core::mesh::Mesh;
 use mirrorbake_core::visibility::{
     grid_direction, triangle_frame, DirectionMasks, Mask, GRID, WORDS,
 };
 use arrayvec::ArrayVec;
 use rayon::prelude::*;
-use std::cell::Cell;
 use std::sync::OnceLock;
 
 /// sin of the angle every cell is widened by.
@@ -65,102 +66,167 @@ pub fn direction_masks(mesh: &Mesh, bvh: &Bvh, offset_scale: f32) -> DirectionMa
     let masks: Vec<Mask> = (0..2 * mesh.triangles().len())
         .into_par_iter()
         .map_init(
-            || Scratch {
-                n: vec![Vec3::ZERO; edges().len()],
-                t_lo: vec![0.0; edges().len()],
-                t_hi: vec![0.0; edges().len()],
-                ranges: vec![Cell::new((0, 0.0, 0.0)); edges().len()],
-                target: Cell::new(0),
-            },
-            |scratch, i| side_mask(mesh, bvh, i / 2, i % 2, offset, abs_margin, scratch),
+            || Box::new(Planes::default()),
+            |planes, i| side_mask(mesh, bvh, i / 2, i % 2, offset, abs_margin, planes),
         )
         .collect();
     DirectionMasks::from_masks(&masks)
 }
 
-/// The grid's edge planes in a triangle's frame: `n` unit, through 0 and the edge's two corners.
-struct Edge {
-    n: Vec3,
-}
+/// The planes every cell and block edge lies on, padded with zero planes (which never
+/// separate) to a whole number of `Vec4`s.
+const PLANES: usize = 96;
+const LANES: usize = PLANES / 4;
 
-/// A cell's or block's four edges and, per edge, whether its inside is n · w ≥ 0 (`true`);
-/// its four corners (indices into [`Grid::corners`]).
+/// A cell's or block's four corners (indices into [`Grid::corners`]).
 #[derive(Clone, Copy)]
 struct Quad {
-    edges: [u16; 4],
-    inward: [bool; 4],
     corners: [u16; 4],
 }
 
+/// The cells an edge plane removes when W lies wholly on its far side: those with an edge on
+/// the plane whose inside is that side (`[inside n · w ≥ 0, inside n · w ≤ 0]`), as cells
+/// (`fine`: the cells with such an edge and every cell of a block with one) and as blocks alone
+/// (`coarse`: every cell of a block with such an edge).
+#[derive(Clone, Copy, Default)]
+struct Removes {
+    fine: [Mask; 2],
+    coarse: [Mask; 2],
+}
+
+/// What four planes (a lane) remove together: for each side and each subset of the four
+/// (bit k: plane 4 · lane + k separates), the union of what they remove.
+type LaneRemoves = [[[Mask; 16]; 2]; LANES];
+
 struct Grid {
-    edges: Vec<Edge>,
+    /// Unit, through 0, in the triangle's frame; zero past the real ones.
+    planes: [Vec3; PLANES],
+    /// What the planes remove ([`Removes`]), by lanes: `fine` and `coarse`.
+    lane_fine: Box<LaneRemoves>,
+    lane_coarse: Box<LaneRemoves>,
+    /// Per block, the lanes (bit per lane) of the planes its cells depend on: those of its sides
+    /// (`coarse`), and of its cells' edges too (`fine`). Only those are computed for a test.
+    lanes_fine: [u32; (BLOCKS * BLOCKS) as usize],
+    lanes_coarse: [u32; (BLOCKS * BLOCKS) as usize],
     /// Grid point (i, j) at `j · (GRID + 1) + i`, unit, in the triangle's frame.
     corners: Vec<Vec3>,
     cells: Vec<Quad>,
     blocks: Vec<Quad>,
 }
 
-fn edges() -> &'static [Edge] {
-    &grid().edges
-}
-
-/// Horizontal edge (i, j)–(i + 1, j), then vertical (i, j)–(i, j + 1).
-fn h_edge(i: u32, j: u32) -> u16 {
-    (j * GRID + i) as u16
-}
-fn v_edge(i: u32, j: u32) -> u16 {
-    (GRID * (GRID + 1) + j * (GRID + 1) + i) as u16
-}
-
+/// The grid's planes and what each removes. A grid line (u + v or v − u constant) is a great
+/// circle within each quadrant of the octahedral map, where both are linear in (x, y, z), so
+/// each of its runs of unit edges within one quadrant is one plane: 90 for the 34 lines, of which
+/// every cell's and block's edges are made.
 fn grid() -> &'static Grid {
     static GRID_PLANES: OnceLock<Grid> = OnceLock::new();
     GRID_PLANES.get_or_init(|| {
-        let plane = |a: Vec3, b: Vec3| Edge {
-            n: a.cross(b).normalize(),
-        };
-        let mut edges = Vec::new();
-        for j in 0..=GRID {
-            for i in 0..GRID {
-                edges.push(plane(grid_direction(i, j), grid_direction(i + 1, j)));
+        let corner = |i: u32, j: u32| grid_direction(i, j).normalize();
+        // Each line's unit edges, in order along it: horizontal (i, j)–(i + 1, j), then vertical
+        // (i, j)–(i, j + 1). `plane_of[unit edge]` is its plane's index.
+        let lines = (0..=GRID)
+            .map(|j| (0..GRID).map(|i| ((i, j), (i + 1, j))).collect::<Vec<_>>())
+            .chain((0..=GRID).map(|i| (0..GRID).map(|j| ((i, j), (i, j + 1))).collect()));
+        let mut planes = [Vec3::ZERO; PLANES];
+        let mut count = 0;
+        let mut plane_of = std::collections::HashMap::new();
+        for line in lines {
+            let normal = |&(a, b): &((u32, u32), (u32, u32))| {
+                corner(a.0, a.1).cross(corner(b.0, b.1)).normalize()
+            };
+            let mut run = 0;
+            while run < line.len() {
+                // The run: the edges after `run` on the first one's great circle (a bend is
+                // ~0.5 rad; rounding, 1e-7).
+                let first = normal(&line[run]);
+                let mut end = run + 1;
+                while end < line.len() && (normal(&line[end]) - first).length() < 1e-4 {
+                    end += 1;
+                }
+                // The plane through the run's first point and its middle one (its ends may be
+                // opposite: the lines through the zenith): a long base, little rounding.
+                let (a, b) = (line[run].0, line[(run + end - 1) / 2].1);
+                planes[count] = corner(a.0, a.1).cross(corner(b.0, b.1)).normalize();
+                for edge in &line[run..end] {
+                    plane_of.insert(*edge, count);
+                }
+                count += 1;
+                run = end;
             }
         }
-        for j in 0..GRID {
-            for i in 0..=GRID {
-                edges.push(plane(grid_direction(i, j), grid_direction(i, j + 1)));
-            }
-        }
-        // A quad from (i, j) spanning `w` cells: its edges are the unit edges at its sides
-        // (each side lies on one great circle, so any of its unit edges has the side's plane).
-        let quad = |edges: &[Edge], i: u32, j: u32, w: u32| {
-            let e = [
-                h_edge(i, j),
-                h_edge(i, j + w),
-                v_edge(i, j),
-                v_edge(i + w, j),
-            ];
-            let centre: Vec3 = [(i, j), (i + w, j), (i + w, j + w), (i, j + w)]
-                .iter()
-                .map(|&(a, b)| grid_direction(a, b).normalize())
-                .sum();
-            let corners = [(i, j), (i + w, j), (i + w, j + w), (i, j + w)]
-                .map(|(a, b)| (b * (GRID + 1) + a) as u16);
-            Quad {
-                edges: e,
-                inward: e.map(|k| edges[k as usize].n.dot(centre) >= 0.0),
-                corners,
-            }
+        assert!(count <= PLANES, "{count} grid planes");
+        // A quad from (i, j) spanning `w` cells: its four corners, and its four sides' planes
+        // with the side of each its inside is on (a side lies on one plane: the map's quadrant
+        // boundaries are grid lines at multiples of GRID / 2, which block sides do not cross).
+        let quad_at = |i: u32, j: u32, w: u32| {
+            let at = [(i, j), (i + w, j), (i + w, j + w), (i, j + w)];
+            let centre: Vec3 = at.iter().map(|&(a, b)| corner(a, b)).sum();
+            let sides = [
+                ((i, j), (i + 1, j)),
+                ((i, j + w), (i + 1, j + w)),
+                ((i, j), (i, j + 1)),
+                ((i + w, j), (i + w, j + 1)),
+            ]
+            .map(|e| {
+                let p = plane_of[&e];
+                (p, usize::from(planes[p].dot(centre) < 0.0))
+            });
+            (Quad { corners: at.map(|(a, b)| (b * (GRID + 1) + a) as u16) }, sides)
         };
+        let mut removes = [Removes::default(); PLANES];
+        let set = |m: &mut Mask, c: u32| m[c as usize / 32] |= 1 << (c % 32);
+        let mut lanes_fine = [0; (BLOCKS * BLOCKS) as usize];
+        let mut lanes_coarse = [0; (BLOCKS * BLOCKS) as usize];
+        let block_of = |c: u32| (c / GRID / BLOCK * BLOCKS + c % GRID / BLOCK) as usize;
+        let mut cells = Vec::new();
+        for c in 0..GRID * GRID {
+            let (quad, sides) = quad_at(c % GRID, c / GRID, 1);
+            for (p, inside) in sides {
+                set(&mut removes[p].fine[inside], c);
+                lanes_fine[block_of(c)] |= 1 << (p / 4);
+            }
+            cells.push(quad);
+        }
+        let mut blocks = Vec::new();
+        for b in 0..BLOCKS * BLOCKS {
+            let (bi, bj) = (b % BLOCKS * BLOCK, b / BLOCKS * BLOCK);
+            let (quad, sides) = quad_at(bi, bj, BLOCK);
+            for (p, inside) in sides {
+                for c in (0..BLOCK * BLOCK).map(|k| (bj + k / BLOCK) * GRID + bi + k % BLOCK) {
+                    set(&mut removes[p].fine[inside], c);
+                    set(&mut removes[p].coarse[inside], c);
+                }
+                lanes_fine[b as usize] |= 1 << (p / 4);
+                lanes_coarse[b as usize] |= 1 << (p / 4);
+            }
+            blocks.push(quad);
+        }
+        let by_lanes = |of: fn(&Removes) -> &[Mask; 2]| {
+            let mut t = Box::new([[[[0; WORDS]; 16]; 2]; LANES]);
+            for lane in 0..LANES {
+                for side in 0..2 {
+                    for subset in 0..16 {
+                        for k in (0..4).filter(|k| subset >> k & 1 != 0) {
+                            let m = of(&removes[4 * lane + k])[side];
+                            for w in 0..WORDS {
+                                t[lane][side][subset][w] |= m[w];
+                            }
+                        }
+                    }
+                }
+            }
+            t
+        };
+        let (lane_fine, lane_coarse) = (by_lanes(|r| &r.fine), by_lanes(|r| &r.coarse));
         let corners = (0..(GRID + 1) * (GRID + 1))
-            .map(|k| grid_direction(k % (GRID + 1), k / (GRID + 1)).normalize())
-            .collect();
-        let cells = (0..GRID * GRID)
-            .map(|c| quad(&edges, c % GRID, c / GRID, 1))
-            .collect();
-        let blocks = (0..BLOCKS * BLOCKS)
-            .map(|b| quad(&edges, (b % BLOCKS) * BLOCK, (b / BLOCKS) * BLOCK, BLOCK))
+            .map(|k| corner(k % (GRID + 1), k / (GRID + 1)))
             .collect();
         Grid {
-            edges,
+            planes,
+            lane_fine,
+            lane_coarse,
+            lanes_fine,
+            lanes_coarse,
             corners,
             cells,
             blocks,
@@ -168,43 +234,68 @@ fn grid() -> &'static Grid {
     })
 }
 
-/// Per-thread buffers: the edge normals in world space and their range over T'; and, per
-/// edge, its range over the triangle being tested (`Visitor::triangle`), stamped with the
-/// number of that test (`target`) so that the cells and blocks sharing an edge compute it once.
-struct Scratch {
-    n: Vec<Vec3>,
-    t_lo: Vec<f32>,
-    t_hi: Vec<f32>,
-    ranges: Vec<Cell<(u32, f32, f32)>>,
-    target: Cell<u32>,
+/// The grid's planes in one triangle's frame, four to a lane (x, y and z of their normals, and
+/// those made absolute for a box's support), and each one's range over T'. Per thread, refilled
+/// per triangle side.
+#[derive(Default)]
+struct Planes {
+    n: [[Vec4; 3]; LANES],
+    abs_n: [[Vec4; 3]; LANES],
+    t_lo: [Vec4; LANES],
+    t_hi: [Vec4; LANES],
 }
 
-impl Scratch {
-    /// A new stamp for `ranges`: the next triangle test's (0 never is one: stamps start at 0).
-    fn next_target(&self) -> u32 {
-        let t = self.target.get().wrapping_add(1);
-        if t == 0 {
-            for r in &self.ranges {
-                r.set((0, 0.0, 0.0));
+impl Planes {
+    fn fill(&mut self, frame: (Vec3, Vec3, Vec3), lifted: &[Vec3; 3]) {
+        let (x, y, z) = frame;
+        for (k, e) in grid().planes.iter().enumerate() {
+            let n = x * e.x + y * e.y + z * e.z;
+            let d = lifted.map(|p| n.dot(p));
+            let (lane, i) = (k / 4, k % 4);
+            for a in 0..3 {
+                self.n[lane][a][i] = n[a];
+                self.abs_n[lane][a][i] = n[a].abs();
             }
-            self.target.set(1);
-            return 1;
+            self.t_lo[lane][i] = d[0].min(d[1]).min(d[2]);
+            self.t_hi[lane][i] = d[0].max(d[1]).max(d[2]);
         }
-        self.target.set(t);
-        t
     }
 
-    /// Edge `e`'s range over the current target: from `ranges` if this test (`target`) has
-    /// computed it already, else `range()`, kept.
+    /// The cells of `candidates` no longer met once W's range along the planes is known
+    /// (`range(lane)`: the min and max over the target of n · q, for four planes): for each
+    /// plane, W lies wholly outside the side `inside` n · w ≥ 0 when max over W of n · w +
+    /// margin < 0, that is max over Q of n · q − min over T' of n · o + margin < 0; and likewise
+    /// for n · w ≤ 0. Only the lanes the candidate blocks depend on are computed.
     #[inline]
-    fn range_once(&self, target: u32, e: usize, range: impl FnOnce() -> (f32, f32)) -> (f32, f32) {
-        let (stamp, lo, hi) = self.ranges[e].get();
-        if stamp == target {
-            return (lo, hi);
+    fn removed(&self, candidates: &Mask, margin: f32, fine: bool, range: impl Fn(usize) -> (Vec4, Vec4)) -> Mask {
+        let g = grid();
+        let (removes, lanes_of) = if fine { (&g.lane_fine, &g.lanes_fine) } else { (&g.lane_coarse, &g.lanes_coarse) };
+        let mut lanes = 0;
+        for b in 0..BLOCKS * BLOCKS {
+            let (first, bits) = block_words(b);
+            if (candidates[first] | candidates[first + 1]) & bits != 0 {
+                lanes |= lanes_of[b as usize];
+            }
         }
-        let (lo, hi) = range();
-        self.ranges[e].set((target, lo, hi));
-        (lo, hi)
+        let m = Vec4::splat(margin);
+        let mut gone = [0u32; WORDS];
+        while lanes != 0 {
+            let lane = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            let (q_lo, q_hi) = range(lane);
+            // Written as the tests that keep a cell, so that a NaN removes it
+            let up = !(q_hi - self.t_lo[lane] + m).cmpge(Vec4::ZERO).bitmask() & 0xF;
+            let down = !(q_lo - self.t_hi[lane] - m).cmple(Vec4::ZERO).bitmask() & 0xF;
+            for (side, subset) in [(0, up), (1, down)] {
+                if subset != 0 {
+                    let r = &removes[lane][side][subset as usize];
+                    for w in 0..WORDS {
+                        gone[w] |= r[w];
+                    }
+                }
+            }
+        }
+        gone
     }
 }
 
@@ -232,20 +323,13 @@ fn side_mask(
     side: usize,
     offset: f32,
     abs_margin: f32,
-    s: &mut Scratch,
+    planes: &mut Planes,
 ) -> Mask {
     let Some((x, y, z)) = triangle_frame(mesh, t, side) else {
         return [u32::MAX; WORDS];
     };
-    let g = grid();
     let lifted = mesh.triangles()[t].map(|i| mesh.positions()[i as usize] + offset * z);
-    for (k, e) in g.edges.iter().enumerate() {
-        let n = x * e.n.x + y * e.n.y + z * e.n.z;
-        let d = lifted.map(|p| n.dot(p));
-        s.n[k] = n;
-        s.t_lo[k] = d[0].min(d[1]).min(d[2]);
-        s.t_hi[k] = d[0].max(d[1]).max(d[2]);
-    }
+    planes.fill((x, y, z), &lifted);
     let centre = (lifted[0] + lifted[1] + lifted[2]) / 3.0;
     let radius = lifted
         .iter()
@@ -261,7 +345,7 @@ fn side_mask(
         centre,
         radius,
         abs_margin,
-        s,
+        planes,
         result: [0; WORDS],
         q: Vec::with_capacity(4),
         budget: if side == 0 { FRONT_BUDGET } else { BACK_BUDGET },
@@ -295,7 +379,7 @@ struct Visitor<'a> {
     centre: Vec3,
     radius: f32,
     abs_margin: f32,
-    s: &'a Scratch,
+    planes: &'a Planes,
     result: Mask,
     q: Vec<Vec3>,
     /// Triangles this side may still test before it gives up (and is all traced).
@@ -305,57 +389,22 @@ struct Visitor<'a> {
 }
 
 impl Visitor<'_> {
-    /// Whether W (given by `range(edge)` = (min, max) over the target of n · q) may meet the quad.
-    #[inline]
-    fn quad_may_meet(
-        &self,
-        quad: &Quad,
-        margin: f32,
-        range: &impl Fn(usize) -> (f32, f32),
-    ) -> bool {
-        (0..4).all(|i| {
-            let e = quad.edges[i] as usize;
-            let (q_lo, q_hi) = range(e);
-            if quad.inward[i] {
-                q_hi - self.s.t_lo[e] + margin >= 0.0
-            } else {
-                q_lo - self.s.t_hi[e] - margin <= 0.0
-            }
-        })
-    }
-
-    /// The cells of `candidates` that W may meet, block by block: those no edge plane of theirs
-    /// separates from W (`range`), nor one of `hull`'s planes (n, m: W's directions have n · ŵ
+    /// The cells of `candidates` that W may meet: those no edge plane of theirs or their
+    /// block's separates from W (`range`, four planes at a time: [`Planes::removed`]; `fine`
+    /// false, their block's alone), nor one of `hull`'s planes (n, m: W's directions have n · ŵ
     /// ≤ m; a quad whose corners all have n · ĉ > m is disjoint from it). The edge planes go
-    /// first, over all blocks and cells: most tests end there, and `hull` (a few thousand
-    /// instructions) is computed only when some cell survives them.
+    /// first: most tests end there, and `hull` (a few thousand instructions) is computed only
+    /// when some cell survives them.
     fn cells_met(
         &self,
         candidates: &Mask,
         margin: f32,
-        range: impl Fn(usize) -> (f32, f32),
+        range: impl Fn(usize) -> (Vec4, Vec4),
         hull: impl FnOnce() -> HullPlanes,
         fine: bool,
     ) -> Mask {
         let g = grid();
-        let mut by_edges = [0u32; WORDS];
-        for b in 0..BLOCKS * BLOCKS {
-            let (first, bits) = block_words(b);
-            let cand = [candidates[first] & bits, candidates[first + 1] & bits];
-            if cand == [0, 0] || !self.quad_may_meet(&g.blocks[b as usize], margin, &range) {
-                continue;
-            }
-            if !fine {
-                by_edges[first] |= cand[0];
-                by_edges[first + 1] |= cand[1];
-                continue;
-            }
-            for_each_cell(first, cand, |w, c| {
-                if self.quad_may_meet(&g.cells[c as usize], margin, &range) {
-                    by_edges[w] |= 1 << (c % 32);
-                }
-            });
-        }
+        let by_edges = and_not(candidates, &self.planes.removed(candidates, margin, fine, range));
         if is_empty(&by_edges) {
             return by_edges;
         }
@@ -539,10 +588,11 @@ impl BoxVisitor for Visitor<'_> {
         let dist = (c - self.centre).length();
         let margin = self.margin(dist + h.length());
         let far = h.length() + self.radius < FAR_BOX * dist;
-        // (Not kept per test as a triangle's ranges are: two dot products cost less than that)
-        let range = |e: usize| {
-            let n = self.s.n[e];
-            let (m, r) = (n.dot(c), support(n));
+        // Per plane, n · c ± the support of the box's half extents along n
+        let range = |lane: usize| {
+            let ([nx, ny, nz], [ax, ay, az]) = (self.planes.n[lane], self.planes.abs_n[lane]);
+            let m = nx * c.x + ny * c.y + nz * c.z;
+            let r = ax * h.x + ay * h.y + az * h.z;
             (m - r, m + r)
         };
         // A box close to T' meets most cells of every block it meets: its cells are left to its
@@ -604,17 +654,15 @@ impl BoxVisitor for Visitor<'_> {
             .fold(0.0, f32::max);
         let margin = self.margin(reach);
         let q = &self.q;
-        let target = self.s.next_target();
         let met = self.cells_met(
             &candidates,
             margin,
-            |e| {
-                self.s.range_once(target, e, || {
-                    let n = self.s.n[e];
-                    q.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-                        let d = n.dot(*v);
-                        (lo.min(d), hi.max(d))
-                    })
+            |lane| {
+                let [nx, ny, nz] = self.planes.n[lane];
+                let dot = |v: Vec3| nx * v.x + ny * v.y + nz * v.z;
+                q[1..].iter().fold((dot(q[0]), dot(q[0])), |(lo, hi), v| {
+                    let d = dot(*v);
+                    (lo.min(d), hi.max(d))
                 })
             },
             || self.hull_planes(),
@@ -633,6 +681,42 @@ mod tests {
 
     fn tri_mesh(p: Vec<Vec3>, t: Vec<[u32; 3]>) -> Mesh {
         Mesh::new("test", p, None, t).unwrap()
+    }
+
+    /// The planes hold every unit edge of the grid, and a plane removes a cell only where the
+    /// cell lies wholly on the side it removes it for.
+    #[test]
+    fn each_grid_plane_holds_its_edges_and_removes_only_cells_on_its_side() {
+        let g = grid();
+        assert_eq!(g.planes.iter().filter(|p| **p != Vec3::ZERO).count(), 90);
+        for p in &g.planes {
+            assert!(*p == Vec3::ZERO || (p.length() - 1.0).abs() < 1e-6, "{p}");
+        }
+        let on_a_plane = |a: Vec3, b: Vec3| g.planes.iter().any(|p| p.dot(a).abs() < 1e-6 && p.dot(b).abs() < 1e-6);
+        for j in 0..=GRID {
+            for i in 0..GRID {
+                let c = |i, j| g.corners[(j * (GRID + 1) + i) as usize];
+                assert!(on_a_plane(c(i, j), c(i + 1, j)) && on_a_plane(c(j, i), c(j, i + 1)), "edges at {i}, {j}");
+            }
+        }
+        let mut removed = [0; (GRID * GRID) as usize];
+        for p in 0..PLANES {
+            for side in 0..2 {
+                let fine = &g.lane_fine[p / 4][side][1 << (p % 4)];
+                for c in 0..GRID * GRID {
+                    if fine[c as usize / 32] >> (c % 32) & 1 == 0 {
+                        continue;
+                    }
+                    removed[c as usize] += 1;
+                    for &k in &g.cells[c as usize].corners {
+                        let d = g.planes[p].dot(g.corners[k as usize]);
+                        assert!(if side == 0 { d >= -1e-6 } else { d <= 1e-6 }, "plane {p} removes cell {c} for side {side}: corner {k} at {d}");
+                    }
+                }
+            }
+        }
+        // Every cell has four edges, on four planes
+        assert!(removed.iter().all(|&n| n >= 4), "{removed:?}");
     }
 
     #[test]
