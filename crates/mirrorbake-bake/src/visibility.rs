@@ -73,10 +73,13 @@ pub fn direction_masks(mesh: &Mesh, bvh: &Bvh, offset_scale: f32) -> DirectionMa
     DirectionMasks::from_masks(&masks)
 }
 
-/// The planes every cell and block edge lies on, padded with zero planes (which never
-/// separate) to a whole number of `Vec4`s.
-const PLANES: usize = 96;
-const LANES: usize = PLANES / 4;
+/// The planes every cell and block edge lies on, four to a lane: first those of the grid lines
+/// that bound blocks (`BLOCK_LANES` lanes), then those of the lines inside blocks; padded with
+/// zero planes, which never separate.
+const BLOCK_LANES: usize = 5;
+const LANES: usize = 24;
+const PLANES: usize = 4 * LANES;
+const BLOCK_COUNT: usize = (BLOCKS * BLOCKS) as usize;
 
 /// A cell's or block's four corners (indices into [`Grid::corners`]).
 #[derive(Clone, Copy)]
@@ -84,30 +87,22 @@ struct Quad {
     corners: [u16; 4],
 }
 
-/// The cells an edge plane removes when W lies wholly on its far side: those with an edge on
-/// the plane whose inside is that side (`[inside n · w ≥ 0, inside n · w ≤ 0]`), as cells
-/// (`fine`: the cells with such an edge and every cell of a block with one) and as blocks alone
-/// (`coarse`: every cell of a block with such an edge).
-#[derive(Clone, Copy, Default)]
-struct Removes {
-    fine: [Mask; 2],
-    coarse: [Mask; 2],
-}
-
-/// What four planes (a lane) remove together: for each side and each subset of the four
-/// (bit k: plane 4 · lane + k separates), the union of what they remove.
-type LaneRemoves = [[[Mask; 16]; 2]; LANES];
+/// For each lane, each side a plane's inside may be on (`[n · w ≥ 0, n · w ≤ 0]`) and each
+/// subset of the lane's four planes (bit k: plane 4 · lane + k has W wholly outside that side),
+/// what they remove together: the cells (or blocks) with an edge on one of them whose inside
+/// is that side.
+type LaneRemoves<T> = [[[T; 16]; 2]; LANES];
 
 struct Grid {
     /// Unit, through 0, in the triangle's frame; zero past the real ones.
     planes: [Vec3; PLANES],
-    /// What the planes remove ([`Removes`]), by lanes: `fine` and `coarse`.
-    lane_fine: Box<LaneRemoves>,
-    lane_coarse: Box<LaneRemoves>,
-    /// Per block, the lanes (bit per lane) of the planes its cells depend on: those of its sides
-    /// (`coarse`), and of its cells' edges too (`fine`). Only those are computed for a test.
-    lanes_fine: [u32; (BLOCKS * BLOCKS) as usize],
-    lanes_coarse: [u32; (BLOCKS * BLOCKS) as usize],
+    /// The lanes of block-line planes remove blocks (bit b: block b)...
+    block_removes: Box<LaneRemoves<u16>>,
+    /// ... and the lanes of the lines inside blocks, cells.
+    cell_removes: Box<LaneRemoves<Mask>>,
+    /// Per block, the inside lanes its cells' edges lie on: computed only for blocks that
+    /// survive their sides.
+    inside_lanes: [u32; BLOCK_COUNT],
     /// Grid point (i, j) at `j · (GRID + 1) + i`, unit, in the triangle's frame.
     corners: Vec<Vec3>,
     cells: Vec<Quad>,
@@ -117,23 +112,25 @@ struct Grid {
 /// The grid's planes and what each removes. A grid line (u + v or v − u constant) is a great
 /// circle within each quadrant of the octahedral map, where both are linear in (x, y, z), so
 /// each of its runs of unit edges within one quadrant is one plane: 90 for the 34 lines, of which
-/// every cell's and block's edges are made.
+/// every cell's and block's edges are made. A block's side lies on one plane (the quadrants'
+/// bounds are grid lines at multiples of GRID / 2, which no block side crosses), as do the
+/// four cells' edges along it, so a cell meets W's edge tests iff its block's sides and its own
+/// edges inside the block pass.
 fn grid() -> &'static Grid {
     static GRID_PLANES: OnceLock<Grid> = OnceLock::new();
     GRID_PLANES.get_or_init(|| {
         let corner = |i: u32, j: u32| grid_direction(i, j).normalize();
-        // Each line's unit edges, in order along it: horizontal (i, j)–(i + 1, j), then vertical
-        // (i, j)–(i, j + 1). `plane_of[unit edge]` is its plane's index.
+        type Edge = ((u32, u32), (u32, u32));
+        // Each line's unit edges in order along it, and whether it bounds blocks: horizontal
+        // (i, j)–(i + 1, j), then vertical (i, j)–(i, j + 1).
         let lines = (0..=GRID)
-            .map(|j| (0..GRID).map(|i| ((i, j), (i + 1, j))).collect::<Vec<_>>())
-            .chain((0..=GRID).map(|i| (0..GRID).map(|j| ((i, j), (i, j + 1))).collect()));
+            .map(|j| ((0..GRID).map(|i| ((i, j), (i + 1, j))).collect::<Vec<Edge>>(), j % BLOCK == 0))
+            .chain((0..=GRID).map(|i| ((0..GRID).map(|j| ((i, j), (i, j + 1))).collect(), i % BLOCK == 0)));
         let mut planes = [Vec3::ZERO; PLANES];
-        let mut count = 0;
+        let (mut on_blocks, mut inside) = (0, 4 * BLOCK_LANES);
         let mut plane_of = std::collections::HashMap::new();
-        for line in lines {
-            let normal = |&(a, b): &((u32, u32), (u32, u32))| {
-                corner(a.0, a.1).cross(corner(b.0, b.1)).normalize()
-            };
+        for (line, bounds_blocks) in lines {
+            let normal = |&(a, b): &Edge| corner(a.0, a.1).cross(corner(b.0, b.1)).normalize();
             let mut run = 0;
             while run < line.len() {
                 // The run: the edges after `run` on the first one's great circle (a bend is
@@ -143,90 +140,69 @@ fn grid() -> &'static Grid {
                 while end < line.len() && (normal(&line[end]) - first).length() < 1e-4 {
                     end += 1;
                 }
+                let count = if bounds_blocks { &mut on_blocks } else { &mut inside };
                 // The plane through the run's first point and its middle one (its ends may be
                 // opposite: the lines through the zenith): a long base, little rounding.
                 let (a, b) = (line[run].0, line[(run + end - 1) / 2].1);
-                planes[count] = corner(a.0, a.1).cross(corner(b.0, b.1)).normalize();
+                planes[*count] = corner(a.0, a.1).cross(corner(b.0, b.1)).normalize();
                 for edge in &line[run..end] {
-                    plane_of.insert(*edge, count);
+                    plane_of.insert(*edge, *count);
                 }
-                count += 1;
+                *count += 1;
                 run = end;
             }
         }
-        assert!(count <= PLANES, "{count} grid planes");
+        assert!(on_blocks <= 4 * BLOCK_LANES && inside <= PLANES, "{on_blocks}, {inside} grid planes");
         // A quad from (i, j) spanning `w` cells: its four corners, and its four sides' planes
-        // with the side of each its inside is on (a side lies on one plane: the map's quadrant
-        // boundaries are grid lines at multiples of GRID / 2, which block sides do not cross).
+        // with the side of each its inside is on.
         let quad_at = |i: u32, j: u32, w: u32| {
             let at = [(i, j), (i + w, j), (i + w, j + w), (i, j + w)];
             let centre: Vec3 = at.iter().map(|&(a, b)| corner(a, b)).sum();
-            let sides = [
-                ((i, j), (i + 1, j)),
-                ((i, j + w), (i + 1, j + w)),
-                ((i, j), (i, j + 1)),
-                ((i + w, j), (i + w, j + 1)),
-            ]
-            .map(|e| {
+            let sides: [Edge; 4] = [((i, j), (i + 1, j)), ((i, j + w), (i + 1, j + w)), ((i, j), (i, j + 1)), ((i + w, j), (i + w, j + 1))];
+            let sides = sides.map(|e| {
                 let p = plane_of[&e];
                 (p, usize::from(planes[p].dot(centre) < 0.0))
             });
             (Quad { corners: at.map(|(a, b)| (b * (GRID + 1) + a) as u16) }, sides)
         };
-        let mut removes = [Removes::default(); PLANES];
-        let set = |m: &mut Mask, c: u32| m[c as usize / 32] |= 1 << (c % 32);
-        let mut lanes_fine = [0; (BLOCKS * BLOCKS) as usize];
-        let mut lanes_coarse = [0; (BLOCKS * BLOCKS) as usize];
-        let block_of = |c: u32| (c / GRID / BLOCK * BLOCKS + c % GRID / BLOCK) as usize;
-        let mut cells = Vec::new();
-        for c in 0..GRID * GRID {
-            let (quad, sides) = quad_at(c % GRID, c / GRID, 1);
-            for (p, inside) in sides {
-                set(&mut removes[p].fine[inside], c);
-                lanes_fine[block_of(c)] |= 1 << (p / 4);
-            }
-            cells.push(quad);
-        }
-        let mut blocks = Vec::new();
-        for b in 0..BLOCKS * BLOCKS {
-            let (bi, bj) = (b % BLOCKS * BLOCK, b / BLOCKS * BLOCK);
-            let (quad, sides) = quad_at(bi, bj, BLOCK);
-            for (p, inside) in sides {
-                for c in (0..BLOCK * BLOCK).map(|k| (bj + k / BLOCK) * GRID + bi + k % BLOCK) {
-                    set(&mut removes[p].fine[inside], c);
-                    set(&mut removes[p].coarse[inside], c);
-                }
-                lanes_fine[b as usize] |= 1 << (p / 4);
-                lanes_coarse[b as usize] |= 1 << (p / 4);
-            }
-            blocks.push(quad);
-        }
-        let by_lanes = |of: fn(&Removes) -> &[Mask; 2]| {
-            let mut t = Box::new([[[[0; WORDS]; 16]; 2]; LANES]);
-            for lane in 0..LANES {
-                for side in 0..2 {
-                    for subset in 0..16 {
-                        for k in (0..4).filter(|k| subset >> k & 1 != 0) {
-                            let m = of(&removes[4 * lane + k])[side];
-                            for w in 0..WORDS {
-                                t[lane][side][subset][w] |= m[w];
-                            }
-                        }
+        let mut block_removes = Box::new([[[0u16; 16]; 2]; LANES]);
+        let mut cell_removes = Box::new([[[[0u32; WORDS]; 16]; 2]; LANES]);
+        let mut inside_lanes = [0; BLOCK_COUNT];
+        // Every subset of a lane that holds plane p, for p's bit k in it
+        let subsets = |p: usize| (0..16usize).filter(move |s| s >> (p % 4) & 1 != 0);
+        let blocks = (0..BLOCKS * BLOCKS)
+            .map(|b| {
+                let (quad, sides) = quad_at(b % BLOCKS * BLOCK, b / BLOCKS * BLOCK, BLOCK);
+                for (p, inside) in sides {
+                    assert!(p < 4 * BLOCK_LANES);
+                    for s in subsets(p) {
+                        block_removes[p / 4][inside][s] |= 1 << b;
                     }
                 }
-            }
-            t
-        };
-        let (lane_fine, lane_coarse) = (by_lanes(|r| &r.fine), by_lanes(|r| &r.coarse));
+                quad
+            })
+            .collect();
+        let cells = (0..GRID * GRID)
+            .map(|c| {
+                let (quad, sides) = quad_at(c % GRID, c / GRID, 1);
+                let block = (c / GRID / BLOCK * BLOCKS + c % GRID / BLOCK) as usize;
+                for (p, inside) in sides.into_iter().filter(|&(p, _)| p >= 4 * BLOCK_LANES) {
+                    inside_lanes[block] |= 1 << (p / 4);
+                    for s in subsets(p) {
+                        cell_removes[p / 4][inside][s][c as usize / 32] |= 1 << (c % 32);
+                    }
+                }
+                quad
+            })
+            .collect();
         let corners = (0..(GRID + 1) * (GRID + 1))
             .map(|k| corner(k % (GRID + 1), k / (GRID + 1)))
             .collect();
         Grid {
             planes,
-            lane_fine,
-            lane_coarse,
-            lanes_fine,
-            lanes_coarse,
+            block_removes,
+            cell_removes,
+            inside_lanes,
             corners,
             cells,
             blocks,
@@ -261,42 +237,76 @@ impl Planes {
         }
     }
 
-    /// The cells of `candidates` no longer met once W's range along the planes is known
-    /// (`range(lane)`: the min and max over the target of n · q, for four planes): for each
-    /// plane, W lies wholly outside the side `inside` n · w ≥ 0 when max over W of n · w +
-    /// margin < 0, that is max over Q of n · q − min over T' of n · o + margin < 0; and likewise
-    /// for n · w ≤ 0. Only the lanes the candidate blocks depend on are computed.
+    /// For one lane, which of its planes have W wholly outside each side (bit k: plane 4 ·
+    /// lane + k), given W's range along them (`range(lane)`: the min and max over the target of
+    /// n · q): W lies outside the inside n · w ≥ 0 when max over W of n · w + margin < 0, that
+    /// is max over Q of n · q − min over T' of n · o + margin < 0; likewise for n · w ≤ 0.
     #[inline]
-    fn removed(&self, candidates: &Mask, margin: f32, fine: bool, range: impl Fn(usize) -> (Vec4, Vec4)) -> Mask {
+    fn outside(&self, lane: usize, margin: Vec4, range: &impl Fn(usize) -> (Vec4, Vec4)) -> [usize; 2] {
+        let (q_lo, q_hi) = range(lane);
+        // Written as the tests that keep a cell, so that a NaN removes it
+        let up = (q_hi - self.t_lo[lane] + margin).cmpge(Vec4::ZERO).bitmask();
+        let down = (q_lo - self.t_hi[lane] - margin).cmple(Vec4::ZERO).bitmask();
+        [(!up & 0xF) as usize, (!down & 0xF) as usize]
+    }
+
+    /// The cells of `candidates` that W's edge tests keep: those in blocks whose sides no plane
+    /// separates from W and (`fine`) whose own edges inside the block none does either. Only
+    /// the lanes the candidate blocks, then the surviving ones, need are computed.
+    #[inline]
+    fn kept(&self, candidates: &Mask, margin: f32, fine: bool, range: impl Fn(usize) -> (Vec4, Vec4)) -> Mask {
         let g = grid();
-        let (removes, lanes_of) = if fine { (&g.lane_fine, &g.lanes_fine) } else { (&g.lane_coarse, &g.lanes_coarse) };
-        let mut lanes = 0;
-        for b in 0..BLOCKS * BLOCKS {
-            let (first, bits) = block_words(b);
-            if (candidates[first] | candidates[first + 1]) & bits != 0 {
-                lanes |= lanes_of[b as usize];
-            }
-        }
         let m = Vec4::splat(margin);
-        let mut gone = [0u32; WORDS];
+        let mut blocks = candidate_blocks(candidates);
+        if blocks == 0 {
+            return [0; WORDS];
+        }
+        for lane in 0..BLOCK_LANES {
+            let [up, down] = self.outside(lane, m, &range);
+            blocks &= !(g.block_removes[lane][0][up] | g.block_removes[lane][1][down]);
+        }
+        let mut lanes = 0;
+        let mut kept = [0u32; WORDS];
+        let mut left = blocks;
+        while left != 0 {
+            let b = left.trailing_zeros();
+            left &= left - 1;
+            let (first, bits) = block_words(b);
+            kept[first] |= candidates[first] & bits;
+            kept[first + 1] |= candidates[first + 1] & bits;
+            lanes |= g.inside_lanes[b as usize];
+        }
+        if !fine {
+            return kept;
+        }
         while lanes != 0 {
             let lane = lanes.trailing_zeros() as usize;
             lanes &= lanes - 1;
-            let (q_lo, q_hi) = range(lane);
-            // Written as the tests that keep a cell, so that a NaN removes it
-            let up = !(q_hi - self.t_lo[lane] + m).cmpge(Vec4::ZERO).bitmask() & 0xF;
-            let down = !(q_lo - self.t_hi[lane] - m).cmple(Vec4::ZERO).bitmask() & 0xF;
-            for (side, subset) in [(0, up), (1, down)] {
-                if subset != 0 {
-                    let r = &removes[lane][side][subset as usize];
-                    for w in 0..WORDS {
-                        gone[w] |= r[w];
-                    }
-                }
+            let [up, down] = self.outside(lane, m, &range);
+            let (a, b) = (&g.cell_removes[lane][0][up], &g.cell_removes[lane][1][down]);
+            for w in 0..WORDS {
+                kept[w] &= !(a[w] | b[w]);
             }
         }
-        gone
+        kept
     }
+}
+
+/// The blocks (bit b: block b) that hold a cell of `mask`.
+#[inline]
+fn candidate_blocks(mask: &Mask) -> u16 {
+    let mut blocks = 0;
+    for bj in 0..BLOCKS as usize {
+        // The block row's four grid rows folded onto one: bit i for column i
+        let rows = mask[2 * bj] | mask[2 * bj + 1];
+        let row = (rows | rows >> 16) & 0xFFFF;
+        for bi in 0..BLOCKS {
+            if row >> (BLOCK * bi) & 0xF != 0 {
+                blocks |= 1 << (bj as u32 * BLOCKS + bi);
+            }
+        }
+    }
+    blocks
 }
 
 /// Block `b`'s cells: two whole rows of the grid per mask word, so a block's four rows are in
@@ -404,7 +414,7 @@ impl Visitor<'_> {
         fine: bool,
     ) -> Mask {
         let g = grid();
-        let by_edges = and_not(candidates, &self.planes.removed(candidates, margin, fine, range));
+        let by_edges = self.planes.kept(candidates, margin, fine, range);
         if is_empty(&by_edges) {
             return by_edges;
         }
@@ -683,8 +693,9 @@ mod tests {
         Mesh::new("test", p, None, t).unwrap()
     }
 
-    /// The planes hold every unit edge of the grid, and a plane removes a cell only where the
-    /// cell lies wholly on the side it removes it for.
+    /// The planes hold every unit edge of the grid; a plane removes a cell only where the cell
+    /// lies wholly on the side it removes it for, and each cell is removed by its block's sides
+    /// and its own edges.
     #[test]
     fn each_grid_plane_holds_its_edges_and_removes_only_cells_on_its_side() {
         let g = grid();
@@ -699,14 +710,16 @@ mod tests {
                 assert!(on_a_plane(c(i, j), c(i + 1, j)) && on_a_plane(c(j, i), c(j, i + 1)), "edges at {i}, {j}");
             }
         }
+        // Who removes a cell: a plane of its block's sides (for the block) or of its own edges
+        // inside the block; it must lie wholly on the side it is removed for.
         let mut removed = [0; (GRID * GRID) as usize];
         for p in 0..PLANES {
             for side in 0..2 {
-                let fine = &g.lane_fine[p / 4][side][1 << (p % 4)];
-                for c in 0..GRID * GRID {
-                    if fine[c as usize / 32] >> (c % 32) & 1 == 0 {
-                        continue;
-                    }
+                let (lane, subset) = (p / 4, 1 << (p % 4));
+                let by_block = |c: u32| g.block_removes[lane][side][subset] >> (c / GRID / BLOCK * BLOCKS + c % GRID / BLOCK) & 1 != 0;
+                let by_edge = |c: u32| g.cell_removes[lane][side][subset][c as usize / 32] >> (c % 32) & 1 != 0;
+                for c in (0..GRID * GRID).filter(|&c| by_block(c) || by_edge(c)) {
+                    assert!(p < 4 * BLOCK_LANES || !by_block(c), "an inside plane removes blocks");
                     removed[c as usize] += 1;
                     for &k in &g.cells[c as usize].corners {
                         let d = g.planes[p].dot(g.corners[k as usize]);
@@ -715,8 +728,12 @@ mod tests {
                 }
             }
         }
-        // Every cell has four edges, on four planes
-        assert!(removed.iter().all(|&n| n >= 4), "{removed:?}");
+        // Each cell: by its block's four sides, and by each of its edges inside the block
+        for c in 0..GRID * GRID {
+            let (i, j) = (c % GRID, c / GRID);
+            let on_block_lines = [i, i + 1, j, j + 1].iter().filter(|&&l| l % BLOCK == 0).count();
+            assert_eq!(removed[c as usize], 4 + 4 - on_block_lines, "cell {c}");
+        }
     }
 
     #[test]
