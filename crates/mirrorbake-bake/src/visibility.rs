@@ -349,6 +349,7 @@ fn side_mask(
         mesh,
         source: t as u32,
         frame: (x, y, z),
+        distance_axes: distance_axes((x, y, z), &lifted),
         lifted,
         z,
         floor: z.dot(lifted[0]) - 0.5 * offset,
@@ -382,6 +383,7 @@ struct Visitor<'a> {
     /// The triangle's frame (x, y, z) and T'.
     frame: (Vec3, Vec3, Vec3),
     lifted: [Vec3; 3],
+    distance_axes: [Vec3; 7],
     /// The side's normal, and the height below which nothing can be hit.
     z: Vec3,
     floor: f32,
@@ -461,11 +463,20 @@ impl Visitor<'_> {
                 n += 1;
             }
         }
+        let soa = Soa::new(&w[..n]);
         let w = &w[..n];
         // Every w of W is at least `low` long (a lower bound on the distance from T' to Q): the
-        // bound that turns the tolerance (a distance) into an angle.
-        let (low, axis) = self.distance_bound(w);
-        let reach = w.iter().map(|v| v.length()).fold(0.0, f32::max);
+        // bound that turns the tolerance (a distance) into an angle. The axes it may be found
+        // along (`distance_axes`): any axis's gap min over W of a · w is a lower bound on the
+        // distance from 0 to W, that is from T' to Q.
+        let (mut low, mut axis) = (f32::NEG_INFINITY, Vec3::Z);
+        for a in self.distance_axes {
+            let gap = soa.min_along(a);
+            if gap > low {
+                (low, axis) = (gap, a);
+            }
+        }
+        let reach = soa.longest();
         let slack = self.abs_margin + 1e-6 * reach;
         if !(low > 4.0 * slack) {
             return HullPlanes::new();
@@ -488,49 +499,81 @@ impl Visitor<'_> {
                 continue;
             }
             let c = c / len;
-            let (lo, hi) = w
-                .iter()
-                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-                    (lo.min(c.dot(*v)), hi.max(c.dot(*v)))
-                });
-            if hi <= 1e-6 * reach {
+            if soa.max_along(c) <= 1e-6 * reach {
                 planes.push((c, bound));
-            } else if lo >= -1e-6 * reach {
+            } else if soa.min_along(c) >= -1e-6 * reach {
                 planes.push((-c, bound));
             }
         }
         planes
     }
 
-    /// A lower bound on |w| over W (given by its vertices, in the triangle's frame), and the
-    /// unit axis it was found along: the largest gap min over W of a · w along a few unit axes
-    /// a (any axis's gap is a lower bound on the distance from 0 to W, that is from T' to Q).
-    /// The axes: up, T's in-plane edge normals, and halfway between each and up, which catch a
-    /// neighbour across an edge at any slope.
-    fn distance_bound(&self, w: &[Vec3]) -> (f32, Vec3) {
-        let (x, y, _) = self.frame;
-        let local = |v: Vec3| Vec3::new(v.dot(x), v.dot(y), 0.0);
-        let gap = |a: Vec3| w.iter().map(|v| a.dot(*v)).fold(f32::INFINITY, f32::min);
-        let mut best = (gap(Vec3::Z), Vec3::Z);
-        for i in 0..3 {
-            let e = local(self.lifted[(i + 1) % 3] - self.lifted[i]);
-            let inner = local(self.lifted[(i + 2) % 3] - self.lifted[i]);
-            let mut n = Vec3::new(e.y, -e.x, 0.0).normalize_or_zero();
-            if n.dot(inner) > 0.0 {
-                n = -n;
-            }
-            for a in [n, (n + Vec3::Z).normalize()] {
-                let g = gap(a);
-                if g > best.0 {
-                    best = (g, a);
-                }
-            }
-        }
-        best
-    }
-
     fn margin(&self, reach: f32) -> f32 {
         ANGLE_MARGIN * (reach + self.radius) + self.abs_margin
+    }
+}
+
+/// The unit axes along which `hull_planes` bounds |w| over W from below, in T's frame: up, T's
+/// in-plane edge normals (outward), and halfway between each and up, which catch a neighbour
+/// across an edge at any slope.
+fn distance_axes(frame: (Vec3, Vec3, Vec3), lifted: &[Vec3; 3]) -> [Vec3; 7] {
+    let (x, y, _) = frame;
+    let local = |v: Vec3| Vec3::new(v.dot(x), v.dot(y), 0.0);
+    let mut axes = [Vec3::Z; 7];
+    for i in 0..3 {
+        let e = local(lifted[(i + 1) % 3] - lifted[i]);
+        let inner = local(lifted[(i + 2) % 3] - lifted[i]);
+        let mut n = Vec3::new(e.y, -e.x, 0.0).normalize_or_zero();
+        if n.dot(inner) > 0.0 {
+            n = -n;
+        }
+        axes[1 + 2 * i] = n;
+        axes[2 + 2 * i] = (n + Vec3::Z).normalize();
+    }
+    axes
+}
+
+/// W's vertices (up to 12) as three lanes of four per coordinate, the spare lanes repeating
+/// the first vertex (which changes no minimum or maximum): the hull's dot products four at a
+/// time, each in the order `Vec3::dot` takes, so with its bits.
+struct Soa {
+    x: [Vec4; 3],
+    y: [Vec4; 3],
+    z: [Vec4; 3],
+}
+
+impl Soa {
+    fn new(w: &[Vec3]) -> Soa {
+        let at = |k: usize| if k < w.len() { w[k] } else { w[0] };
+        let lanes = |f: fn(Vec3) -> f32| [0, 1, 2].map(|l| Vec4::new(f(at(4 * l)), f(at(4 * l + 1)), f(at(4 * l + 2)), f(at(4 * l + 3))));
+        Soa { x: lanes(|v| v.x), y: lanes(|v| v.y), z: lanes(|v| v.z) }
+    }
+
+    #[inline]
+    fn along(&self, a: Vec3) -> [Vec4; 3] {
+        [0, 1, 2].map(|l| self.x[l] * a.x + self.y[l] * a.y + self.z[l] * a.z)
+    }
+
+    /// min over W of a · w.
+    #[inline]
+    fn min_along(&self, a: Vec3) -> f32 {
+        let d = self.along(a);
+        d[0].min(d[1]).min(d[2]).min_element()
+    }
+
+    /// max over W of a · w.
+    #[inline]
+    fn max_along(&self, a: Vec3) -> f32 {
+        let d = self.along(a);
+        d[0].max(d[1]).max(d[2]).max_element()
+    }
+
+    /// max over W of |w| (the square root of the largest square: the same, as a square root
+    /// rounds monotonically).
+    #[inline]
+    fn longest(&self) -> f32 {
+        let d = [0, 1, 2].map(|l| self.x[l] * self.x[l] + self.y[l] * self.y[l] + self.z[l] * self.z[l]);
+        d[0].max(d[1]).max(d[2]).max_element().sqrt()
     }
 }
 
@@ -544,7 +587,15 @@ type HullPlanes = ArrayVec<(Vec3, f32), HULL>;
 /// monotone chain; collinear points dropped). A dozen points: not worth a crate.
 fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
     type P = (f32, f32, u8);
-    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    // By x, then y: an insertion sort (stable, as the chain's tie order needs; a dozen points)
+    let before = |a: &P, b: &P| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)).is_lt();
+    for i in 1..p.len() {
+        let mut j = i;
+        while j > 0 && before(&p[j], &p[j - 1]) {
+            p.swap(j, j - 1);
+            j -= 1;
+        }
+    }
     let cross = |o: P, a: P, b: P| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
     let chain = |points: &mut dyn Iterator<Item = P>| {
         let mut c: ArrayVec<P, 12> = ArrayVec::new();
