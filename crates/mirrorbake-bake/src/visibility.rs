@@ -463,7 +463,7 @@ impl Visitor<'_> {
                 n += 1;
             }
         }
-        let soa = Soa::new(&w[..n]);
+        let soa = Soa::new(&w, n);
         let w = &w[..n];
         // Every w of W is at least `low` long (a lower bound on the distance from T' to Q): the
         // bound that turns the tolerance (a distance) into an angle. The axes it may be found
@@ -489,7 +489,7 @@ impl Visitor<'_> {
             let h = axis.dot(*p);
             order[i] = (u.dot(*p) / h, v.dot(*p) / h, i as u8);
         }
-        let hull = convex_hull_2d(&mut order[..n]);
+        let hull = convex_hull_2d(&order[..n]);
         let mut planes = HullPlanes::new();
         for k in 0..hull.len() {
             let (a, b) = (w[hull[k] as usize], w[hull[(k + 1) % hull.len()] as usize]);
@@ -543,10 +543,14 @@ struct Soa {
 }
 
 impl Soa {
-    fn new(w: &[Vec3]) -> Soa {
-        let at = |k: usize| if k < w.len() { w[k] } else { w[0] };
-        let lanes = |f: fn(Vec3) -> f32| [0, 1, 2].map(|l| Vec4::new(f(at(4 * l)), f(at(4 * l + 1)), f(at(4 * l + 2)), f(at(4 * l + 3))));
-        Soa { x: lanes(|v| v.x), y: lanes(|v| v.y), z: lanes(|v| v.z) }
+    /// From the first `n` of `w`.
+    fn new(w: &[Vec3; 12], n: usize) -> Soa {
+        let mut s = Soa { x: [Vec4::ZERO; 3], y: [Vec4::ZERO; 3], z: [Vec4::ZERO; 3] };
+        for k in 0..12 {
+            let v = if k < n { w[k] } else { w[0] };
+            (s.x[k / 4][k % 4], s.y[k / 4][k % 4], s.z[k / 4][k % 4]) = (v.x, v.y, v.z);
+        }
+        s
     }
 
     #[inline]
@@ -585,31 +589,42 @@ type HullPlanes = ArrayVec<(Vec3, f32), HULL>;
 
 /// The convex hull of a few 2-D points (x, y, id), counter-clockwise, as ids (Andrew's
 /// monotone chain; collinear points dropped). A dozen points: not worth a crate.
-fn convex_hull_2d(p: &mut [(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
-    type P = (f32, f32, u8);
-    // By x, then y: an insertion sort (stable, as the chain's tie order needs; a dozen points)
-    let before = |a: &P, b: &P| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)).is_lt();
-    for i in 1..p.len() {
+fn convex_hull_2d(p: &[(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
+    // By x, then y, as `f32::total_cmp` orders them (its integer key: the sign bit flipped for
+    // positives, all bits for negatives), ties in input order: an insertion sort of a dozen
+    // points, stable as the chain's tie order needs.
+    let key = |f: f32| {
+        let b = f.to_bits();
+        u64::from(if b >> 31 == 0 { b | 1 << 31 } else { !b })
+    };
+    let mut order = [(0u64, 0u8); 12];
+    for (i, q) in p.iter().enumerate() {
+        order[i] = (key(q.0) << 32 | key(q.1), i as u8);
         let mut j = i;
-        while j > 0 && before(&p[j], &p[j - 1]) {
-            p.swap(j, j - 1);
+        while j > 0 && order[j].0 < order[j - 1].0 {
+            order.swap(j, j - 1);
             j -= 1;
         }
     }
-    let cross = |o: P, a: P, b: P| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
-    let chain = |points: &mut dyn Iterator<Item = P>| {
-        let mut c: ArrayVec<P, 12> = ArrayVec::new();
-        for q in points {
-            while c.len() >= 2 && cross(c[c.len() - 2], c[c.len() - 1], q) <= 0.0 {
-                c.pop();
-            }
-            c.push(q);
-        }
-        c.pop();
-        c
+    let order = &order[..p.len()];
+    let cross = |o: usize, a: usize, b: usize| {
+        let (o, a, b) = (p[o], p[a], p[b]);
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
     };
-    let mut hull: ArrayVec<u8, HULL> = chain(&mut p.iter().copied()).iter().map(|h| h.2).collect();
-    hull.extend(chain(&mut p.iter().rev().copied()).iter().map(|h| h.2));
+    let mut hull = ArrayVec::new();
+    let mut chain = |points: &mut dyn Iterator<Item = usize>| {
+        let (mut c, mut len) = ([0usize; 12], 0);
+        for q in points {
+            while len >= 2 && cross(c[len - 2], c[len - 1], q) <= 0.0 {
+                len -= 1;
+            }
+            c[len] = q;
+            len += 1;
+        }
+        hull.extend(c[..len.saturating_sub(1)].iter().map(|&i| p[i].2));
+    };
+    chain(&mut order.iter().map(|o| o.1 as usize));
+    chain(&mut order.iter().rev().map(|o| o.1 as usize));
     hull
 }
 
