@@ -295,16 +295,16 @@ impl Planes {
 /// The blocks (bit b: block b) that hold a cell of `mask`.
 #[inline]
 fn candidate_blocks(mask: &Mask) -> u16 {
-    let mut blocks = 0;
+    let mut blocks = 0u16;
     for bj in 0..BLOCKS as usize {
         // The block row's four grid rows folded onto one: bit i for column i
         let rows = mask[2 * bj] | mask[2 * bj + 1];
-        let row = (rows | rows >> 16) & 0xFFFF;
-        for bi in 0..BLOCKS {
-            if row >> (BLOCK * bi) & 0xF != 0 {
-                blocks |= 1 << (bj as u32 * BLOCKS + bi);
-            }
-        }
+        let mut row = (rows | rows >> 16) & 0xFFFF;
+        // Bit 4i set iff nibble i is non-zero; then those four bits side by side
+        row |= row >> 1;
+        row |= row >> 2;
+        row &= 0x1111;
+        blocks |= (((row | row >> 3 | row >> 6 | row >> 9) & 0xF) as u16) << (BLOCKS * bj as u32);
     }
     blocks
 }
