@@ -599,12 +599,13 @@ fn convex_hull_2d(p: &[(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
     };
     let mut order = [(0u64, 0u8); 12];
     for (i, q) in p.iter().enumerate() {
-        order[i] = (key(q.0) << 32 | key(q.1), i as u8);
+        let at = (key(q.0) << 32 | key(q.1), i as u8);
         let mut j = i;
-        while j > 0 && order[j].0 < order[j - 1].0 {
-            order.swap(j, j - 1);
+        while j > 0 && at.0 < order[j - 1].0 {
+            order[j] = order[j - 1];
             j -= 1;
         }
+        order[j] = at;
     }
     let order = &order[..p.len()];
     let cross = |o: usize, a: usize, b: usize| {
@@ -612,19 +613,20 @@ fn convex_hull_2d(p: &[(f32, f32, u8)]) -> ArrayVec<u8, HULL> {
         (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
     };
     let mut hull = ArrayVec::new();
-    let mut chain = |points: &mut dyn Iterator<Item = usize>| {
+    for lower in [true, false] {
         let (mut c, mut len) = ([0usize; 12], 0);
-        for q in points {
+        for k in 0..order.len() {
+            let q = order[if lower { k } else { order.len() - 1 - k }].1 as usize;
             while len >= 2 && cross(c[len - 2], c[len - 1], q) <= 0.0 {
                 len -= 1;
             }
             c[len] = q;
             len += 1;
         }
-        hull.extend(c[..len.saturating_sub(1)].iter().map(|&i| p[i].2));
-    };
-    chain(&mut order.iter().map(|o| o.1 as usize));
-    chain(&mut order.iter().rev().map(|o| o.1 as usize));
+        for &i in &c[..len.saturating_sub(1)] {
+            hull.push(p[i].2);
+        }
+    }
     hull
 }
 
