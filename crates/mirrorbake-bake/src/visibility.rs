@@ -19,7 +19,7 @@
 //! - Margins keep it sound in floating point: each plane is moved out by an angle of 1e-4 rad
 //!   (the render's mirror direction and cell are exact to ~1e-6) plus 1e-6 of the mesh's scale
 //!   (10 × what the triangle test accepts beyond a triangle's edges, with f32 rounding); a hull
-//!   plane turns that distance into an angle with a lower bound on |w| (`distance_bound`).
+//!   plane turns that distance into an angle with a lower bound on |w| (`distance_axes`).
 //!
 //! Cells are tested in 4 × 4 blocks too (a block's edges are its cells' edges, and it is a cone
 //! over its corners in the same way). Every cell's and block's edge lies on one of 90 planes
@@ -112,10 +112,10 @@ struct Grid {
 /// The grid's planes and what each removes. A grid line (u + v or v − u constant) is a great
 /// circle within each quadrant of the octahedral map, where both are linear in (x, y, z), so
 /// each of its runs of unit edges within one quadrant is one plane: 90 for the 34 lines, of which
-/// every cell's and block's edges are made. A block's side lies on one plane (the quadrants'
-/// bounds are grid lines at multiples of GRID / 2, which no block side crosses), as do the
-/// four cells' edges along it, so a cell meets W's edge tests iff its block's sides and its own
-/// edges inside the block pass.
+/// every cell's and block's edges are made. The quadrants' bounds are the diagonals i = j and
+/// i + j = GRID of the grid's points, which meet a block's side only at its ends (multiples of
+/// BLOCK), so a block's side lies on one plane with the four cells' edges along it: a cell meets
+/// W's edge tests iff its block's sides and its own edges inside the block pass.
 fn grid() -> &'static Grid {
     static GRID_PLANES: OnceLock<Grid> = OnceLock::new();
     GRID_PLANES.get_or_init(|| {
@@ -448,7 +448,7 @@ impl Visitor<'_> {
     /// away from the cells').
     ///
     /// The candidates are the edges of the 2-D convex hull of W's vertices projected from 0
-    /// onto a plane all of W lies in front of (the axis `distance_bound` found): a plane
+    /// onto a plane all of W lies in front of (the distance axis that bounds |w| best): a plane
     /// through 0 and two vertices bounds the cone W spans iff their projections are a hull
     /// edge. Each candidate is then checked against every vertex, so rounding in the
     /// projection can only lose a plane (a looser mask), never accept a wrong one.
