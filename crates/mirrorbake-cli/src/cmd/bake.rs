@@ -51,7 +51,7 @@ pub struct Args {
     /// Print the report as JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Also compute the hybrid's direction masks and store them in the table (always on with --preset flags), so `render --mode hybrid` need not compute them when it starts. They take about two to three times the trace (about 2 s for the teapot on 2 cores).
+    /// Also compute the hybrid's direction masks and store them in the table (always on with --preset flags), so `render --mode hybrid` need not compute them when it starts. They take about three times the trace (about 2 s for the teapot on 2 cores).
     #[arg(long)]
     pub masks: bool,
     /// Bake on the GPU (compute passes with the WGSL mirror paths of `render --gpu --mode hybrid`; WGPU_ADAPTER_NAME picks the adapter). The table equals the CPU's for all but f32 round-off (≥ 99.9 % of samples the same).
