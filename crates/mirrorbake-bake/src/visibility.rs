@@ -23,8 +23,9 @@
 //!
 //! Cells are tested in 4 × 4 blocks too (a block's edges are its cells' edges, and it is a cone
 //! over its corners in the same way). Every cell's and block's edge lies on one of 90 planes
-//! (`Grid::planes`), so a test computes W's range along those 90 once, four at a time, and
-//! removes the cells of every edge that separates.
+//! (`Grid::planes`), so a test computes W's range along the planes it needs (the blocks' sides,
+//! then the lines inside the blocks that survive) four at a time, and removes the cells and
+//! blocks of every edge that separates.
 
 use crate::bvh::{BoxVisitor, Bvh};
 use mirrorbake_core::glam::{Vec3, Vec4};
@@ -402,7 +403,7 @@ struct Visitor<'a> {
 
 impl Visitor<'_> {
     /// The cells of `candidates` that W may meet: those no edge plane of theirs or their
-    /// block's separates from W (`range`, four planes at a time: [`Planes::removed`]; `fine`
+    /// block's separates from W (`range`, four planes at a time: [`Planes::kept`]; `fine`
     /// false, their block's alone), nor one of `hull`'s planes (n, m: W's directions have n · ŵ
     /// ≤ m; a quad whose corners all have n · ĉ > m is disjoint from it). The edge planes go
     /// first: most tests end there, and `hull` (a few thousand instructions) is computed only
