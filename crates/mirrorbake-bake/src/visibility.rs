@@ -252,8 +252,9 @@ impl Planes {
     }
 
     /// The cells of `candidates` that W's edge tests keep: those in blocks whose sides no plane
-    /// separates from W and (`fine`) whose own edges inside the block none does either. Only
-    /// the lanes the candidate blocks, then the surviving ones, need are computed.
+    /// separates from W and (`fine`) whose own edges inside the block none does either. The
+    /// five block-side lanes are always computed; of the inside lanes, only the surviving
+    /// blocks' (limiting the block-side lanes to the candidate blocks' cost what it saved).
     #[inline]
     fn kept(&self, candidates: &Mask, margin: f32, fine: bool, range: impl Fn(usize) -> (Vec4, Vec4)) -> Mask {
         let g = grid();
