@@ -10,6 +10,7 @@
 //! Both layouts are our reading of the paper, kept configurable.
 
 use crate::env::{dir_to_uv, uv_to_dir};
+use crate::scalar;
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 
@@ -23,13 +24,15 @@ pub enum SampleLayout {
     LatLong { azimuths: u32, rings: u32 },
 }
 
-/// Where a direction falls in the lat-long sample grid (see `SampleLayout::cell_coords`).
-#[derive(Clone, Copy, Debug)]
-struct CellCoords {
-    r0: i32,
-    fr: f32,
-    a0: u32,
-    fa: f32,
+/// Where a direction falls in the lat-long sample grid ([`SampleLayout::cell_coords`]): the
+/// cell below ring `r0` (−1: the zenith) from azimuth `a0`, and the fractions toward ring
+/// r0 + 1 and azimuth a0 + 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellCoords {
+    pub r0: i32,
+    pub fr: f32,
+    pub a0: u32,
+    pub fa: f32,
 }
 
 /// Up to four sample indices and their bilinear weights (summing to 1).
@@ -68,12 +71,18 @@ impl SampleLayout {
     /// The grid cell around local direction `wo_local` (need not be unit) and its bilinear
     /// weights in (θ, φ). Directions below the horizon are clamped onto it. Between the zenith
     /// and the first ring the cell is a triangle: its upper two corners are both the zenith.
+    #[inline]
     pub fn cell(&self, wo_local: Vec3) -> SampleWeights {
+        self.corners(self.cell_coords(wo_local))
+    }
+
+    /// The corner samples and bilinear weights of the cell at `c` (from [`SampleLayout::cell_coords`]).
+    #[inline]
+    pub fn corners(&self, c: CellCoords) -> SampleWeights {
         match *self {
             SampleLayout::LatLong { azimuths, rings } => {
-                let c = self.cell_coords(wo_local);
                 let index = |ring: i32, az: u32| if ring < 0 { 0 } else { 1 + ring as u32 * azimuths + az };
-                let a1 = (c.a0 + 1) % azimuths;
+                let a1 = scalar::wrap_index(i64::from(c.a0) + 1, azimuths as usize) as u32;
                 if rings == 1 {
                     // Only the zenith and the horizon ring.
                     return [(0, (1.0 - c.fr) * (1.0 - c.fa)), (0, (1.0 - c.fr) * c.fa), (index(0, c.a0), c.fr * (1.0 - c.fa)), (index(0, a1), c.fr * c.fa)];
@@ -114,22 +123,24 @@ impl SampleLayout {
 
     /// Grid coordinates of `wo_local`: upper ring r0 (−1 = the zenith) with the fraction fr
     /// toward ring r0 + 1, and azimuth a0 with the fraction fa toward a0 + 1. Directions below
-    /// the horizon are clamped onto it.
-    fn cell_coords(&self, wo_local: Vec3) -> CellCoords {
+    /// the horizon are clamped onto it. The angles come from [`scalar::acos`] and
+    /// [`scalar::atan2`] (within 5e-7 rad of libm's, a cell being 0.1 rad in the paper's layout).
+    #[inline(always)]
+    pub fn cell_coords(&self, wo_local: Vec3) -> CellCoords {
         let SampleLayout::LatLong { azimuths, rings } = *self;
         let w = wo_local.normalize_or(Vec3::Z);
-        let theta = w.z.clamp(0.0, 1.0).acos();
-        let phi = w.y.atan2(w.x).rem_euclid(TAU);
+        let theta = scalar::acos(w.z.clamp(0.0, 1.0));
+        let phi = scalar::wrap_once(scalar::atan2(w.y, w.x), TAU);
         let a = phi / (TAU / azimuths as f32);
-        let a0f = a.floor();
+        let a0f = scalar::floor(a);
         let fa = a - a0f;
-        let a0 = (a0f as i64).rem_euclid(azimuths as i64) as u32;
+        let a0 = scalar::wrap_index(a0f as i64, azimuths as usize) as u32;
         if rings == 1 {
             return CellCoords { r0: -1, fr: (theta / FRAC_PI_2).clamp(0.0, 1.0), a0, fa };
         }
         // Ring coordinate: −1 at the zenith, r at ring r, rings − 1 at the horizon.
         let c = (theta / (FRAC_PI_2 / rings as f32) - 1.0).clamp(-1.0, rings as f32 - 1.0);
-        let r0 = c.floor().min(rings as f32 - 2.0).max(-1.0);
+        let r0 = scalar::floor(c).min(rings as f32 - 2.0).max(-1.0);
         CellCoords { r0: r0 as i32, fr: (c - r0).clamp(0.0, 1.0), a0, fa }
     }
 

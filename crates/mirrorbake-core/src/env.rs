@@ -2,14 +2,26 @@
 //! `u = fract(atan2(x, −z) / 2π)`, `v = acos(y) / π`, (0, 0) the top-left corner; bilinear with
 //! texel centres at ((i + 0.5) / W, (j + 0.5) / H), wrapping in u and clamping in v. Linear RGB.
 
+use crate::scalar;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 /// Direction (toward the environment) → (u, v) in [0, 1)².
 #[inline]
 pub fn dir_to_uv(d: Vec3) -> Vec2 {
-    let u = (d.x.atan2(-d.z) / (2.0 * PI)).rem_euclid(1.0);
+    let u = scalar::wrap_once(d.x.atan2(-d.z) / (2.0 * PI), 1.0);
     let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+    Vec2::new(if u >= 1.0 { 0.0 } else { u }, v)
+}
+
+/// [`dir_to_uv`] with the angles from [`scalar::atan2`] and [`scalar::acos`] (within 1e-6 rad
+/// of it, 1e-3 of a texel of a 4k map): what [`EnvMap::radiance`] reads with, every pixel
+/// of every mode, at a third of libm's cost. `dir_to_uv` stays libm's, so the exit quantizer
+/// (which rounds with it) and the tables do not depend on the polynomials.
+#[inline]
+fn lookup_uv(d: Vec3) -> Vec2 {
+    let u = scalar::wrap_once(scalar::atan2(d.x, -d.z) / (2.0 * PI), 1.0);
+    let v = scalar::acos(d.y.clamp(-1.0, 1.0)) / PI;
     Vec2::new(if u >= 1.0 { 0.0 } else { u }, v)
 }
 
@@ -89,7 +101,7 @@ impl EnvMap {
     #[inline]
     pub fn radiance(&self, d: Vec3) -> Vec3 {
         let d = self.to_map(d).normalize_or(Vec3::Y);
-        self.sample_uv(dir_to_uv(d))
+        self.sample_uv(lookup_uv(d))
     }
 
     /// Bilinear lookup at (u, v), wrapping in u and clamping in v.
@@ -97,12 +109,12 @@ impl EnvMap {
         let (w, h) = (self.width as f32, self.height as f32);
         let x = uv.x * w - 0.5;
         let y = (uv.y * h - 0.5).clamp(0.0, h - 1.0);
-        let x0 = x.floor();
-        let y0 = y.floor();
+        let x0 = scalar::floor(x);
+        let y0 = scalar::floor(y);
         let fx = x - x0;
         let fy = y - y0;
-        let i0 = (x0 as i64).rem_euclid(self.width as i64) as usize;
-        let i1 = (i0 + 1) % self.width;
+        let i0 = scalar::wrap_index(x0 as i64, self.width);
+        let i1 = scalar::wrap_index(i0 as i64 + 1, self.width);
         let j0 = y0 as usize;
         let j1 = (j0 + 1).min(self.height - 1);
         let t = |i: usize, j: usize| self.texels[j * self.width + i];
@@ -126,6 +138,22 @@ mod tests {
         assert!(nz.x < 1e-6 || nz.x > 1.0 - 1e-6, "{nz}");
         let nx = dir_to_uv(-Vec3::X);
         assert!((nx.x - 0.75).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_lookups_uv_is_the_conventions_within_1e_6_rad() {
+        let mut worst = 0.0f32;
+        for i in 0..20_000 {
+            let (a, b) = (i as f32 * 0.618_034, i as f32 * 0.414_214);
+            let d = Vec3::new(a.sin() * b.cos(), a.cos(), a.sin() * b.sin()).normalize();
+            let (fast, exact) = (lookup_uv(d), dir_to_uv(d));
+            // As angles on the sphere: u wraps at 0 and 1, and a step in u is sin θ as long
+            let du = (fast.x - exact.x).abs();
+            let along = du.min(1.0 - du) * 2.0 * PI * (exact.y * PI).sin();
+            worst = worst.max(along).max((fast.y - exact.y).abs() * PI);
+        }
+        // The polynomials' 5e-7 rad and u's own rounding in f32 (4e-7 rad at u = 1)
+        assert!(worst < 1e-6, "{worst:e}");
     }
 
     #[test]

@@ -27,6 +27,7 @@ pub mod material;
 pub mod mesh;
 pub mod mode;
 pub mod output;
+pub mod scalar;
 pub mod table;
 pub mod view;
 pub mod visibility;

@@ -4,7 +4,7 @@
 //! bounce count.
 
 use super::{Table, TableError, TRAPPED};
-use crate::dirs::SampleLayout;
+use crate::dirs::{CellCoords, SampleLayout};
 use crate::frame::{reflect, Frame};
 use crate::mesh::Mesh;
 use glam::Vec3;
@@ -64,6 +64,9 @@ pub struct BakedMesh {
     /// Per vertex and sample cell, whether the cell's corners all have k = 1: `table-pixel`'s
     /// shortcut past the full lookup.
     k1_cells: K1Cells,
+    /// Per vertex, a cone of world directions outside which every view direction above the
+    /// vertex's tangent plane falls in an all-k = 1 cell ([`k1_cones`]).
+    k1_cones: Vec<K1Cone>,
 }
 
 impl BakedMesh {
@@ -84,12 +87,13 @@ impl BakedMesh {
                 mesh_vertices: mesh.vertex_count(),
             });
         }
-        let frames = mesh.normals().iter().map(|&n| Frame::from_normal(n)).collect();
+        let frames: Vec<Frame> = mesh.normals().iter().map(|&n| Frame::from_normal(n)).collect();
         let q = h.params.quantizer;
         let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
         let never_self_reflects: Vec<bool> = (0..table.vertex_count()).map(|v| !table.may_self_reflect(v)).collect();
         let k1_cells = K1Cells::new(&table);
-        Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects, k1_cells })
+        let k1_cones = k1_cones(&table, &frames, &k1_cells);
+        Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects, k1_cells, k1_cones })
     }
 
     /// True when every sample of `vertex` has k = 1: its lookups are exact environment mapping.
@@ -118,10 +122,16 @@ impl BakedMesh {
     /// table's samples, `v · S + s`) weighted by the bilinear weights, per group: Σ w_i value_i.
     #[inline]
     pub fn lookup_weighing(&self, vertex: usize, wo_world: Vec3, k1_dir_world: Vec3, value: impl Fn(usize) -> Vec3) -> (Lookup, [Vec3; 4]) {
+        let cell = self.table.header.params.layout.cell_coords(self.frames[vertex].to_local(wo_world));
+        self.lookup_in_cell(vertex, cell, k1_dir_world, value)
+    }
+
+    /// As [`BakedMesh::lookup_weighing`], in the cell already found for the view direction.
+    #[inline]
+    fn lookup_in_cell(&self, vertex: usize, cell: CellCoords, k1_dir_world: Vec3, value: impl Fn(usize) -> Vec3) -> (Lookup, [Vec3; 4]) {
         let row = vertex * self.table.header.params.layout.count();
         let mut sums = [Vec3::ZERO; 4];
-        let frame = &self.frames[vertex];
-        let corners = self.table.header.params.layout.cell(frame.to_local(wo_world));
+        let corners = self.table.header.params.layout.corners(cell);
         let k = self.table.k_of(vertex);
         let exit = self.table.exit_of(vertex);
         // Group the corners by k: d_g = normalize(Σ w_i d_i), W_g = Σ w_i
@@ -198,13 +208,20 @@ impl BakedMesh {
     pub fn blend_radiance_per_sample(&self, corners: &[(usize, f32)], wo_world: Vec3, k1_dir_world: Vec3, env: impl Fn(Vec3) -> Vec3, later: impl Fn(usize) -> Vec3) -> Vec3 {
         let mut k1_weight = 0.0;
         let mut sum = Vec3::ZERO;
+        let layout = self.table.header.params.layout;
         for &(v, w) in corners {
-            // All corners k = 1: the lookup is the k = 1 group alone, of weight 1
-            if self.never_self_reflects[v] || self.k1_cells.all_k1(v, self.frames[v].to_local(wo_world)) {
+            // A view direction outside the vertex's cone (two dot products), or in a cell whose
+            // corners are all k = 1: the lookup is the k = 1 group alone, of weight 1
+            if self.k1_cones[v].surely_k1(wo_world) {
                 k1_weight += w;
                 continue;
             }
-            let (lookup, sums) = self.lookup_weighing(v, wo_world, k1_dir_world, &later);
+            let cell = layout.cell_coords(self.frames[v].to_local(wo_world));
+            if self.k1_cells.all_k1(v, &cell) {
+                k1_weight += w;
+                continue;
+            }
+            let (lookup, sums) = self.lookup_in_cell(v, cell, k1_dir_world, &later);
             for (g, t) in lookup.groups().iter().zip(sums) {
                 match g.k {
                     1 => k1_weight += w * g.weight,
@@ -229,88 +246,113 @@ impl BakedMesh {
     }
 }
 
-/// Which sample cells of each vertex have four k = 1 corners, and a way to find a view
-/// direction's cell without acos or atan2: where the cell's corners are all k = 1 the lookup is
-/// the k = 1 group alone (weight 1, the pixel's own reflection), so `table-pixel` needs neither
-/// the bilinear weights nor the grouping there, and costs what `envmap` costs. Measured in
+/// Which sample cells of each vertex have four k = 1 corners: where the view direction's cell
+/// is one of them the lookup is the k = 1 group alone (weight 1, the pixel's own reflection),
+/// so `table-pixel` needs neither the corners' samples nor the grouping there. Measured in
 /// docs/figures.md ("table-pixel on the CPU"): 1.20 → 1.13 × envmap in the default view.
-///
-/// The ring is found by comparing cos θ with the rings' cosines, the azimuth with a polynomial
-/// atan2 (error below 1e-6 rad). Within [`K1Cells::MARGIN`] of a cell's edge, where that and
-/// [`SampleLayout::cell`] could round into neighbouring cells, it gives up and the full lookup
-/// runs; so the cell is always the one `SampleLayout::cell` finds (tested below).
 #[derive(Clone, Debug, Default)]
 struct K1Cells {
-    azimuths: u32,
-    /// cos(j · Δθ) for j = 1..rings, Δθ = (π/2) / rings: the rings below the zenith's cells.
-    ring_cos: Vec<f32>,
+    azimuths: usize,
     words_per_vertex: usize,
     /// Bit `j · azimuths + a` of vertex v's words: cell (upper ring j − 1, azimuth a) has four
-    /// k = 1 corners. Zero words for vertices that never self-reflect (never asked).
+    /// k = 1 corners. Zero words for vertices that never self-reflect (never asked) and for the
+    /// single-ring layout.
     bits: Vec<u64>,
 }
 
 impl K1Cells {
-    /// Distance from a cell edge, as a fraction of the cell (and in cos θ), inside which the
-    /// shortcut defers to the full lookup: far above the error of the polynomial and of acos.
-    const MARGIN: f32 = 1e-3;
-
     fn new(table: &Table) -> K1Cells {
-        let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
-        if rings < 2 {
-            return K1Cells::default();
-        }
-        let step = std::f32::consts::FRAC_PI_2 / rings as f32;
-        let ring_cos = (1..rings).map(|j| (j as f32 * step).cos()).collect();
+        let SampleLayout::LatLong { azimuths, .. } = table.header.params.layout;
         let (words_per_vertex, bits) = k1_cell_bits(table);
-        K1Cells { azimuths, ring_cos, words_per_vertex, bits }
+        K1Cells { azimuths: azimuths as usize, words_per_vertex, bits }
     }
 
-    /// Whether `wo_local`'s cell at vertex `v` surely has four k = 1 corners.
+    /// Whether `cell` of vertex `v` has four k = 1 corners.
     #[inline]
-    fn all_k1(&self, v: usize, wo_local: Vec3) -> bool {
-        match self.cell(wo_local) {
-            Some(c) => self.bits[v * self.words_per_vertex + c / 64] >> (c % 64) & 1 != 0,
-            None => false,
-        }
+    fn all_k1(&self, v: usize, cell: &CellCoords) -> bool {
+        let c = (cell.r0 + 1) as usize * self.azimuths + cell.a0 as usize;
+        self.bits[v * self.words_per_vertex + c / 64] >> (c % 64) & 1 != 0
     }
+}
 
-    /// The cell `j · azimuths + a` of `wo_local` (upper ring j − 1, azimuth a), or `None` near an
-    /// edge, near the zenith, or for a layout without the shortcut.
+/// A cone of world directions, `axis` (unit) and the cosine of its half-angle, that holds
+/// every view direction above the vertex's tangent plane (normal `n`) whose sample cell has a
+/// k ≠ 1 corner: outside it, `table-pixel` needs no cell at all. On the reference close-ups a
+/// third of the corners' lookups end here (docs/figures.md, "table-pixel on the CPU,
+/// 2026-12-22"). Below the tangent plane a view direction's cell is that of its projection on
+/// the horizon, which the cone does not bound.
+#[derive(Clone, Copy, Debug)]
+struct K1Cone {
+    axis: Vec3,
+    cos_half: f32,
+    n: Vec3,
+}
+
+impl K1Cone {
+    /// Whether `wo_world` (unit) surely falls in a cell whose corners are all k = 1.
     #[inline]
-    fn cell(&self, wo_local: Vec3) -> Option<usize> {
-        if self.ring_cos.is_empty() {
-            return None;
-        }
-        let len2 = wo_local.length_squared();
-        if !(len2 > 0.0 && len2.is_finite()) {
-            return None;
-        }
-        let w = wo_local / len2.sqrt();
-        // Directions below the horizon are clamped onto it, as SampleLayout::cell does
-        let z = w.z.clamp(0.0, 1.0);
-        let mut j = 0;
-        for &c in &self.ring_cos {
-            if (z - c).abs() < Self::MARGIN * 0.1 {
-                return None;
-            }
-            if z > c {
-                break;
-            }
-            j += 1;
-        }
-        // Near the zenith the azimuth is ill-conditioned (and meaningless at it)
-        if w.x.abs().max(w.y.abs()) < 1e-3 {
-            return None;
-        }
-        let a = atan2_approx(w.y, w.x).rem_euclid(std::f32::consts::TAU) * (self.azimuths as f32 / std::f32::consts::TAU);
-        let frac = a - a.floor();
-        if !(Self::MARGIN..=1.0 - Self::MARGIN).contains(&frac) {
-            return None;
-        }
-        let a0 = (a.floor() as u32) % self.azimuths;
-        Some(j * self.azimuths as usize + a0 as usize)
+    fn surely_k1(&self, wo_world: Vec3) -> bool {
+        wo_world.dot(self.axis) < self.cos_half && wo_world.dot(self.n) >= 0.0
     }
+}
+
+
+/// Each vertex's [`K1Cone`]: around the caps that bound its cells with a k ≠ 1 corner. A cell's
+/// cap is centred on its middle direction, its radius the farthest of 9 points along each edge
+/// plus half the longest step between them (a point between two of them is that close to one);
+/// the cone's axis is the mean of the centres, its half-angle the farthest cap's edge from it
+/// plus 1e-3 rad (the lookup's angles are within 5e-7 rad, the cone's cosine rounded down). A
+/// vertex that never self-reflects gets a cone that holds nothing; one whose caps spread over
+/// half the sphere, one that holds everything.
+fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
+    use glam::DVec3;
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    const EDGE_POINTS: usize = 9;
+    let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
+    let (d_theta, d_phi) = (FRAC_PI_2 / rings as f64, TAU / azimuths as f64);
+    let local = |theta: f64, phi: f64| DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+    // Cell (upper ring j − 1, azimuth a) spans θ in [j Δθ, (j + 1) Δθ] and φ in [a Δφ, (a + 1) Δφ]
+    // (K1Cells' numbering); its centre and radius in the vertex's frame
+    let cap = |j: u32, a: u32| {
+        let (t0, p0) = (j as f64 * d_theta, a as f64 * d_phi);
+        let centre = local(t0 + 0.5 * d_theta, p0 + 0.5 * d_phi);
+        let steps = (EDGE_POINTS - 1) as f64;
+        let mut far = 0.0f64;
+        for i in 0..EDGE_POINTS {
+            let f = i as f64 / steps;
+            for q in [local(t0 + f * d_theta, p0), local(t0 + f * d_theta, p0 + d_phi), local(t0, p0 + f * d_phi), local(t0 + d_theta, p0 + f * d_phi)] {
+                far = far.max(q.dot(centre).clamp(-1.0, 1.0).acos());
+            }
+        }
+        let step = (d_theta / steps).max(d_phi / steps * (t0 + d_theta).min(FRAC_PI_2).sin());
+        (centre, far + 0.5 * step)
+    };
+    let holds = |everything: bool| K1Cone { axis: Vec3::Z, cos_half: if everything { -2.0 } else { 2.0 }, n: Vec3::ZERO };
+    (0..table.vertex_count())
+        .map(|v| {
+            if !table.may_self_reflect(v) {
+                return holds(false);
+            }
+            if rings < 2 {
+                return holds(true);
+            }
+            let f = &frames[v];
+            let to_world = |d: DVec3| (f.t.as_dvec3() * d.x + f.b.as_dvec3() * d.y + f.n.as_dvec3() * d.z).normalize();
+            let caps: Vec<(DVec3, f64)> = (0..rings * azimuths)
+                .filter(|&c| cells.bits[v * cells.words_per_vertex + c as usize / 64] >> (c % 64) & 1 == 0)
+                .map(|c| {
+                    let (centre, radius) = cap(c / azimuths, c % azimuths);
+                    (to_world(centre), radius)
+                })
+                .collect();
+            let axis = caps.iter().fold(DVec3::ZERO, |sum, (c, _)| sum + *c).normalize_or_zero();
+            let half = caps.iter().map(|(c, r)| c.dot(axis).clamp(-1.0, 1.0).acos() + r).fold(0.0, f64::max) + 1e-3;
+            if axis == DVec3::ZERO || half >= PI {
+                return holds(true);
+            }
+            K1Cone { axis: axis.as_vec3(), cos_half: (half.cos() - 1e-6) as f32, n: f.n }
+        })
+        .collect()
 }
 
 /// Per vertex, one bit per sample cell (bit `j · azimuths + a`: the cell below ring j − 1 (−1:
@@ -346,82 +388,101 @@ pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
     (words_per_vertex, bits)
 }
 
-/// atan2 by Abramowitz & Stegun's polynomial 4.4.49 for atan on [0, 1] (error 2e-8 rad, so
-/// f32 round-off dominates) and octant folding: only to pick a cell away from its edges.
-#[inline]
-fn atan2_approx(y: f32, x: f32) -> f32 {
-    let (ax, ay) = (x.abs(), y.abs());
-    let a = ax.min(ay) / ax.max(ay);
-    let s = a * a;
-    let p = [-0.333_331_45, 0.199_935_51, -0.142_088_99, 0.106_562_64, -0.075_289_64, 0.042_909_61, -0.016_165_737, 0.002_866_225_7];
-    let mut r = a * (1.0 + s * p.iter().rev().fold(0.0, |acc, &c| acc * s + c));
-    if ay > ax {
-        r = std::f32::consts::FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = std::f32::consts::PI - r;
-    }
-    if y < 0.0 {
-        -r
-    } else {
-        r
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::table::{BakeParams, TableHeader, ENCODING_DENSE, FORMAT_VERSION};
 
-    #[test]
-    fn the_polynomial_atan2_is_within_1e_6_rad() {
-        let mut worst = 0.0f32;
-        for i in 0..100_000 {
-            let t = i as f32 / 100_000.0 * std::f32::consts::TAU;
-            let (y, x) = t.sin_cos();
-            worst = worst.max((atan2_approx(y, x) - y.atan2(x)).abs());
-        }
-        assert!(worst < 1e-6, "{worst}");
-    }
-
-    /// The shortcut's cell is the one SampleLayout::cell takes its corners from, for directions
-    /// all over the hemisphere and below it, whenever it finds one; and it finds one for most.
-    #[test]
-    fn the_shortcut_finds_the_cell_the_lookup_finds() {
-        let params = BakeParams::paper();
-        let SampleLayout::LatLong { azimuths, .. } = params.layout;
-        let s = params.layout.count();
-        // One vertex whose samples are all k = 1 but one: every cell is found by its bits
-        let mut k = vec![1u8; s];
-        k[100] = 2;
-        let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: 0, vertex_count: 1, triangle_count: 0, params, rays_traced: 0 };
-        let table = Table { header, k, exit: vec![0; s], masks: None };
-        let cells = K1Cells::new(&table);
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
+    /// Uniform numbers in [0, 1) from a xorshift generator seeded with `state`.
+    fn uniform(mut state: u64) -> impl FnMut() -> f32 {
+        move || {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
             (state >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let (mut found, mut tried) = (0, 0);
-        for _ in 0..200_000 {
-            let w = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 1.2 - 0.2);
-            tried += 1;
-            let exact = params.layout.cell(w);
-            let Some(c) = cells.cell(w) else { continue };
-            found += 1;
-            let (j, a) = (c / azimuths as usize, c % azimuths as usize);
-            let index = |r: i64, a: usize| if r < 0 { 0 } else { 1 + r as u32 * azimuths + (a as u32 % azimuths) };
-            let r = j as i64 - 1;
-            let mut want = [index(r, a), index(r, a + 1), index(r + 1, a), index(r + 1, a + 1)];
-            let mut got = exact.map(|(i, _)| i);
-            want.sort_unstable();
-            got.sort_unstable();
-            assert_eq!(want, got, "{w}: cell {c}");
-            // The bits say all-k = 1 exactly when no corner is sample 100
-            assert_eq!(cells.all_k1(0, w), !want.contains(&100), "{w}");
         }
-        assert!(found * 100 >= tried * 95, "the shortcut found only {found} of {tried} cells");
+    }
+
+    /// A cell's bit is set exactly when its four corners (as `SampleLayout::corners` names
+    /// them, zero weights included) are k = 1, for directions all over the hemisphere and below
+    /// it, in the paper's layout and a coarse one, on vertices with a few scattered k ≠ 1 samples.
+    #[test]
+    fn a_cells_bit_is_set_exactly_when_its_four_corners_are_k1() {
+        let mut next = uniform(0x2545_f491_4f6c_dd1d);
+        for layout in [SampleLayout::PAPER, SampleLayout::LatLong { azimuths: 7, rings: 3 }] {
+            let params = BakeParams { layout, ..BakeParams::paper() };
+            let (s, vertices) = (layout.count(), 4);
+            let mut k = vec![1u8; s * vertices];
+            for v in 0..vertices {
+                for _ in 0..3 {
+                    k[v * s + (next() * s as f32) as usize % s] = if next() < 0.5 { 2 } else { TRAPPED };
+                }
+            }
+            let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: 0, vertex_count: vertices as u32, triangle_count: 0, params, rays_traced: 0 };
+            let table = Table { header, k, exit: vec![0; s * vertices], masks: None };
+            let cells = K1Cells::new(&table);
+            let (mut set, mut clear) = (0, 0);
+            for _ in 0..50_000 {
+                let w = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 1.2 - 0.2);
+                let v = (next() * vertices as f32) as usize % vertices;
+                let cell = layout.cell_coords(w);
+                let corners_k1 = layout.corners(cell).iter().all(|&(i, _)| table.k_of(v)[i as usize] == 1);
+                assert_eq!(cells.all_k1(v, &cell), corners_k1, "{layout}, vertex {v}, {w}: {cell:?}");
+                if corners_k1 {
+                    set += 1;
+                } else {
+                    clear += 1;
+                }
+            }
+            assert!(set > 1_000 && clear > 1_000, "{layout}: {set} cells set, {clear} clear");
+        }
+    }
+
+    /// Every view direction a vertex's cone rules out (above its tangent plane) falls in a cell
+    /// whose four corners are k = 1, on vertices whose few k ≠ 1 samples lie together (the
+    /// cone is narrow) or apart, in the paper's layout and a coarse one; and the cones rule
+    /// out a good share of directions, or the shortcut would be worth nothing.
+    #[test]
+    fn a_direction_outside_a_vertexs_cone_lies_in_an_all_k1_cell() {
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15);
+        let unit = |next: &mut dyn FnMut() -> f32| loop {
+            let d = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0);
+            if (0.01..=1.0).contains(&d.length_squared()) {
+                return d.normalize();
+            }
+        };
+        for layout in [SampleLayout::PAPER, SampleLayout::LatLong { azimuths: 7, rings: 3 }] {
+            let params = BakeParams { layout, ..BakeParams::paper() };
+            let (s, vertices) = (layout.count(), 6);
+            let mut k = vec![1u8; s * vertices];
+            for v in 0..vertices {
+                // Vertex 0 never self-reflects; the odd ones have a run of neighbouring samples
+                for i in 0..v.min(3) {
+                    let at = if v % 2 == 1 { s / 3 + i } else { (next() * s as f32) as usize % s };
+                    k[v * s + at] = 2;
+                }
+            }
+            let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: 0, vertex_count: vertices as u32, triangle_count: 0, params, rays_traced: 0 };
+            let table = Table { header, k, exit: vec![0; s * vertices], masks: None };
+            let frames: Vec<Frame> = (0..vertices).map(|_| Frame::from_normal(unit(&mut next))).collect();
+            let cells = K1Cells::new(&table);
+            let cones = k1_cones(&table, &frames, &cells);
+            let (mut out, mut above) = (0, 0);
+            for _ in 0..100_000 {
+                let v = (next() * vertices as f32) as usize % vertices;
+                let wo = unit(&mut next);
+                if wo.dot(frames[v].n) < 0.0 {
+                    continue;
+                }
+                above += 1;
+                if cones[v].surely_k1(wo) {
+                    out += 1;
+                    let cell = layout.cell_coords(frames[v].to_local(wo));
+                    let k1 = layout.corners(cell).iter().all(|&(i, _)| table.k_of(v)[i as usize] == 1);
+                    assert!(k1, "{layout}, vertex {v}: {wo} is outside its cone, in cell {cell:?} with a k ≠ 1 corner");
+                }
+            }
+            assert!(out * 4 > above, "{layout}: the cones rule out only {out} of {above} directions");
+        }
     }
 }
