@@ -5,8 +5,8 @@
 //! the whole range, cost ~100 instructions each. [`floor`], [`wrap_once`] and [`wrap_index`] are
 //! bit for bit the methods they stand for; [`atan2`] and [`acos`] are polynomials within 5e-7
 //! rad (a few ulps; tested), far inside what a lookup resolves (a sample cell is 0.1 rad, a
-//! texel of a 4k map 1.5e-3 rad). With them and `table-pixel`'s cone (`table::lookup`), that
-//! mode went from 1.20–1.43 to 1.14–1.27 × `envmap` (docs/figures.md, "`table-pixel` on the
+//! texel of a 4k map 1.5e-3 rad). With them and `table-pixel`'s shortcuts (`table::k1`), that
+//! mode went from 1.17–1.44 to 1.13–1.26 × `envmap` (docs/figures.md, "`table-pixel` on the
 //! CPU, 2026-12-22"). Written here because the crates for it trade far more precision:
 //! `micromath`'s and `fast-math`'s atan2 are off by up to 2e-3 and 4e-3 rad.
 

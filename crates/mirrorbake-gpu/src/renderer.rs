@@ -222,7 +222,7 @@ impl GpuRenderer {
             Some(t) => {
                 let mut packed: Vec<u32> = t.k.iter().zip(&t.exit).map(|(&k, &e)| (k as u32) << 16 | e as u32).collect();
                 // The all-k = 1 cells after the samples (table_lookup.wgsl's cell_all_k1), as u32 words
-                let (_, bits) = mirrorbake_core::table::lookup::k1_cell_bits(t);
+                let (_, bits) = mirrorbake_core::table::k1::k1_cell_bits(t);
                 packed.extend(bits.iter().flat_map(|&w| [w as u32, (w >> 32) as u32]));
                 let q = t.header.params.quantizer;
                 let dirs: Vec<[f32; 4]> = (0..=u16::MAX as u32).map(|i| q.decode(i)).map(|d| [d.x, d.y, d.z, 0.0]).collect();

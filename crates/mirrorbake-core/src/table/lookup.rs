@@ -3,8 +3,9 @@
 //! (k, exit direction), and group them by k so directions are only interpolated within one
 //! bounce count.
 
+use super::k1::K1Shortcuts;
 use super::{Table, TableError, TRAPPED};
-use crate::dirs::{CellCoords, SampleLayout};
+use crate::dirs::CellCoords;
 use crate::frame::{reflect, Frame};
 use crate::mesh::Mesh;
 use glam::Vec3;
@@ -63,10 +64,8 @@ pub struct BakedMesh {
     never_self_reflects: Vec<bool>,
     /// Per vertex and sample cell, whether the cell's corners all have k = 1: `table-pixel`'s
     /// shortcut past the full lookup.
-    k1_cells: K1Cells,
-    /// Per vertex, a cone of world directions outside which every view direction above the
-    /// vertex's tangent plane falls in an all-k = 1 cell ([`k1_cones`]).
-    k1_cones: Vec<K1Cone>,
+    /// `table-pixel`'s ways to see that a corner's cell is all k = 1 without its lookup.
+    k1: K1Shortcuts,
 }
 
 impl BakedMesh {
@@ -91,9 +90,8 @@ impl BakedMesh {
         let q = h.params.quantizer;
         let exit_dirs = (0..q.count()).map(|i| q.decode(i)).collect();
         let never_self_reflects: Vec<bool> = (0..table.vertex_count()).map(|v| !table.may_self_reflect(v)).collect();
-        let k1_cells = K1Cells::new(&table);
-        let k1_cones = k1_cones(&table, &frames, &k1_cells);
-        Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects, k1_cells, k1_cones })
+        let k1 = K1Shortcuts::new(&table, &frames);
+        Ok(BakedMesh { mesh, table, frames, exit_dirs, never_self_reflects, k1 })
     }
 
     /// True when every sample of `vertex` has k = 1: its lookups are exact environment mapping.
@@ -210,14 +208,19 @@ impl BakedMesh {
         let mut sum = Vec3::ZERO;
         let layout = self.table.header.params.layout;
         for &(v, w) in corners {
-            // A view direction outside the vertex's cone (two dot products), or in a cell whose
-            // corners are all k = 1: the lookup is the k = 1 group alone, of weight 1
-            if self.k1_cones[v].surely_k1(wo_world) {
+            // A view direction in a cell whose corners are all k = 1 (table/k1.rs: by the
+            // vertex's cone, by its texel, by the cell itself): the k = 1 group alone, weight 1
+            if self.k1.by_cone(v, wo_world) {
                 k1_weight += w;
                 continue;
             }
-            let cell = layout.cell_coords(self.frames[v].to_local(wo_world));
-            if self.k1_cells.all_k1(v, &cell) {
+            let wo_local = self.frames[v].to_local(wo_world);
+            if self.k1.by_texel(v, wo_local) {
+                k1_weight += w;
+                continue;
+            }
+            let cell = layout.cell_coords(wo_local);
+            if self.k1.in_cell(v, &cell) {
                 k1_weight += w;
                 continue;
             }
@@ -246,243 +249,3 @@ impl BakedMesh {
     }
 }
 
-/// Which sample cells of each vertex have four k = 1 corners: where the view direction's cell
-/// is one of them the lookup is the k = 1 group alone (weight 1, the pixel's own reflection),
-/// so `table-pixel` needs neither the corners' samples nor the grouping there. Measured in
-/// docs/figures.md ("table-pixel on the CPU"): 1.20 → 1.13 × envmap in the default view.
-#[derive(Clone, Debug, Default)]
-struct K1Cells {
-    azimuths: usize,
-    words_per_vertex: usize,
-    /// Bit `j · azimuths + a` of vertex v's words: cell (upper ring j − 1, azimuth a) has four
-    /// k = 1 corners. Zero words for vertices that never self-reflect (never asked) and for the
-    /// single-ring layout.
-    bits: Vec<u64>,
-}
-
-impl K1Cells {
-    fn new(table: &Table) -> K1Cells {
-        let SampleLayout::LatLong { azimuths, .. } = table.header.params.layout;
-        let (words_per_vertex, bits) = k1_cell_bits(table);
-        K1Cells { azimuths: azimuths as usize, words_per_vertex, bits }
-    }
-
-    /// Whether `cell` of vertex `v` has four k = 1 corners.
-    #[inline]
-    fn all_k1(&self, v: usize, cell: &CellCoords) -> bool {
-        let c = (cell.r0 + 1) as usize * self.azimuths + cell.a0 as usize;
-        self.bits[v * self.words_per_vertex + c / 64] >> (c % 64) & 1 != 0
-    }
-}
-
-/// A cone of world directions, `axis` (unit) and the cosine of its half-angle, that holds
-/// every view direction above the vertex's tangent plane (normal `n`) whose sample cell has a
-/// k ≠ 1 corner: outside it, `table-pixel` needs no cell at all. On the reference close-ups a
-/// third of the corners' lookups end here (docs/figures.md, "table-pixel on the CPU,
-/// 2026-12-22"). Below the tangent plane a view direction's cell is that of its projection on
-/// the horizon, which the cone does not bound.
-#[derive(Clone, Copy, Debug)]
-struct K1Cone {
-    axis: Vec3,
-    cos_half: f32,
-    n: Vec3,
-}
-
-impl K1Cone {
-    /// Whether `wo_world` (unit) surely falls in a cell whose corners are all k = 1.
-    #[inline]
-    fn surely_k1(&self, wo_world: Vec3) -> bool {
-        wo_world.dot(self.axis) < self.cos_half && wo_world.dot(self.n) >= 0.0
-    }
-}
-
-
-/// Each vertex's [`K1Cone`]: around the caps that bound its cells with a k ≠ 1 corner. A cell's
-/// cap is centred on its middle direction, its radius the farthest of 9 points along each edge
-/// plus half the longest step between them (a point between two of them is that close to one);
-/// the cone's axis is the mean of the centres, its half-angle the farthest cap's edge from it
-/// plus 1e-3 rad (the lookup's angles are within 5e-7 rad, the cone's cosine rounded down). A
-/// vertex that never self-reflects gets a cone that holds nothing; one whose caps spread over
-/// half the sphere, one that holds everything.
-fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
-    use glam::DVec3;
-    use std::f64::consts::{FRAC_PI_2, PI, TAU};
-    const EDGE_POINTS: usize = 9;
-    let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
-    let (d_theta, d_phi) = (FRAC_PI_2 / rings as f64, TAU / azimuths as f64);
-    let local = |theta: f64, phi: f64| DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
-    // Cell (upper ring j − 1, azimuth a) spans θ in [j Δθ, (j + 1) Δθ] and φ in [a Δφ, (a + 1) Δφ]
-    // (K1Cells' numbering); its centre and radius in the vertex's frame
-    let cap = |j: u32, a: u32| {
-        let (t0, p0) = (j as f64 * d_theta, a as f64 * d_phi);
-        let centre = local(t0 + 0.5 * d_theta, p0 + 0.5 * d_phi);
-        let steps = (EDGE_POINTS - 1) as f64;
-        let mut far = 0.0f64;
-        for i in 0..EDGE_POINTS {
-            let f = i as f64 / steps;
-            for q in [local(t0 + f * d_theta, p0), local(t0 + f * d_theta, p0 + d_phi), local(t0, p0 + f * d_phi), local(t0 + d_theta, p0 + f * d_phi)] {
-                far = far.max(q.dot(centre).clamp(-1.0, 1.0).acos());
-            }
-        }
-        let step = (d_theta / steps).max(d_phi / steps * (t0 + d_theta).min(FRAC_PI_2).sin());
-        (centre, far + 0.5 * step)
-    };
-    let holds = |everything: bool| K1Cone { axis: Vec3::Z, cos_half: if everything { -2.0 } else { 2.0 }, n: Vec3::ZERO };
-    (0..table.vertex_count())
-        .map(|v| {
-            if !table.may_self_reflect(v) {
-                return holds(false);
-            }
-            if rings < 2 {
-                return holds(true);
-            }
-            let f = &frames[v];
-            let to_world = |d: DVec3| (f.t.as_dvec3() * d.x + f.b.as_dvec3() * d.y + f.n.as_dvec3() * d.z).normalize();
-            let caps: Vec<(DVec3, f64)> = (0..rings * azimuths)
-                .filter(|&c| cells.bits[v * cells.words_per_vertex + c as usize / 64] >> (c % 64) & 1 == 0)
-                .map(|c| {
-                    let (centre, radius) = cap(c / azimuths, c % azimuths);
-                    (to_world(centre), radius)
-                })
-                .collect();
-            let axis = caps.iter().fold(DVec3::ZERO, |sum, (c, _)| sum + *c).normalize_or_zero();
-            let half = caps.iter().map(|(c, r)| c.dot(axis).clamp(-1.0, 1.0).acos() + r).fold(0.0, f64::max) + 1e-3;
-            if axis == DVec3::ZERO || half >= PI {
-                return holds(true);
-            }
-            K1Cone { axis: axis.as_vec3(), cos_half: (half.cos() - 1e-6) as f32, n: f.n }
-        })
-        .collect()
-}
-
-/// Per vertex, one bit per sample cell (bit `j · azimuths + a`: the cell below ring j − 1 (−1:
-/// the zenith) at azimuth a, as `SampleLayout::cell` forms it): whether the cell's four corner
-/// samples all have k = 1, so that a lookup in it is the k = 1 group alone. Returns the u64
-/// words per vertex and the words, zero for vertices without self-reflection and for the
-/// single-ring layout (which has no such cells). The CPU's `table-pixel` shortcut reads them,
-/// and the GPU's lookup (table_lookup.wgsl), which skips the cell's table fetches.
-pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
-    let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
-    let words_per_vertex = ((rings * azimuths) as usize).div_ceil(64);
-    let mut bits = vec![0u64; words_per_vertex * table.vertex_count()];
-    if rings < 2 {
-        return (words_per_vertex, bits);
-    }
-    // Sample index of ring r (−1: the zenith), azimuth a, as SampleLayout::cell numbers them
-    let index = |r: i32, a: u32| if r < 0 { 0 } else { 1 + r as u32 * azimuths + a % azimuths } as usize;
-    for (v, words) in bits.chunks_mut(words_per_vertex).enumerate() {
-        if !table.may_self_reflect(v) {
-            continue;
-        }
-        let k = table.k_of(v);
-        for j in 0..rings {
-            for a in 0..azimuths {
-                let r = j as i32 - 1;
-                if [index(r, a), index(r, a + 1), index(r + 1, a), index(r + 1, a + 1)].iter().all(|&s| k[s] == 1) {
-                    let c = (j * azimuths + a) as usize;
-                    words[c / 64] |= 1 << (c % 64);
-                }
-            }
-        }
-    }
-    (words_per_vertex, bits)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::table::{BakeParams, TableHeader, ENCODING_DENSE, FORMAT_VERSION};
-
-    /// Uniform numbers in [0, 1) from a xorshift generator seeded with `state`.
-    fn uniform(mut state: u64) -> impl FnMut() -> f32 {
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
-
-    /// A cell's bit is set exactly when its four corners (as `SampleLayout::corners` names
-    /// them, zero weights included) are k = 1, for directions all over the hemisphere and below
-    /// it, in the paper's layout and a coarse one, on vertices with a few scattered k ≠ 1 samples.
-    #[test]
-    fn a_cells_bit_is_set_exactly_when_its_four_corners_are_k1() {
-        let mut next = uniform(0x2545_f491_4f6c_dd1d);
-        for layout in [SampleLayout::PAPER, SampleLayout::LatLong { azimuths: 7, rings: 3 }] {
-            let params = BakeParams { layout, ..BakeParams::paper() };
-            let (s, vertices) = (layout.count(), 4);
-            let mut k = vec![1u8; s * vertices];
-            for v in 0..vertices {
-                for _ in 0..3 {
-                    k[v * s + (next() * s as f32) as usize % s] = if next() < 0.5 { 2 } else { TRAPPED };
-                }
-            }
-            let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: 0, vertex_count: vertices as u32, triangle_count: 0, params, rays_traced: 0 };
-            let table = Table { header, k, exit: vec![0; s * vertices], masks: None };
-            let cells = K1Cells::new(&table);
-            let (mut set, mut clear) = (0, 0);
-            for _ in 0..50_000 {
-                let w = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 1.2 - 0.2);
-                let v = (next() * vertices as f32) as usize % vertices;
-                let cell = layout.cell_coords(w);
-                let corners_k1 = layout.corners(cell).iter().all(|&(i, _)| table.k_of(v)[i as usize] == 1);
-                assert_eq!(cells.all_k1(v, &cell), corners_k1, "{layout}, vertex {v}, {w}: {cell:?}");
-                if corners_k1 {
-                    set += 1;
-                } else {
-                    clear += 1;
-                }
-            }
-            assert!(set > 1_000 && clear > 1_000, "{layout}: {set} cells set, {clear} clear");
-        }
-    }
-
-    /// Every view direction a vertex's cone rules out (above its tangent plane) falls in a cell
-    /// whose four corners are k = 1, on vertices whose few k ≠ 1 samples lie together (the
-    /// cone is narrow) or apart, in the paper's layout and a coarse one; and the cones rule
-    /// out a good share of directions, or the shortcut would be worth nothing.
-    #[test]
-    fn a_direction_outside_a_vertexs_cone_lies_in_an_all_k1_cell() {
-        let mut next = uniform(0x9e37_79b9_7f4a_7c15);
-        let unit = |next: &mut dyn FnMut() -> f32| loop {
-            let d = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0);
-            if (0.01..=1.0).contains(&d.length_squared()) {
-                return d.normalize();
-            }
-        };
-        for layout in [SampleLayout::PAPER, SampleLayout::LatLong { azimuths: 7, rings: 3 }] {
-            let params = BakeParams { layout, ..BakeParams::paper() };
-            let (s, vertices) = (layout.count(), 6);
-            let mut k = vec![1u8; s * vertices];
-            for v in 0..vertices {
-                // Vertex 0 never self-reflects; the odd ones have a run of neighbouring samples
-                for i in 0..v.min(3) {
-                    let at = if v % 2 == 1 { s / 3 + i } else { (next() * s as f32) as usize % s };
-                    k[v * s + at] = 2;
-                }
-            }
-            let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: 0, vertex_count: vertices as u32, triangle_count: 0, params, rays_traced: 0 };
-            let table = Table { header, k, exit: vec![0; s * vertices], masks: None };
-            let frames: Vec<Frame> = (0..vertices).map(|_| Frame::from_normal(unit(&mut next))).collect();
-            let cells = K1Cells::new(&table);
-            let cones = k1_cones(&table, &frames, &cells);
-            let (mut out, mut above) = (0, 0);
-            for _ in 0..100_000 {
-                let v = (next() * vertices as f32) as usize % vertices;
-                let wo = unit(&mut next);
-                if wo.dot(frames[v].n) < 0.0 {
-                    continue;
-                }
-                above += 1;
-                if cones[v].surely_k1(wo) {
-                    out += 1;
-                    let cell = layout.cell_coords(frames[v].to_local(wo));
-                    let k1 = layout.corners(cell).iter().all(|&(i, _)| table.k_of(v)[i as usize] == 1);
-                    assert!(k1, "{layout}, vertex {v}: {wo} is outside its cone, in cell {cell:?} with a k ≠ 1 corner");
-                }
-            }
-            assert!(out * 4 > above, "{layout}: the cones rule out only {out} of {above} directions");
-        }
-    }
-}
