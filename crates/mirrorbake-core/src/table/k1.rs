@@ -13,6 +13,7 @@ use super::Table;
 use crate::dirs::{CellCoords, SampleLayout};
 use crate::frame::Frame;
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// The three tests for every vertex of a table.
 #[derive(Clone, Debug, Default)]
@@ -113,7 +114,7 @@ fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
     let local = |theta: f64, phi: f64| DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
     // Cell (upper ring j − 1, azimuth a) spans θ in [j Δθ, (j + 1) Δθ] and φ in [a Δφ, (a + 1) Δφ]
     // (K1Cells' numbering); its centre and radius in the vertex's frame
-    let cap = |j: u32, a: u32| {
+    let cap = |j: u32, a: u32| -> (DVec3, f64) {
         let (t0, p0) = (j as f64 * d_theta, a as f64 * d_phi);
         let centre = local(t0 + 0.5 * d_theta, p0 + 0.5 * d_phi);
         let steps = (EDGE_POINTS - 1) as f64;
@@ -127,8 +128,10 @@ fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
         let step = (d_theta / steps).max(d_phi / steps * (t0 + d_theta).min(FRAC_PI_2).sin());
         (centre, far + 0.5 * step)
     };
+    let caps: Vec<(DVec3, f64)> = (0..rings * azimuths).map(|c| cap(c / azimuths, c % azimuths)).collect();
     let holds = |everything: bool| K1Cone { axis: Vec3::Z, cos_half: if everything { -2.0 } else { 2.0 }, n: Vec3::ZERO };
     (0..table.vertex_count())
+        .into_par_iter()
         .map(|v| {
             if !table.may_self_reflect(v) {
                 return holds(false);
@@ -136,20 +139,17 @@ fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
             if rings < 2 {
                 return holds(true);
             }
-            let f = &frames[v];
-            let to_world = |d: DVec3| (f.t.as_dvec3() * d.x + f.b.as_dvec3() * d.y + f.n.as_dvec3() * d.z).normalize();
-            let caps: Vec<(DVec3, f64)> = (0..rings * azimuths)
-                .filter(|&c| cells.bits[v * cells.words_per_vertex + c as usize / 64] >> (c % 64) & 1 == 0)
-                .map(|c| {
-                    let (centre, radius) = cap(c / azimuths, c % azimuths);
-                    (to_world(centre), radius)
-                })
-                .collect();
-            let axis = caps.iter().fold(DVec3::ZERO, |sum, (c, _)| sum + *c).normalize_or_zero();
-            let half = caps.iter().map(|(c, r)| c.dot(axis).clamp(-1.0, 1.0).acos() + r).fold(0.0, f64::max) + 1e-3;
+            // In the vertex's frame (a rotation, to round-off far inside the margin), then the
+            // axis to the world
+            let mine = || caps.iter().enumerate().filter(|&(c, _)| cells.bits[v * cells.words_per_vertex + c / 64] >> (c % 64) & 1 == 0).map(|(_, cap)| cap);
+            let axis = mine().fold(DVec3::ZERO, |sum, (c, _)| sum + *c).normalize_or_zero();
+            // (the polynomial acos: its 5e-7 rad are far inside the margin)
+            let half = mine().map(|(c, r)| f64::from(crate::scalar::acos(c.dot(axis).clamp(-1.0, 1.0) as f32)) + r).fold(0.0, f64::max) + 1e-3;
             if axis == DVec3::ZERO || half >= PI {
                 return holds(true);
             }
+            let f = &frames[v];
+            let axis = (f.t.as_dvec3() * axis.x + f.b.as_dvec3() * axis.y + f.n.as_dvec3() * axis.z).normalize();
             K1Cone { axis: axis.as_vec3(), cos_half: (half.cos() - 1e-6) as f32, n: f.n }
         })
         .collect()
@@ -170,9 +170,9 @@ pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
     }
     // Sample index of ring r (−1: the zenith), azimuth a, as SampleLayout::cell numbers them
     let index = |r: i32, a: u32| if r < 0 { 0 } else { 1 + r as u32 * azimuths + a % azimuths } as usize;
-    for (v, words) in bits.chunks_mut(words_per_vertex).enumerate() {
+    bits.par_chunks_mut(words_per_vertex).enumerate().for_each(|(v, words)| {
         if !table.may_self_reflect(v) {
-            continue;
+            return;
         }
         let k = table.k_of(v);
         for j in 0..rings {
@@ -184,7 +184,7 @@ pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
                 }
             }
         }
-    }
+    });
     (words_per_vertex, bits)
 }
 
@@ -220,9 +220,9 @@ impl K1Texels {
         let words_per_vertex = texels.div_ceil(64);
         let cw = cells.words_per_vertex;
         let mut bits = vec![0u64; words_per_vertex * table.vertex_count()];
-        for (v, words) in bits.chunks_mut(words_per_vertex).enumerate() {
+        bits.par_chunks_mut(words_per_vertex).enumerate().for_each(|(v, words)| {
             if !table.may_self_reflect(v) {
-                continue;
+                return;
             }
             let all_k1 = &cells.bits[v * cw..(v + 1) * cw];
             for (t, met) in meets.chunks(cw).enumerate() {
@@ -230,7 +230,7 @@ impl K1Texels {
                     words[t / 64] |= 1 << (t % 64);
                 }
             }
-        }
+        });
         K1Texels { side: Self::SIDE, words_per_vertex, bits }
     }
 
