@@ -331,7 +331,7 @@ fn texel_cells(layout: SampleLayout, side: usize) -> Option<Vec<u64>> {
 mod tests {
     use super::*;
     use crate::glam::Vec3;
-    use crate::table::{BakeParams, TableHeader, ENCODING_DENSE, FORMAT_VERSION, TRAPPED};
+    use crate::table::{uniform, BakeParams, TableHeader, ENCODING_DENSE, FORMAT_VERSION, TRAPPED};
 
     /// A dense table in `layout` with the samples' bounce counts `k` (whole vertices) and every
     /// exit 0.
@@ -342,15 +342,6 @@ mod tests {
         Table { header, exit: vec![0; k.len()], k, masks: None }
     }
 
-    /// Uniform numbers in [0, 1) from a xorshift generator seeded with `state`.
-    fn uniform(mut state: u64) -> impl FnMut() -> f32 {
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
 
     /// A cell's bit is set exactly when its four corners (as `SampleLayout::corners` names
     /// them, zero weights included) are k = 1, for directions all over the hemisphere and below

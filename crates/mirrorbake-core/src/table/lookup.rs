@@ -249,3 +249,60 @@ impl BakedMesh {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table::{uniform, BakeParams, TableHeader, ENCODING_DENSE, FORMAT_VERSION};
+
+    /// `table-pixel`'s blend, with its shortcuts (table/k1.rs), is the blend of every corner's
+    /// full lookup ([`BakedMesh::lookup_with_k1`]) to round-off: on a mesh with random normals,
+    /// its vertices' k ≠ 1 samples in a cluster or scattered (or none), for random triangles,
+    /// points and view directions (in front of and behind each corner's tangent plane), under
+    /// an environment that differs everywhere, so that a shortcut taken where a corner's cell
+    /// self-reflects shows.
+    #[test]
+    fn the_blend_with_its_shortcuts_is_the_blend_of_full_lookups() {
+        let mut next = uniform(0x0123_4567_89ab_cdef);
+        let unit = |next: &mut dyn FnMut() -> f32| Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize_or(Vec3::Z);
+        let n = 40;
+        let positions: Vec<Vec3> = (0..n).map(|_| Vec3::new(next(), next(), next())).collect();
+        let normals: Vec<Vec3> = (0..n).map(|_| unit(&mut next)).collect();
+        let triangles: Vec<[u32; 3]> = (0..n as u32 - 2).map(|i| [i, i + 1, i + 2]).collect();
+        let mesh = Mesh::new("random", positions, Some(normals), triangles).unwrap();
+        let params = BakeParams::paper();
+        let s = params.layout.count();
+        let mut k = vec![1u8; n * s];
+        let mut exit = vec![0u16; n * s];
+        for v in 0..n {
+            let (start, count, spread) = (((next() * s as f32) as usize) % s, v % 4 * 6, if v % 2 == 0 { 1 } else { 37 });
+            for i in 0..count {
+                let at = v * s + (start + i * spread) % s;
+                k[at] = [2, 3, TRAPPED][i % 3];
+                exit[at] = ((next() * params.quantizer.count() as f32) as u32 % params.quantizer.count()) as u16;
+            }
+        }
+        let header = TableHeader { version: FORMAT_VERSION, encoding: ENCODING_DENSE, mesh_fingerprint: mesh.fingerprint(), vertex_count: n as u32, triangle_count: mesh.triangle_count() as u32, params, rays_traced: 0 };
+        let triangles = mesh.triangles().to_vec();
+        let baked = BakedMesh::new(mesh, Table { header, k, exit, masks: None }, "random.mbt").unwrap();
+        let env = |d: Vec3| Vec3::new(1.5 + d.x, (2.0 * d.y).sin() + 1.2, (d.z + 1.1) * (d.x + 1.3));
+        let (mut shortcut, mut self_reflecting) = (0, 0);
+        for _ in 0..100_000 {
+            let t = triangles[(next() * triangles.len() as f32) as usize % triangles.len()];
+            let (b1, b2) = (next(), next());
+            let (b1, b2) = if b1 + b2 > 1.0 { (1.0 - b1, 1.0 - b2) } else { (b1, b2) };
+            let corners = [(t[0] as usize, 1.0 - b1 - b2), (t[1] as usize, b1), (t[2] as usize, b2)];
+            let (wo, k1_dir) = (unit(&mut next), unit(&mut next));
+            let got = baked.blend_radiance(&corners, wo, k1_dir, env);
+            let want: Vec3 = corners.iter().map(|&(v, w)| w * baked.lookup_with_k1(v, wo, k1_dir).radiance(env)).sum();
+            assert!((got - want).abs().max_element() <= 1e-4 * want.abs().max_element().max(1.0), "triangle {t:?} at ({b1}, {b2}), wo {wo}: {got} with the shortcuts, {want} without");
+            for &(v, _) in &corners {
+                let reflects = baked.lookup_with_k1(v, wo, k1_dir).is_self_reflecting();
+                self_reflecting += usize::from(reflects);
+                shortcut += usize::from(!reflects && baked.k1.by_cone(v, wo));
+            }
+        }
+        // Both kinds of corner are common, and the cone takes some of the others
+        assert!(self_reflecting > 10_000 && shortcut > 10_000, "{self_reflecting} self-reflecting corners, {shortcut} by the cone");
+    }
+}

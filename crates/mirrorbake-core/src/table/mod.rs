@@ -17,6 +17,17 @@ pub use shard::{merge, MergeError, Shard};
 
 use crate::dirs::{ExitQuantizer, SampleLayout};
 
+/// Uniform numbers in [0, 1) from a xorshift generator seeded with `state` (the lookup tests').
+#[cfg(test)]
+pub(crate) fn uniform(mut state: u64) -> impl FnMut() -> f32 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
 /// Marks a sample whose path was still on the object after K reflections: it contributes black.
 pub const TRAPPED: u8 = 0;
 
