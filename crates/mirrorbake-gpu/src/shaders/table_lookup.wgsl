@@ -5,7 +5,7 @@
 //   0  table_samples     storage array<u32>: sample v·S + s packed as k << 16 | exit index;
 //                        after the V·S samples, per vertex 2·⌈cells / 64⌉ words of one bit per
 //                        sample cell: the cell's four corners all have k = 1
-//                        (mirrorbake_core::table::lookup::k1_cell_bits)
+//                        (mirrorbake_core::table::k1::k1_cell_bits)
 //   1  exit_dirs         storage array<vec4<f32>>: ExitQuantizer::decode(i).xyz for every i
 //   2  vertex_normals    storage array<vec4<f32>>: unit vertex normals (the tables' frames);
 //                        w = 1 where the vertex's table has a sample with k ≠ 1, else 0
