@@ -7,7 +7,7 @@
 //! [`GRID`] × [`GRID`] cells; a mask is one bit per cell. Each cell is a spherical quadrilateral
 //! whose edges are great circles (the map is a central projection onto octahedron faces, and
 //! every cell edge lies within one face), so a cell is exactly the convex cone over its four
-//! corner directions: the bake ([`mirrorbake_bake::visibility`]) tests whole cells with four
+//! corner directions: the bake (`mirrorbake_bake::visibility`) tests whole cells with four
 //! planes, and a render finds the cell of its exact mirror direction with a few flops.
 //!
 //! This module is what every renderer shares: the map ([`cell_of_local`]), the frame

@@ -1,7 +1,7 @@
 //! `table-pixel`'s shortcuts past the lookup (SPEC steps 4–6): most of a pixel's corner
 //! lookups fall in a sample cell whose four corners are all k = 1, where the lookup is the
 //! k = 1 group alone (weight 1, the pixel's own reflection) and needs neither the corners'
-//! samples nor the grouping. [`K1Shortcuts`] says so, from the cheapest test to the dearest:
+//! samples nor the grouping. `K1Shortcuts` says so, from the cheapest test to the dearest:
 //! a cone per vertex (two dot products, no local frame), a bitmap per vertex over a
 //! hemi-octahedral map of its frame (one division), and the cell itself
 //! ([`SampleLayout::cell_coords`], square roots and polynomials) with its bit. Each test only

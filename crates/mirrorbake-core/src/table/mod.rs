@@ -1,6 +1,6 @@
 //! Self-reflection tables (paper 2.1.3): for each vertex and each of its S sample rays, the
 //! reflection count k and, for k ≥ 2, the quantized exit direction. The file format is in
-//! [`format`] and documented field by field in `docs/table-format.md`; [`lookup`] is the
+//! [`format`](mod@format) and documented field by field in `docs/table-format.md`; [`lookup`] is the
 //! render-time evaluation (paper 2.2) and [`k1`] `table-pixel`'s shortcuts past it; [`encoding`] and [`octahedral`] are the version-2 storage choices.
 
 pub mod encoding;
