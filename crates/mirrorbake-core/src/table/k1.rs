@@ -106,6 +106,7 @@ impl K1Cone {
 /// vertex that never self-reflects gets a cone that holds nothing; one whose caps spread over
 /// half the sphere, one that holds everything.
 fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
+    const MAX_CONE_CELLS: u32 = 64 * 64;
     use glam::DVec3;
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
     const EDGE_POINTS: usize = 9;
@@ -128,7 +129,10 @@ fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
         let step = (d_theta / steps).max(d_phi / steps * (t0 + d_theta).min(FRAC_PI_2).sin());
         (centre, far + 0.5 * step)
     };
-    let caps: Vec<(DVec3, f64)> = (0..rings * azimuths).map(|c| cap(c / azimuths, c % azimuths)).collect();
+    // Past 64 × 64 cells (the finest preset is 32 × 32) the caps and the walk over a vertex's
+    // cells would cost more than they save: the cones then hold everything
+    let coned = rings >= 2 && rings * azimuths <= MAX_CONE_CELLS;
+    let caps: Vec<(DVec3, f64)> = if coned { (0..rings * azimuths).map(|c| cap(c / azimuths, c % azimuths)).collect() } else { vec![] };
     let holds = |everything: bool| K1Cone { axis: Vec3::Z, cos_half: if everything { -2.0 } else { 2.0 }, n: Vec3::ZERO };
     (0..table.vertex_count())
         .into_par_iter()
@@ -136,7 +140,7 @@ fn k1_cones(table: &Table, frames: &[Frame], cells: &K1Cells) -> Vec<K1Cone> {
             if !table.may_self_reflect(v) {
                 return holds(false);
             }
-            if rings < 2 {
+            if !coned {
                 return holds(true);
             }
             // In the vertex's frame (a rotation, to round-off far inside the margin), then the
