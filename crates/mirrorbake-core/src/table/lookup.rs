@@ -62,8 +62,6 @@ pub struct BakedMesh {
     exit_dirs: Vec<Vec3>,
     /// Per vertex: every sample has k = 1, so any lookup there is exact environment mapping.
     never_self_reflects: Vec<bool>,
-    /// Per vertex and sample cell, whether the cell's corners all have k = 1: `table-pixel`'s
-    /// shortcut past the full lookup.
     /// `table-pixel`'s ways to see that a corner's cell is all k = 1 without its lookup.
     k1: K1Shortcuts,
 }
