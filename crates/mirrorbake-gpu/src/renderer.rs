@@ -216,7 +216,7 @@ impl GpuRenderer {
         let normals_buf = storage("vertex normals", bytemuck::cast_slice(&normals4));
         let positions_buf = storage("vertex positions", bytemuck::cast_slice(&vec4s(positions)));
 
-        // Table: k << 16 | exit per sample then the all-k = 1 cell bits, and the exit grid decoded once (all 2^16 indices, so
+        // Table: k << 16 | exit per sample then the all-k = 1 cell bits and texel bits, and the exit grid decoded once (all 2^16 indices, so
         // any stored index is in range; those past D decode as −Y, as on the CPU)
         let (packed, exit_dirs) = match table {
             Some(t) => {
@@ -224,6 +224,9 @@ impl GpuRenderer {
                 // The all-k = 1 cells after the samples (table_lookup.wgsl's cell_all_k1), as u32 words
                 let (_, bits) = mirrorbake_core::table::k1::k1_cell_bits(t);
                 packed.extend(bits.iter().flat_map(|&w| [w as u32, (w >> 32) as u32]));
+                // Then the texel bits (table_lookup.wgsl's texel_all_k1), 8 words a vertex
+                let (_, texels) = mirrorbake_core::table::k1::k1_texel_bits(t);
+                packed.extend(texels.iter().flat_map(|&w| [w as u32, (w >> 32) as u32]));
                 let q = t.header.params.quantizer;
                 let dirs: Vec<[f32; 4]> = (0..=u16::MAX as u32).map(|i| q.decode(i)).map(|d| [d.x, d.y, d.z, 0.0]).collect();
                 (packed, dirs)

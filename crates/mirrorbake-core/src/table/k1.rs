@@ -192,6 +192,25 @@ pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
     (words_per_vertex, bits)
 }
 
+/// Per vertex, the bits of its hemi-octahedral texel map (`K1Texels`): the words per vertex
+/// (⌈256 / 64⌉) and the words, zero for a vertex that never self-reflects and for a layout
+/// without a map. The texel of a local direction is [`texel_of`]'s. The GPU's lookup
+/// (table_lookup.wgsl) reads them after the cell bits.
+pub fn k1_texel_bits(table: &Table) -> (usize, Vec<u64>) {
+    let texels = K1Texels::new(table, &K1Cells::new(table));
+    let words = K1Texels::SIDE * K1Texels::SIDE / 64;
+    if texels.side == 0 {
+        return (words, vec![0; words * table.vertex_count()]);
+    }
+    (words, texels.bits)
+}
+
+/// The texel (row-major, 16 a side) of local direction `w` in the hemi-octahedral map that
+/// [`k1_texel_bits`] covers, or `None` for the zero vector and non-finite ones.
+pub fn texel_of(w: Vec3) -> Option<usize> {
+    texel(w, K1Texels::SIDE)
+}
+
 /// Per vertex, one bit per texel of an N × N hemi-octahedral map of its frame (a local
 /// direction w goes to (w.x, w.y) / (|w.x| + |w.y| + max(w.z, 0)), the diamond turned into the
 /// unit square), set where every cell a direction in the texel can fall in has four k = 1 corners. Finding a

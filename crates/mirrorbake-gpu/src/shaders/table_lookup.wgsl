@@ -94,6 +94,25 @@ fn cell_all_k1(vertex: u32, cell: Cell) -> bool {
     return ((bits >> (cell.id % 32u)) & 1u) != 0u;
 }
 
+// Whether local direction w lies in a texel of the vertex's hemi-octahedral map all of whose
+// cells have four k = 1 corners (k1::texel_of and k1_texel_bits): one division and one fetch
+// where the cell takes two square roots, a division and two polynomials. The map's cells are
+// the CPU's; this lookup's own cell can differ from those only within round-off of a cell
+// edge, where the corners that differ weigh nothing.
+fn texel_all_k1(vertex: u32, w: vec3<f32>) -> bool {
+    let sum = abs(w.x) + abs(w.y) + max(w.z, 0.0);
+    if (!(sum > 0.0)) {
+        return false;
+    }
+    let scale = 8.0 / sum;
+    let a = min(u32(max((w.x + w.y) * scale + 8.0, 0.0)), 15u);
+    let b = min(u32(max((w.x - w.y) * scale + 8.0, 0.0)), 15u);
+    let t = a * 16u + b;
+    let cell_words = 2u * ((frame.table.y * frame.table.z + 63u) / 64u);
+    let bits = table_samples[frame.table.w * (frame.table.x + cell_words) + vertex * 8u + t / 32u];
+    return ((bits >> (t % 32u)) & 1u) != 0u;
+}
+
 // Up to four groups of one bounce count k each: W_g, k, d_g (world; zero when trapped).
 struct Lookup {
     weight: vec4<f32>,
@@ -106,12 +125,22 @@ struct Lookup {
 // k = 1 corners use k1_dir (the exact reflection), k ≥ 2 their quantized exit direction.
 fn table_lookup(vertex: u32, wo_world: vec3<f32>, k1_dir: vec3<f32>) -> Lookup {
     let f = frame_from_normal(vertex_normals[vertex].xyz);
-    let cell = sample_cell(to_local(f, wo_world));
-    let base = vertex * frame.table.x;
+    let wo_local = to_local(f, wo_world);
     var out: Lookup;
     out.weight = vec4<f32>(0.0);
     out.k = vec4<u32>(0u);
     out.len = 0u;
+    // A texel whose cells are all k = 1: the k = 1 group alone, weight 1 (as the CPU's
+    // table-pixel shortcuts)
+    if (texel_all_k1(vertex, wo_local)) {
+        out.weight.x = 1.0;
+        out.k.x = 1u;
+        out.dir[0] = k1_dir;
+        out.len = 1u;
+        return out;
+    }
+    let cell = sample_cell(wo_local);
+    let base = vertex * frame.table.x;
     // A cell of four k = 1 corners is the k = 1 group alone: its samples are not fetched (the
     // same sums follow, so the same bits)
     let all_k1 = cell_all_k1(vertex, cell);
