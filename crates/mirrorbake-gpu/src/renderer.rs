@@ -225,7 +225,7 @@ impl GpuRenderer {
                 let (_, bits) = mirrorbake_core::table::k1::k1_cell_bits(t);
                 packed.extend(bits.iter().flat_map(|&w| [w as u32, (w >> 32) as u32]));
                 // Then the texel bits (table_lookup.wgsl's texel_all_k1), 8 words a vertex
-                let (_, texels) = mirrorbake_core::table::k1::k1_texel_bits(t);
+                let (_, texels) = mirrorbake_core::table::k1::k1_texel_bits(t, &bits);
                 packed.extend(texels.iter().flat_map(|&w| [w as u32, (w >> 32) as u32]));
                 let q = t.header.params.quantizer;
                 let dirs: Vec<[f32; 4]> = (0..=u16::MAX as u32).map(|i| q.decode(i)).map(|d| [d.x, d.y, d.z, 0.0]).collect();

@@ -27,7 +27,7 @@ impl K1Shortcuts {
     pub(crate) fn new(table: &Table, frames: &[Frame]) -> K1Shortcuts {
         let cells = K1Cells::new(table);
         let cones = k1_cones(table, frames, &cells);
-        let texels = K1Texels::new(table, &cells);
+        let texels = K1Texels::new(table, cells.words_per_vertex, &cells.bits);
         K1Shortcuts { cells, cones, texels }
     }
 
@@ -192,23 +192,21 @@ pub fn k1_cell_bits(table: &Table) -> (usize, Vec<u64>) {
     (words_per_vertex, bits)
 }
 
-/// Per vertex, the bits of its hemi-octahedral texel map (`K1Texels`): the words per vertex
-/// (⌈256 / 64⌉) and the words, zero for a vertex that never self-reflects and for a layout
-/// without a map. The texel of a local direction is [`texel_of`]'s. The GPU's lookup
+/// Per vertex, the bits of its hemi-octahedral texel map (`K1Texels`), from the table's cell
+/// bits (`cell_bits`, as [`k1_cell_bits`] returns them): the words per vertex (⌈256 / 64⌉) and
+/// the words, zero for a vertex that never self-reflects and for a layout without a map. Texel
+/// t of local direction w is row ⌊8 (w.x + w.y) / s⌋ + 8, column ⌊8 (w.x − w.y) / s⌋ + 8, each
+/// clamped to 0–15, with s = |w.x| + |w.y| + max(w.z, 0). The GPU's lookup
 /// (table_lookup.wgsl) reads them after the cell bits.
-pub fn k1_texel_bits(table: &Table) -> (usize, Vec<u64>) {
-    let texels = K1Texels::new(table, &K1Cells::new(table));
+pub fn k1_texel_bits(table: &Table, cell_bits: &[u64]) -> (usize, Vec<u64>) {
+    let SampleLayout::LatLong { azimuths, rings } = table.header.params.layout;
+    let cell_words = ((rings * azimuths) as usize).div_ceil(64);
+    let texels = K1Texels::new(table, cell_words, cell_bits);
     let words = K1Texels::SIDE * K1Texels::SIDE / 64;
     if texels.side == 0 {
         return (words, vec![0; words * table.vertex_count()]);
     }
     (words, texels.bits)
-}
-
-/// The texel (row-major, 16 a side) of local direction `w` in the hemi-octahedral map that
-/// [`k1_texel_bits`] covers, or `None` for the zero vector and non-finite ones.
-pub fn texel_of(w: Vec3) -> Option<usize> {
-    texel(w, K1Texels::SIDE)
 }
 
 /// Per vertex, one bit per texel of an N × N hemi-octahedral map of its frame (a local
@@ -235,19 +233,18 @@ impl K1Texels {
     /// cache lines with their neighbours').
     const SIDE: usize = 16;
 
-    fn new(table: &Table, cells: &K1Cells) -> K1Texels {
+    fn new(table: &Table, cw: usize, cell_bits: &[u64]) -> K1Texels {
         let Some(meets) = texel_cells(table.header.params.layout, Self::SIDE) else {
             return K1Texels::default();
         };
         let texels = Self::SIDE * Self::SIDE;
         let words_per_vertex = texels.div_ceil(64);
-        let cw = cells.words_per_vertex;
         let mut bits = vec![0u64; words_per_vertex * table.vertex_count()];
         bits.par_chunks_mut(words_per_vertex).enumerate().for_each(|(v, words)| {
             if !table.may_self_reflect(v) {
                 return;
             }
-            let all_k1 = &cells.bits[v * cw..(v + 1) * cw];
+            let all_k1 = &cell_bits[v * cw..(v + 1) * cw];
             for (t, met) in meets.chunks(cw).enumerate() {
                 if met.iter().zip(all_k1).all(|(m, k1)| m & !k1 == 0) {
                     words[t / 64] |= 1 << (t % 64);
@@ -464,7 +461,7 @@ mod tests {
             }
             let table = table_of(layout, k);
             let cells = K1Cells::new(&table);
-            let texels = K1Texels::new(&table, &cells);
+            let texels = K1Texels::new(&table, cells.words_per_vertex, &cells.bits);
             assert_eq!(texels.side, K1Texels::SIDE, "{layout} gets a map");
             let (mut marked, mut k1) = (0, 0);
             for _ in 0..200_000 {

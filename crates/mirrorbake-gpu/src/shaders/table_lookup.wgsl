@@ -95,7 +95,7 @@ fn cell_all_k1(vertex: u32, cell: Cell) -> bool {
 }
 
 // Whether local direction w lies in a texel of the vertex's hemi-octahedral map all of whose
-// cells have four k = 1 corners (k1::texel_of and k1_texel_bits): one division and one fetch
+// cells have four k = 1 corners (k1::k1_texel_bits): one division and one fetch
 // where the cell takes two square roots, a division and two polynomials. The map's cells are
 // the CPU's; this lookup's own cell can differ from those only within round-off of a cell
 // edge, where the corners that differ weigh nothing.
