@@ -8,6 +8,7 @@ import { MeshBVH, MeshBVHUniformStruct } from 'three-mesh-bvh';
 import { vertexShader, fragmentShader, depthFragmentShader } from './shaders/modes.glsl.js';
 import { VertexLookupPass } from './VertexLookupPass.js';
 import { resolveMetal } from './MirrorBakeMetals.js';
+import { cellWordsPerVertex, k1CellBits, k1Cones } from './MirrorBakeShortcuts.js';
 
 /** The rendering modes (SPEC "Modes every renderer offers"). */
 export const MODES = Object.freeze( [ 'envmap', 'table-vertex', 'table-pixel', 'hybrid', 'raytrace' ] );
@@ -111,6 +112,8 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 				mbMask: { value: null },
 				mbWordOffsets: { value: null },
 				mbEntries: { value: null },
+				mbK1Cells: { value: null },
+				mbK1Cones: { value: null },
 				mbMaskIndex: { value: null },
 				mbMaskWords: { value: null },
 				mbNormals: { value: null },
@@ -153,6 +156,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		this.tableError = tableError;
 		this.metal = metal;
 		this._warned = new Set();
+		this._lookupShortcuts = true;
 		this._setupVertexData();
 		this._hybridFlag = 'conservative';
 		this.hybridFlag = hybridFlag;
@@ -252,6 +256,26 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 
 	}
 
+	/**
+	 * Whether `table-pixel` and `table-vertex` take their shortcuts past the lookup where a
+	 * corner's cell is surely all k = 1 (a cone per vertex, then the cell's bit:
+	 * MirrorBakeShortcuts.js): the same image, fewer table fetches. Off, every corner takes the
+	 * full lookup; kept to compare.
+	 */
+	get lookupShortcuts() {
+
+		return this._lookupShortcuts;
+
+	}
+
+	set lookupShortcuts( on ) {
+
+		if ( on === this._lookupShortcuts ) return;
+		this._lookupShortcuts = on;
+		if ( this._mode !== undefined ) this._updateDefines();
+
+	}
+
 	/** The requested mode; `effectiveMode` is what renders. */
 	get mode() {
 
@@ -295,6 +319,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		const t = this.table;
 		const defines = {
 			MB_WORDS: t ? t.wordsPerVertex : 1,
+			MB_CELL_WORDS: t ? cellWordsPerVertex( t ) : 1,
 			MB_AZIMUTHS: t ? t.sampleAzimuths : 16,
 			MB_RINGS: t ? t.sampleRings : 16,
 			MB_EXIT_AZIMUTHS: t ? t.exitAzimuths : 256,
@@ -303,6 +328,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 			[ MODE_DEFINES[ this.effectiveMode ] ]: '',
 		};
 		if ( t?.flagOnly ) defines.MB_FLAG_ONLY = '';
+		if ( ! this._lookupShortcuts ) defines.MB_NO_LOOKUP_SHORTCUTS = '';
 		if ( this.effectiveMode === 'hybrid' && this.effectiveHybridFlag === 'conservative' ) defines.MB_DIRECTION_MASKS = '';
 		if ( this._showTraced ) defines.MB_SHOW_TRACED = '';
 		else if ( this._stencilPath ) defines.MB_FLAG_PASS = '';
@@ -326,6 +352,13 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 		u.mbMask.value = dataTexture( t ? t.mask : new Uint32Array( 1 ), 1, 'uint' );
 		u.mbWordOffsets.value = dataTexture( t ? t.wordOffsets : new Uint32Array( 1 ), 1, 'uint' );
 		u.mbEntries.value = dataTexture( t && t.entries.length ? t.entries : new Uint32Array( 1 ), 1, 'uint' );
+		// table-pixel's shortcuts (MirrorBakeShortcuts.js): the cells' bits, and the cones in the
+		// frames the shaders build (mbFrame)
+		const cellBits = t ? k1CellBits( t ) : new Uint32Array( 1 );
+		u.mbK1Cells.value = dataTexture( cellBits, 1, 'uint' );
+		const components = ( attribute, size ) => Float32Array.from( { length: size * attribute.count }, ( _, i ) => attribute.getComponent( Math.floor( i / size ), i % size ) );
+		const cones = t ? k1Cones( t, cellBits, components( g.attributes.normal, 3 ), components( tangent, 4 ) ) : new Float32Array( 4 );
+		u.mbK1Cones.value = dataTexture( cones, 4, 'float' );
 		const masks = t?.directionMasks;
 		u.mbMaskIndex.value = dataTexture( masks ? masks.index : new Uint32Array( 1 ), 1, 'uint' );
 		u.mbMaskWords.value = dataTexture( masks ? masks.words : new Uint32Array( 1 ), 1, 'uint' );
@@ -501,7 +534,7 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	dispose() {
 
 		const u = this.uniforms;
-		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbMaskIndex', 'mbMaskWords', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
+		for ( const name of [ 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbK1Cells', 'mbK1Cones', 'mbMaskIndex', 'mbMaskWords', 'mbNormals', 'mbTangents', 'mbPositions' ] ) u[ name ].value?.dispose();
 		this._bvhTextures?.dispose();
 		this._vertexPass?.dispose();
 		for ( const { depth, trace } of this._passes?.values() ?? [] ) {

@@ -15,7 +15,7 @@ export class VertexLookupPass {
 		const { width, height } = positions.image;
 		this.target = new WebGLRenderTarget( width, height, { count: 2, type: FloatType, minFilter: NearestFilter, magFilter: NearestFilter, depthBuffer: false, generateMipmaps: false } );
 		const uniforms = { mbVertexCount: new Uniform( material.sourceGeometry.attributes.position.count ) };
-		for ( const name of [ 'envMap', 'exposureScale', 'outputSRGB', 'mbObjectToEnv', 'mbEye', 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbNormals', 'mbTangents', 'mbPositions', 'mbMetal' ] ) uniforms[ name ] = material.uniforms[ name ];
+		for ( const name of [ 'envMap', 'exposureScale', 'outputSRGB', 'mbObjectToEnv', 'mbEye', 'mbMask', 'mbWordOffsets', 'mbEntries', 'mbK1Cells', 'mbK1Cones', 'mbNormals', 'mbTangents', 'mbPositions', 'mbMetal' ] ) uniforms[ name ] = material.uniforms[ name ];
 		this.material = new ShaderMaterial( { glslVersion: GLSL3, vertexShader: vertexLookupVertexShader, fragmentShader: vertexLookupFragmentShader, uniforms, defines: material.defines, depthTest: false, depthWrite: false } );
 		// One triangle covering the target
 		const triangle = new BufferGeometry();

@@ -134,6 +134,8 @@ export class MirrorBakeMaterial extends ShaderMaterial {
 	hybridFlag: MirrorBakeHybridFlag;
 	/** The flag hybrid uses: `conservative` only where the table has direction masks; null without a table. */
 	readonly effectiveHybridFlag: MirrorBakeHybridFlag | null;
+	/** table-pixel and table-vertex: skip the lookup where a corner's cell is surely all k = 1 (default true; the same image). */
+	lookupShortcuts: boolean;
 	envMap: Texture | null;
 	exposure: number;
 	envRotation: number;

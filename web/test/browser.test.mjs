@@ -93,6 +93,31 @@ for ( const scene of scenes ) {
 
 }
 
+for ( const scene of scenes ) {
+
+	test( `${scene.name}: the table modes draw the same image with and without their lookup shortcuts`, { skip, timeout: 600_000 }, async () => {
+
+		// A shortcut taken where a corner's cell has a k ≠ 1 corner would draw the environment
+		// where the full lookup draws a self-reflection (18 % of the teapot's object pixels)
+		const name = `${scene.name}_shortcuts`;
+		mirrorbake( 'export', scene.mesh, '-o', path.join( OUT, `${name}.glb` ) );
+		const modes = [ 'table-pixel', 'table-vertex' ].flatMap( ( mode ) => [ { mode }, { mode, lookupShortcuts: false } ] );
+		const result = await harness.render( { glb: `/out/${name}.glb`, env: `/env/${scene.env}.exr`, modes, camera: scene.camera, width: SIZE, height: SIZE } );
+		assert.deepEqual( result.warnings, [] );
+		assert.deepEqual( harness.errors, [] );
+		const px = ( r ) => Buffer.from( r.pixels, 'base64' );
+		for ( let i = 0; i < modes.length; i += 2 ) {
+
+			// Up to one level of float noise: the shortcut's k = 1 weight is 1, the lookup's the
+			// sum of the corners' bilinear weights
+			assert.equal( differingPixels( px( result.results[ i ] ), px( result.results[ i + 1 ] ), 1 ), 0, `${modes[ i ].mode}` );
+
+		}
+
+	} );
+
+}
+
 /** Pixels (RGBA, 8 bits) whose colour differs by more than `tolerance` in a channel. */
 function differingPixels( a, b, tolerance = 0 ) {
 

@@ -174,13 +174,15 @@ void main() {
 		// The tables hold the front hemisphere only: the back of a surface gets envmap
 		radiance = envObject( r );
 	} else {
-		// BakedMesh::blend_radiance: k = 1 groups share the exact r, read once
+		// BakedMesh::blend_radiance: k = 1 groups share the exact r, read once. A corner whose
+		// vertex never self-reflects, or whose cone leaves wo out, is the k = 1 group alone
+		// (MirrorBakeShortcuts.js); mbLookup then tries the cell's bit before its corners
 		float k1Weight = 0.0;
 		radiance = vec3( 0.0 );
 		for ( int i = 0; i < 3; i ++ ) {
 			uint v = vCorners[ i ];
 			float w = bary[ i ];
-			if ( ! mbMayEverSelfReflect( v ) ) {
+			if ( mbSurelyK1ByCone( v, - d ) ) {
 				k1Weight += w;
 				continue;
 			}

@@ -7,6 +7,13 @@
  *   mbWordOffsets R32UI, V·W words: entry index of the word's first flagged sample
  *   mbEntries     R32UI: per flagged sample k << 16 | exit index
  *
+ * table-pixel's shortcuts past the lookup (MirrorBakeShortcuts.js, as the CPU's table/k1.rs):
+ *
+ *   mbK1Cells     R32UI, V·MB_CELL_WORDS words: bit j · azimuths + a is set where the cell below
+ *                 ring j − 1 at azimuth a has four k = 1 corners
+ *   mbK1Cones     RGBA32F, per vertex: a cone (axis, cosine of its half-angle) that holds every
+ *                 view direction above the tangent plane whose cell has a k ≠ 1 corner
+ *
  * hybrid's direction masks (MB_DIRECTION_MASKS; mirrorbake_core::visibility, and its WGSL port
  * crates/mirrorbake-gpu/src/shaders/direction_masks.wgsl, line for line):
  *
@@ -16,7 +23,8 @@
  * and the vertex data of vertex.glsl.js.
  * Expects envObject( d ) (a direction of the object's space → radiance) and vertex.glsl.js first.
  * Defines: MB_WORDS (W), MB_AZIMUTHS, MB_RINGS (sample grid), MB_EXIT_AZIMUTHS, MB_EXIT_RINGS,
- * MB_FLAG_ONLY when the table holds flags only, MB_DIRECTION_MASKS when it has direction masks
+ * MB_CELL_WORDS (mbK1Cells' words a vertex), MB_NO_LOOKUP_SHORTCUTS (every corner takes the full
+ * lookup, to compare), MB_FLAG_ONLY when the table holds flags only, MB_DIRECTION_MASKS when it has direction masks
  * and hybrid uses them.
  */
 export const table = /* glsl */`
@@ -25,6 +33,8 @@ export const table = /* glsl */`
 uniform highp usampler2D mbMask;
 uniform highp usampler2D mbWordOffsets;
 uniform highp usampler2D mbEntries;
+uniform highp usampler2D mbK1Cells;
+uniform highp sampler2D mbK1Cones;
 
 // Set bits of x (GLSL ES 3.00 has no bitCount)
 uint mbPopcount( uint x ) {
@@ -69,8 +79,9 @@ uint mbSampleIndex( float ring, uint az ) {
 }
 
 // SampleLayout::cell: the 4 corners of the grid cell around wo_local and their bilinear weights
-// (directions below the horizon clamp onto it; the cell under the zenith is a triangle)
-void mbCell( vec3 woLocal, out uvec4 index, out vec4 weight ) {
+// (directions below the horizon clamp onto it; the cell under the zenith is a triangle), and the
+// cell's number in mbK1Cells
+void mbCell( vec3 woLocal, out uvec4 index, out vec4 weight, out uint cell ) {
 	float rings = float( MB_RINGS );
 	vec3 w = normalizeOr( woLocal, vec3( 0.0, 0.0, 1.0 ) );
 	float theta = acosPrecise( clamp( w.z, 0.0, 1.0 ) );
@@ -85,14 +96,34 @@ void mbCell( vec3 woLocal, out uvec4 index, out vec4 weight ) {
 #if MB_RINGS == 1
 	float fr = clamp( theta / MB_HALF_PI, 0.0, 1.0 );
 	index = uvec4( 0u, 0u, mbSampleIndex( 0.0, a0 ), mbSampleIndex( 0.0, a1 ) );
+	cell = a0;
 #else
 	// Ring coordinate: −1 at the zenith, r at ring r, rings − 1 at the horizon
 	float c = clamp( theta / ( MB_HALF_PI / rings ) - 1.0, - 1.0, rings - 1.0 );
 	float r0 = max( min( floor( c ), rings - 2.0 ), - 1.0 );
 	float fr = clamp( c - r0, 0.0, 1.0 );
 	index = uvec4( mbSampleIndex( r0, a0 ), mbSampleIndex( r0, a1 ), mbSampleIndex( r0 + 1.0, a0 ), mbSampleIndex( r0 + 1.0, a1 ) );
+	cell = uint( r0 + 1.0 ) * uint( MB_AZIMUTHS ) + a0;
 #endif
 	weight = vec4( ( 1.0 - fr ) * ( 1.0 - fa ), ( 1.0 - fr ) * fa, fr * ( 1.0 - fa ), fr * fa );
+}
+
+// Whether cell number cell of vertex v has four k = 1 corners (never for a single ring: its bits are zero)
+bool mbCellAllK1( uint v, uint cell ) {
+	return ( ( mbFetchU( mbK1Cells, v * uint( MB_CELL_WORDS ) + cell / 32u ) >> ( cell % 32u ) ) & 1u ) != 0u;
+}
+
+// K1Cone::surely_k1: whether view direction wo (unit) surely falls in an all-k = 1 cell of
+// vertex v, by the vertex's flag (it never self-reflects) or its cone; two fetches, no angles
+bool mbSurelyK1ByCone( uint v, vec3 wo ) {
+	vec4 n = mbFetchF( mbNormals, v );
+	if ( n.w == 0.0 ) return true;
+#ifdef MB_NO_LOOKUP_SHORTCUTS
+	return false;
+#else
+	vec4 cone = mbFetchF( mbK1Cones, v );
+	return dot( wo, cone.xyz ) < cone.w && dot( wo, n.xyz ) >= 0.0;
+#endif
 }
 
 // Up to four groups of one bounce count each: W_g, k, d_g (zero when trapped)
@@ -110,12 +141,24 @@ MBLookup mbLookup( uint v, vec3 wo, vec3 k1Dir ) {
 	mbFrame( v, t, b, n );
 	uvec4 index;
 	vec4 weight;
-	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight );
+	uint cell;
+	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight, cell );
 	MBLookup l;
 	l.weight = vec4( 0.0 );
 	l.k = uvec4( 0u );
 	l.len = 0;
 	for ( int g = 0; g < 4; g ++ ) l.dir[ g ] = vec3( 0.0 );
+	// A cell with four k = 1 corners: the k = 1 group alone, weight 1 (as the CPU's shortcut),
+	// one fetch for the corners' four
+#ifndef MB_NO_LOOKUP_SHORTCUTS
+	if ( mbCellAllK1( v, cell ) ) {
+		l.weight[ 0 ] = 1.0;
+		l.k[ 0 ] = 1u;
+		l.dir[ 0 ] = k1Dir;
+		l.len = 1;
+		return l;
+	}
+#endif
 	for ( int i = 0; i < 4; i ++ ) {
 		float w = weight[ i ];
 		if ( w <= 0.0 ) continue;
@@ -161,20 +204,25 @@ vec3 mbLookupRadiance( MBLookup l ) {
 }
 
 // hybrid's flag, BakedMesh::may_self_reflect_dilated with dilation 0: any of the 4 corners of
-// wo's cell (whatever their weight) with k ≠ 1; the mask alone is read
+// wo's cell (whatever their weight) with k ≠ 1, which is the cell's bit clear
 bool mbMaySelfReflect( uint v, vec3 wo ) {
 	if ( ! mbMayEverSelfReflect( v ) ) return false;
 	vec3 t, b, n;
 	mbFrame( v, t, b, n );
 	uvec4 index;
 	vec4 weight;
-	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight );
+	uint cell;
+	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight, cell );
+#if MB_RINGS == 1
 	for ( int i = 0; i < 4; i ++ ) {
 		uint s = index[ i ];
 		uint m = mbFetchU( mbMask, v * uint( MB_WORDS ) + s / 32u );
 		if ( ( ( m >> ( s % 32u ) ) & 1u ) != 0u ) return true;
 	}
 	return false;
+#else
+	return ! mbCellAllK1( v, cell );
+#endif
 }
 
 #ifdef MB_DIRECTION_MASKS
