@@ -10,6 +10,11 @@
  *     direction above the vertex's tangent plane whose cell has a k ≠ 1 corner;
  *   the cell's own bit (k1_cell_bits): one fetch where the four corners take four.
  *
+ * The CPU's third test, a 16 × 16 bitmap per vertex over a hemi-octahedral map of its frame
+ * (one division instead of the cell's angles), was ported and measured here too: no faster on
+ * SwiftShader (3.14 / 3.27 × envmap with it against 2.98 / 3.29 × without, teapot), where the
+ * cell's angles are not what the lookup costs; so it is not carried.
+ *
  * Pure JavaScript, computed once when a material is made (the GLB carries only the table).
  */
 
@@ -190,3 +195,4 @@ export function vertexFrame( normal, tangent, v ) {
 	return { t, b, n };
 
 }
+

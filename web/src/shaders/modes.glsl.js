@@ -176,7 +176,7 @@ void main() {
 	} else {
 		// BakedMesh::blend_radiance: k = 1 groups share the exact r, read once. A corner whose
 		// vertex never self-reflects, or whose cone leaves wo out, is the k = 1 group alone
-		// (MirrorBakeShortcuts.js); mbLookup then tries the cell's bit before its corners
+		// (MirrorBakeShortcuts.js); so is one whose cell has four k = 1 corners
 		float k1Weight = 0.0;
 		radiance = vec3( 0.0 );
 		for ( int i = 0; i < 3; i ++ ) {
@@ -186,7 +186,18 @@ void main() {
 				k1Weight += w;
 				continue;
 			}
-			MBLookup l = mbLookup( v, - d, r );
+			// The cell's bit: a continue here, not a return in mbLookup, because on SwiftShader an
+			// early return saved nothing and a continue saves the rest of the loop's body where no
+			// fragment of the SIMD group needs it
+			uvec4 index;
+			vec4 weight;
+			uint cell;
+			mbCell( mbToLocal( v, - d ), index, weight, cell );
+			if ( mbCellShortcut( v, cell ) ) {
+				k1Weight += w;
+				continue;
+			}
+			MBLookup l = mbLookupInCell( v, index, weight, r );
 			for ( int g = 0; g < 4; g ++ ) {
 				if ( g >= l.len ) continue;
 				if ( l.k[ g ] == 1u ) k1Weight += w * l.weight[ g ];

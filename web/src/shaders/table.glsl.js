@@ -134,31 +134,31 @@ struct MBLookup {
 	int len;
 };
 
-// BakedMesh::lookup_with_k1: wo's cell in the vertex frame, its corners grouped by k;
-// k = 1 corners take k1Dir (the exact reflection), k ≥ 2 their quantized exit direction
-MBLookup mbLookup( uint v, vec3 wo, vec3 k1Dir ) {
+// wo in vertex v's frame
+vec3 mbToLocal( uint v, vec3 wo ) {
 	vec3 t, b, n;
 	mbFrame( v, t, b, n );
-	uvec4 index;
-	vec4 weight;
-	uint cell;
-	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight, cell );
+	return vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) );
+}
+
+// Whether the lookup may stop at a cell with four k = 1 corners: it is then the k = 1 group
+// alone, weight 1 (as the CPU's shortcut), for one fetch where the corners take four
+bool mbCellShortcut( uint v, uint cell ) {
+#ifdef MB_NO_LOOKUP_SHORTCUTS
+	return false;
+#else
+	return mbCellAllK1( v, cell );
+#endif
+}
+
+// BakedMesh::lookup_in_cell: the corners of the view direction's cell (mbCell) grouped
+// by k; k = 1 corners take k1Dir (the exact reflection), k ≥ 2 their quantized exit direction
+MBLookup mbLookupInCell( uint v, uvec4 index, vec4 weight, vec3 k1Dir ) {
 	MBLookup l;
 	l.weight = vec4( 0.0 );
 	l.k = uvec4( 0u );
 	l.len = 0;
 	for ( int g = 0; g < 4; g ++ ) l.dir[ g ] = vec3( 0.0 );
-	// A cell with four k = 1 corners: the k = 1 group alone, weight 1 (as the CPU's shortcut),
-	// one fetch for the corners' four
-#ifndef MB_NO_LOOKUP_SHORTCUTS
-	if ( mbCellAllK1( v, cell ) ) {
-		l.weight[ 0 ] = 1.0;
-		l.k[ 0 ] = 1u;
-		l.dir[ 0 ] = k1Dir;
-		l.len = 1;
-		return l;
-	}
-#endif
 	for ( int i = 0; i < 4; i ++ ) {
 		float w = weight[ i ];
 		if ( w <= 0.0 ) continue;
@@ -194,6 +194,25 @@ MBLookup mbLookup( uint v, vec3 wo, vec3 k1Dir ) {
 	return l;
 }
 
+// BakedMesh::lookup_with_k1: wo's cell in the vertex frame, its corners grouped by k
+MBLookup mbLookup( uint v, vec3 wo, vec3 k1Dir ) {
+	vec3 w = mbToLocal( v, wo );
+	uvec4 index;
+	vec4 weight;
+	uint cell;
+	mbCell( w, index, weight, cell );
+	if ( mbCellShortcut( v, cell ) ) {
+		MBLookup l;
+		l.weight = vec4( 1.0, 0.0, 0.0, 0.0 );
+		l.k = uvec4( 1u, 0u, 0u, 0u );
+		l.dir[ 0 ] = k1Dir;
+		for ( int g = 1; g < 4; g ++ ) l.dir[ g ] = vec3( 0.0 );
+		l.len = 1;
+		return l;
+	}
+	return mbLookupInCell( v, index, weight, k1Dir );
+}
+
 // Σ_g W_g L_env(d_g), trapped groups black
 vec3 mbLookupRadiance( MBLookup l ) {
 	vec3 sum = vec3( 0.0 );
@@ -207,12 +226,10 @@ vec3 mbLookupRadiance( MBLookup l ) {
 // wo's cell (whatever their weight) with k ≠ 1, which is the cell's bit clear
 bool mbMaySelfReflect( uint v, vec3 wo ) {
 	if ( ! mbMayEverSelfReflect( v ) ) return false;
-	vec3 t, b, n;
-	mbFrame( v, t, b, n );
 	uvec4 index;
 	vec4 weight;
 	uint cell;
-	mbCell( vec3( dot( wo, t ), dot( wo, b ), dot( wo, n ) ), index, weight, cell );
+	mbCell( mbToLocal( v, wo ), index, weight, cell );
 #if MB_RINGS == 1
 	for ( int i = 0; i < 4; i ++ ) {
 		uint s = index[ i ];
