@@ -205,6 +205,11 @@ impl BakedMesh {
         let mut k1_weight = 0.0;
         let mut sum = Vec3::ZERO;
         let layout = self.table.header.params.layout;
+        // The k ≥ 2 groups' (scale, direction), read from the environment after the corners:
+        // their reads, back to back, overlap their cache misses (the exit directions spread
+        // over the whole map)
+        let mut reads = [(Vec3::ZERO, Vec3::ZERO); 12];
+        let mut n_reads = 0;
         for &(v, w) in corners {
             // A view direction in a cell whose corners are all k = 1 (table/k1.rs: by the
             // vertex's cone, by its texel, by the cell itself): the k = 1 group alone, weight 1
@@ -228,9 +233,16 @@ impl BakedMesh {
                     1 => k1_weight += w * g.weight,
                     TRAPPED => {}
                     // Σ_i w_i T_i · L(d_g): the group's light times its samples' mean throughput
+                    _ if n_reads < reads.len() => {
+                        reads[n_reads] = (w * t, g.dir_world);
+                        n_reads += 1;
+                    }
                     _ => sum += w * t * env(g.dir_world),
                 }
             }
+        }
+        for &(scale, d) in &reads[..n_reads] {
+            sum += scale * env(d);
         }
         if k1_weight > 0.0 {
             sum += k1_weight * env(k1_dir_world);
