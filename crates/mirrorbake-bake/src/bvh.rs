@@ -216,6 +216,9 @@ impl Bvh {
             }
             root
         };
+        if let Some(w) = &mut wide {
+            w.cut_boxes = escape::cut_boxes_for(w.nodes.len() * std::mem::size_of::<wide::Node8>() + b.leaves.len() * std::mem::size_of::<Tri4>());
+        }
         let stack_need = (W - 1) * b.max_depth + 2;
         // A hit is named by its leaf lane, leaf · W + lane, in a u32 (the mesh limits allow 2^26
         // triangles, so 2^26 leaves at most)
@@ -235,6 +238,21 @@ impl Bvh {
     #[inline]
     pub fn corners(&self, t: u32) -> &Corners {
         &self.corners[t as usize]
+    }
+
+    /// The most boxes a vertex's escape cut may hold (`bvh/escape.rs`): 32, or 64 on a tree
+    /// past 8 MB; 0 without the 8-wide tree, which alone has cuts.
+    pub fn cut_boxes(&self) -> usize {
+        self.wide.as_ref().map_or(0, |w| w.cut_boxes)
+    }
+
+    /// This BVH with escape cuts of up to `boxes` boxes (at most 64), whatever its size: for
+    /// tests and measurements of the cut's size. The tables do not depend on it.
+    pub fn with_cut_boxes(mut self, boxes: usize) -> Bvh {
+        if let Some(w) = &mut self.wide {
+            w.cut_boxes = boxes.min(wide::START_BOXES);
+        }
+        self
     }
 
     /// Whether closest hits use the 8-wide AVX2 tree ([`wide_enabled`]).

@@ -439,21 +439,36 @@ fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
 }
 
 #[test]
+fn a_big_trees_escape_cuts_hold_twice_the_boxes() {
+    // Past 8 MB of tree (teapot:56, 200 k triangles) a vertex's cut may hold 64 boxes, below it 32
+    for (name, boxes) in [("teapot", 32), ("teapot:56", 64)] {
+        let bvh = Bvh::build_with(&mirrorbake_assets::load_mesh(name).unwrap(), true);
+        if bvh.is_wide() {
+            assert_eq!(bvh.cut_boxes(), boxes, "{name}: {} bytes of tree", bvh.walk_bytes());
+        }
+    }
+}
+
+#[test]
 fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_finds_the_same_hit() {
     // The cut must only let go rays the walk finds no hit for (then the bake writes the k = 1
     // the walk would have), at the bake's offset and at one too small for the cut's margin
     // (where the leaves around the vertex stay in the cut as near leaves), and it must let go
     // most of the rays that do leave at once, or it is no use. The rays it
-    // does not let go walk from its boxes: they must find the walk from the root's hit
+    // does not let go walk from its boxes: they must find the walk from the root's hit. The
+    // cuts of a big tree (64 boxes) are tried on the teapot's tree too: they must let go more
     let params = BakeParams::paper();
     let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
-    for (name, offset_scale) in [("teapot", DEFAULT_OFFSET_SCALE), ("teapot:6", DEFAULT_OFFSET_SCALE), ("corner", DEFAULT_OFFSET_SCALE), ("teapot", 1e-7)] {
+    let mut shares = vec![];
+    for (name, offset_scale, boxes) in [("teapot", DEFAULT_OFFSET_SCALE, 32), ("teapot", DEFAULT_OFFSET_SCALE, 64), ("teapot:6", DEFAULT_OFFSET_SCALE, 32), ("corner", DEFAULT_OFFSET_SCALE, 32), ("teapot", 1e-7, 32)] {
         let mesh = mirrorbake_assets::load_mesh(name).unwrap();
         let bvh = Bvh::build_with(&mesh, true);
         if !bvh.is_wide() {
             eprintln!("no AVX2 here: the escape cut is not used");
             return;
         }
+        assert_eq!(bvh.cut_boxes(), 32, "{name}: a small tree's cuts hold 32 boxes");
+        let bvh = bvh.with_cut_boxes(boxes);
         let tracer = Tracer::with_offset_scale(&mesh, &bvh, offset_scale);
         let mut first = FirstRays::default();
         let (mut let_go, mut leave, mut started) = (0usize, 0usize, 0usize);
@@ -475,11 +490,13 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_fin
             }
         }
         let share = let_go as f64 / leave as f64;
-        eprintln!("{name}, offset scale {offset_scale}: the cut let go {let_go} of the {leave} first rays that hit nothing ({:.1} %)", 100.0 * share);
+        shares.push(share);
+        eprintln!("{name}, offset scale {offset_scale}, cuts of {boxes}: the cut let go {let_go} of the {leave} first rays that hit nothing ({:.1} %)", 100.0 * share);
         if offset_scale == DEFAULT_OFFSET_SCALE {
             assert!(share > 0.5, "{name}: the cut let go only {:.1} % of the rays that leave at once", 100.0 * share);
             assert!(started > 1_000, "{name}: only {started} rays walked from a cut");
         }
         eprintln!("{name}: {started} first rays walked from a cut");
     }
+    assert!(shares[1] > shares[0], "cuts of 64 boxes let go {:.3} of the teapot's escaping rays, cuts of 32 {:.3}", shares[1], shares[0]);
 }

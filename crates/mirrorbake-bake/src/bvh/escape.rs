@@ -1,6 +1,7 @@
 //! The escape cut: a vertex's first rays all leave one point into one hemisphere, and most of
 //! them leave the object at once (81 % on the teapot). Per vertex, up to 32 of the 8-wide
-//! tree's boxes that hold every triangle not wholly below the vertex's tangent plane (a little
+//! tree's boxes (64 on a tree past 8 MB, [`cut_boxes_for`]) that hold every triangle not
+//! wholly below the vertex's tangent plane (a little
 //! below the rays' origin, as [`Bvh::leaves_below`] takes it) make the cut. A ray that misses
 //! all of them leaves the object: slab tests of 8 rays at a time against each box prove it,
 //! about two instructions per ray and box, where a walk down to the leaves around the vertex
@@ -40,14 +41,30 @@ use mirrorbake_core::glam::Vec3;
 // The sizes were chosen by callgrind's instruction count of `bake teapot --threads 1`
 // (docs/figures.md): 16 or 24 boxes leave more vertices without a cut, 48 or 64 cost their rays
 // more than they let go; opening more or wider-looking boxes was a wash.
-/// Boxes a cut may hold, its near leaves' included: each other box costs every ray about two
-/// instructions (8 rays a test).
-const CUT_BOXES: usize = START_BOXES;
+/// Boxes a cut may hold, its near leaves' included, on a tree of up to [`BIG_TREE_BYTES`]:
+/// each other box costs every ray about two instructions (8 rays a test).
+const CUT_BOXES: usize = 32;
+/// A tree past this many bytes (nodes and leaves; some 160 k triangles) is deeper around each
+/// vertex, so more of its vertices need more than [`CUT_BOXES`] boxes and would get no cut
+/// (36–55 % of `teapot:177`'s against 11 % of the teapot's): such a tree's cuts may hold
+/// [`START_BOXES`] (64). They let 41–45 % of its first rays go instead of 25–28 %, and the
+/// 1 M-vertex trace takes 0.92–0.94 × the time; 128 boxes were no faster, and on the teapot
+/// and the bunny 64 were no faster or slower (docs/figures.md, "A bigger escape cut").
+const BIG_TREE_BYTES: usize = 8 << 20;
+
+/// The most boxes an escape cut may hold on a tree of `tree_bytes` (the walk's nodes and leaves).
+pub(super) fn cut_boxes_for(tree_bytes: usize) -> usize {
+    if tree_bytes > BIG_TREE_BYTES {
+        START_BOXES
+    } else {
+        CUT_BOXES
+    }
+}
 /// Leaves around the origin rising above the plane that a cut may keep (tested per ray, about
 /// 50 instructions each).
 const NEAR_LEAVES: usize = 2;
 /// Boxes held while the boxes around the origin are opened, before the cut must fit.
-const WORK_BOXES: usize = 64;
+const WORK_BOXES: usize = 128;
 /// Boxes opened per vertex at most once those around the origin are (each costs a node's
 /// eight plane tests).
 const MAX_OPENS: usize = 16;
@@ -60,7 +77,7 @@ const OPEN_RATIO: f32 = 1.0;
 #[derive(Default)]
 pub struct EscapeCut {
     /// The boxes less the origin (x min, x max, y min, …), as the walk's slab test forms them.
-    boxes: ArrayVec<[f32; 6], CUT_BOXES>,
+    boxes: ArrayVec<[f32; 6], START_BOXES>,
     /// Leaves around the origin that rise above the plane, whose triangles every ray is
     /// tested against (their boxes would take every ray).
     near: ArrayVec<u32, NEAR_LEAVES>,
@@ -183,14 +200,14 @@ impl Bvh {
             // (Past a full cut, only opens that shrink it: a box straddling the plane whose
             // children fall below it. A child around the origin, which nesting boxes rule out
             // but for round-off, keeps its parent whole: near leaves come from the first pass)
-            if entries.len() - 1 + kids.len() > CUT_BOXES.max(entries.len() - 1) || kids.iter().any(|e| e.gap == 0.0) {
+            if entries.len() - 1 + kids.len() > wide.cut_boxes.max(entries.len() - 1) || kids.iter().any(|e| e.gap == 0.0) {
                 entries[i].open = false;
                 continue;
             }
             entries.swap_remove(i);
             entries.extend(kids.iter().copied());
         }
-        if entries.len() > CUT_BOXES {
+        if entries.len() > wide.cut_boxes {
             return;
         }
         // The boxes less the origin, as the walk's slab test forms them first; and as they are,

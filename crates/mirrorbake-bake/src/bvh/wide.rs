@@ -13,8 +13,8 @@ use obvhs::bvh2::Bvh2;
 use std::mem::MaybeUninit;
 
 pub(super) const W8: usize = 8;
-/// The most boxes a walk may start from (an escape cut's, `bvh/escape.rs`): four nodes' worth.
-pub(super) const START_NODES: usize = 4;
+/// The most boxes a walk may start from (an escape cut's, `bvh/escape.rs`): eight nodes' worth.
+pub(super) const START_NODES: usize = 8;
 pub(super) const START_BOXES: usize = START_NODES * W8;
 /// A ray that enters more of a cut's boxes than this walks from the root instead (so a start
 /// pushes at most this many less one; callgrind,
@@ -37,6 +37,8 @@ pub(super) struct Wide {
     pub(super) nodes: Vec<Node8>,
     pub(super) root: u32,
     pub(super) stack_need: usize,
+    /// The most boxes an escape cut of this tree may hold (`bvh/escape.rs`, `cut_boxes_for`).
+    pub(super) cut_boxes: usize,
 }
 
 /// Whether this process uses the 8-wide tree: an x86-64 CPU with AVX2, unless
@@ -65,7 +67,8 @@ impl Wide {
         let mut nodes = vec![];
         let mut max_depth = 0;
         let root = emit_node(bvh2, leaf_of, &plan, pad, 0, 1, &mut nodes, &mut max_depth);
-        Wide { nodes, root, stack_need: (W8 - 1) * max_depth + 2 }
+        // The cut's size needs the leaves' bytes too: Bvh::build_with sets it
+        Wide { nodes, root, stack_need: (W8 - 1) * max_depth + 2, cut_boxes: START_BOXES }
     }
 }
 
