@@ -39,17 +39,18 @@ use arrayvec::ArrayVec;
 use mirrorbake_core::glam::Vec3;
 
 // The sizes were chosen by callgrind's instruction count of `bake teapot --threads 1`
-// (docs/figures.md): 16 or 24 boxes leave more vertices without a cut, 48 or 64 cost their rays
+// (docs/figures.md): 16 or 24 boxes leave more vertices without a cut, 48 or 64 cost its rays
 // more than they let go; opening more or wider-looking boxes was a wash.
 /// Boxes a cut may hold, its near leaves' included, on a tree of up to [`BIG_TREE_BYTES`]:
 /// each other box costs every ray about two instructions (8 rays a test).
 const CUT_BOXES: usize = 32;
-/// A tree past this many bytes (nodes and leaves; some 160 k triangles) is deeper around each
-/// vertex, so more of its vertices need more than [`CUT_BOXES`] boxes and would get no cut
-/// (36–55 % of `teapot:177`'s against 11 % of the teapot's): such a tree's cuts may hold
-/// [`START_BOXES`] (64). They let 41–45 % of its first rays go instead of 25–28 %, and the
-/// 1 M-vertex trace takes 0.92–0.94 × the time; 128 boxes were no faster, and on the teapot
-/// and the bunny 64 were no faster or slower (docs/figures.md, "A bigger escape cut").
+/// A tree past this many bytes (nodes and leaves: some 100 k triangles; `teapot:40`'s is 7.9 MB,
+/// `teapot:56`'s 15.3 MB) is deeper around each vertex, so more of its vertices need more than
+/// [`CUT_BOXES`] boxes and would get no cut (36–55 % of `teapot:177`'s against 11 % of the
+/// teapot's): such a tree's cuts may hold [`START_BOXES`] (64). There they let 41–45 % of the
+/// first rays go instead of 25–28 %, and the 1 M-vertex trace takes 0.96 × the time (slices of
+/// it and of `teapot:56`: 0.83–1.06, median 0.94); 128 boxes were no faster, and on the
+/// teapot and the bunny 64 were no faster or slower (docs/figures.md, "A bigger escape cut").
 const BIG_TREE_BYTES: usize = 8 << 20;
 
 /// The most boxes an escape cut may hold on a tree of `tree_bytes` (the walk's nodes and leaves).
