@@ -50,17 +50,18 @@ export function cellWordsPerVertex( table ) {
  */
 export function k1CellBits( table ) {
 
-	const { sampleAzimuths: azimuths, sampleRings: rings } = table;
+	const { sampleAzimuths: azimuths, sampleRings: rings, mask, wordsPerVertex } = table;
 	const words = cellWordsPerVertex( table );
 	const bits = new Uint32Array( words * table.vertexCount );
 	if ( rings < 2 ) return bits;
 	// Sample index of ring r (−1: the zenith), azimuth a
 	const index = ( r, a ) => r < 0 ? 0 : 1 + r * azimuths + ( a % azimuths );
+	// A sample has k = 1 exactly where its mask bit is clear (flag-only tables alike)
 	const k1 = new Uint8Array( table.sampleCount );
 	for ( let v = 0; v < table.vertexCount; v ++ ) {
 
 		if ( ! table.vertexSelfReflects[ v ] ) continue;
-		for ( let s = 0; s < table.sampleCount; s ++ ) k1[ s ] = table.sample( v, s ).k === 1 ? 1 : 0;
+		for ( let s = 0; s < table.sampleCount; s ++ ) k1[ s ] = ( ( mask[ v * wordsPerVertex + ( s >>> 5 ) ] >>> ( s & 31 ) ) & 1 ) ^ 1;
 		for ( let j = 0; j < rings; j ++ ) {
 
 			const r = j - 1;
@@ -153,8 +154,12 @@ function normalize( a ) {
 export function k1Cones( table, cellBits, normal, tangent ) {
 
 	const cones = new Float32Array( 4 * table.vertexCount );
-	const coned = table.sampleRings >= 2 && cellCount( table ) <= MAX_CONE_CELLS;
+	const { sampleAzimuths: azimuths, sampleRings: rings } = table;
+	const coned = rings >= 2 && cellCount( table ) <= MAX_CONE_CELLS;
+	// The caps' centres flat (x, y, z per cell); a ring's caps share their radius. This runs
+	// for every vertex when a material is made: plain loops over typed arrays
 	const caps = coned ? cellCaps( table ) : [];
+	const centres = Float64Array.from( caps.flatMap( ( cap ) => cap.centre ) );
 	const words = cellWordsPerVertex( table );
 	for ( let v = 0; v < table.vertexCount; v ++ ) {
 
@@ -169,13 +174,43 @@ export function k1Cones( table, cellBits, normal, tangent ) {
 
 		cones[ out + 3 ] = CONE_HOLDS_EVERYTHING;
 		if ( ! coned ) continue;
-		const mine = caps.filter( ( _, c ) => ( ( cellBits[ v * words + ( c >>> 5 ) ] >>> ( c & 31 ) ) & 1 ) === 0 );
-		const axis = normalize( mine.reduce( ( sum, cap ) => [ sum[ 0 ] + cap.centre[ 0 ], sum[ 1 ] + cap.centre[ 1 ], sum[ 2 ] + cap.centre[ 2 ] ], [ 0, 0, 0 ] ) );
-		const half = mine.reduce( ( far, cap ) => Math.max( far, Math.acos( Math.min( 1, Math.max( - 1, dot( cap.centre, axis ) ) ) ) + cap.radius ), 0 ) + 1e-3;
-		if ( ( axis[ 0 ] === 0 && axis[ 1 ] === 0 && axis[ 2 ] === 0 ) || half >= Math.PI ) continue;
+		// The mean of the centres of the vertex's cells with a k ≠ 1 corner (bit clear)
+		const base = v * words;
+		let x = 0, y = 0, z = 0;
+		for ( let c = 0; c < caps.length; c ++ ) {
+
+			if ( ( cellBits[ base + ( c >>> 5 ) ] >>> ( c & 31 ) ) & 1 ) continue;
+			x += centres[ 3 * c ];
+			y += centres[ 3 * c + 1 ];
+			z += centres[ 3 * c + 2 ];
+
+		}
+
+		const length = Math.hypot( x, y, z );
+		if ( length === 0 ) continue;
+		x /= length;
+		y /= length;
+		z /= length;
+		// The farthest cap's edge from the axis: per ring, the cap of the least cosine
+		let half = 0;
+		for ( let j = 0; j < rings; j ++ ) {
+
+			let least = 2;
+			for ( let c = j * azimuths; c < ( j + 1 ) * azimuths; c ++ ) {
+
+				if ( ! ( ( cellBits[ base + ( c >>> 5 ) ] >>> ( c & 31 ) ) & 1 ) ) least = Math.min( least, centres[ 3 * c ] * x + centres[ 3 * c + 1 ] * y + centres[ 3 * c + 2 ] * z );
+
+			}
+
+			if ( least <= 1 ) half = Math.max( half, Math.acos( Math.max( - 1, least ) ) + caps[ j * azimuths ].radius );
+
+		}
+
+		half += 1e-3;
+		if ( half >= Math.PI ) continue;
 		// The local axis to the object's space through the shaders' frame
 		const { n, t, b } = vertexFrame( normal, tangent, v );
-		const world = normalize( [ 0, 1, 2 ].map( ( i ) => t[ i ] * axis[ 0 ] + b[ i ] * axis[ 1 ] + n[ i ] * axis[ 2 ] ) );
+		const world = normalize( [ t[ 0 ] * x + b[ 0 ] * y + n[ 0 ] * z, t[ 1 ] * x + b[ 1 ] * y + n[ 1 ] * z, t[ 2 ] * x + b[ 2 ] * y + n[ 2 ] * z ] );
 		cones.set( world, out );
 		// Rounded down by 1e-6, far more than the f32 it is stored in rounds it by (6e-8)
 		cones[ out + 3 ] = Math.cos( half ) - 1e-6;
