@@ -195,14 +195,15 @@ export function k1Cones( table, cellBits, normal, tangent ) {
 		let half = 0;
 		for ( let j = 0; j < rings; j ++ ) {
 
-			let least = 2;
+			// (Infinity: the ring has none; a lone cell's cosine can round past 1, so it is clamped)
+			let least = Infinity;
 			for ( let c = j * azimuths; c < ( j + 1 ) * azimuths; c ++ ) {
 
 				if ( ! ( ( cellBits[ base + ( c >>> 5 ) ] >>> ( c & 31 ) ) & 1 ) ) least = Math.min( least, centres[ 3 * c ] * x + centres[ 3 * c + 1 ] * y + centres[ 3 * c + 2 ] * z );
 
 			}
 
-			if ( least <= 1 ) half = Math.max( half, Math.acos( Math.max( - 1, least ) ) + caps[ j * azimuths ].radius );
+			if ( least !== Infinity ) half = Math.max( half, Math.acos( Math.min( 1, Math.max( - 1, least ) ) ) + caps[ j * azimuths ].radius );
 
 		}
 

@@ -166,3 +166,29 @@ test( 'a direction a vertex\'s cone leaves out lies in a cell with four k = 1 co
 	assert.ok( near > 10_000 && nearCleared < near, `${nearCleared} of ${near} directions near k ≠ 1 cells cleared` );
 
 } );
+
+test( 'a vertex with one cell of k ≠ 1 corners gets a cone that holds the whole cell', () => {
+
+	// Every cell of the paper's layout in turn, alone: the axis is then the cell's centre, whose
+	// cosine with itself can round past 1 (a first version then dropped the cell's ring and made
+	// a cone of 1e-3 rad for 45 of the 256)
+	const [ azimuths, rings ] = [ 16, 16 ];
+	const dTheta = HALF_PI / rings, dPhi = TAU / azimuths;
+	const lone = { sampleAzimuths: azimuths, sampleRings: rings, vertexCount: 1, vertexSelfReflects: [ 1 ] };
+	for ( let c = 0; c < azimuths * rings; c ++ ) {
+
+		const bits = new Uint32Array( cellWordsPerVertex( lone ) ).fill( 0xffffffff );
+		bits[ c >>> 5 ] &= ~ ( 1 << ( c & 31 ) );
+		const cone = k1Cones( lone, bits, [ 0, 0, 1 ], [ 1, 0, 0, 1 ] );
+		const [ j, a ] = [ Math.floor( c / azimuths ), c % azimuths ];
+		for ( const [ ft, fp ] of [ [ 0, 0 ], [ 0, 1 ], [ 1, 0 ], [ 1, 1 ], [ 0.5, 0.5 ] ] ) {
+
+			const theta = ( j + ft ) * dTheta, phi = ( a + fp ) * dPhi;
+			const wo = [ Math.sin( theta ) * Math.cos( phi ), Math.sin( theta ) * Math.sin( phi ), Math.cos( theta ) ];
+			assert.ok( ! ( dot( wo, cone ) < cone[ 3 ] ), `cell ${c}: the cone leaves out its point (${ft}, ${fp})` );
+
+		}
+
+	}
+
+} );
