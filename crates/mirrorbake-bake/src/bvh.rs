@@ -95,17 +95,26 @@ pub fn binary_tree(triangles: &[Triangle]) -> obvhs::bvh2::Bvh2 {
 /// The share of the binary tree's nodes reinsertion tries to move per round: all of them.
 const REINSERTION_BATCH_RATIO: f32 = 1.0;
 
-/// Four triangles in obvhs's layout (e1 = v0 − v1, e2 = v2 − v0, ng = e1 × e2), structure of
+/// Four triangles in obvhs's layout (e1 = v0 − v1, e2 = v2 − v0; its ng = e1 × e2 is not
+/// stored but formed by [`cross4`] where it is needed, the same bits), structure of
 /// arrays; a leaf with fewer repeats its last triangle (a duplicate never wins a closest hit).
+/// 160 bytes: ng would make it 208, and on a big mesh a walk waits on its leaves' cache lines
+/// more than it spends on the six products (docs/figures.md, "Fewer bytes per leaf").
 #[derive(Clone, Copy)]
 #[repr(C, align(16))]
 struct Tri4 {
     v0: [[f32; W]; 3],
     e1: [[f32; W]; 3],
     e2: [[f32; W]; 3],
-    ng: [[f32; W]; 3],
     /// Mesh triangle index per lane.
     id: [u32; W],
+}
+
+/// `a × b` lane by lane, as glam's `Vec3A::cross` (without FMA, which the build does not enable)
+/// forms obvhs's `RtTriangle::ng`: each component one product less another, so the same bits.
+#[inline(always)]
+fn cross4<T: Copy + std::ops::Mul<Output = T> + std::ops::Sub<Output = T>>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// What [`Bvh::walk`] calls: a box test that carries a state down the tree, and a triangle test.
@@ -312,7 +321,8 @@ impl Bvh {
         // fields: e1 = v0 − v1 and e2 = v2 − v0, solved for the barycentrics of v1, v2.
         let (leaf, lane) = (&self.leaves[slot as usize / W], slot as usize % W);
         let lanes = |v: &[[f32; W]; 3]| Vec3A::new(v[0][lane], v[1][lane], v[2][lane]);
-        let tri = RtTriangle { v0: lanes(&leaf.v0), e1: lanes(&leaf.e1), e2: lanes(&leaf.e2), ng: lanes(&leaf.ng) };
+        let (e1, e2) = (lanes(&leaf.e1), lanes(&leaf.e2));
+        let tri = RtTriangle { v0: lanes(&leaf.v0), e1, e2, ng: e1.cross(e2) };
         let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, t_max);
         let bary = tri.compute_barycentric(&ray);
         Some(Hit {
@@ -696,7 +706,6 @@ impl<'a> Builder<'a> {
             v0: [[0.0; W]; 3],
             e1: [[0.0; W]; 3],
             e2: [[0.0; W]; 3],
-            ng: [[0.0; W]; 3],
             id: [0; W],
         };
         for lane in 0..W {
@@ -706,8 +715,8 @@ impl<'a> Builder<'a> {
                 p.v0[axis][lane] = t.v0[axis];
                 p.e1[axis][lane] = t.e1[axis];
                 p.e2[axis][lane] = t.e2[axis];
-                p.ng[axis][lane] = t.ng[axis];
             }
+            debug_assert_eq!(cross4(&[t.e1.x, t.e1.y, t.e1.z], &[t.e2.x, t.e2.y, t.e2.z]).map(f32::to_bits), t.ng.to_array().map(f32::to_bits));
             p.id[lane] = id;
         }
         self.leaves.push(p);
@@ -793,7 +802,8 @@ impl RayData {
     fn nearer_triangle(&self, p: &Tri4, t_max: f32, best_id: u32) -> Option<(usize, f32)> {
         const BARY_TOLERANCE: f32 = -1e-6;
         let ld = |v: &[[f32; W]; 3]| [F4::load(&v[0]), F4::load(&v[1]), F4::load(&v[2])];
-        let (v0, e1, e2, ng) = (ld(&p.v0), ld(&p.e1), ld(&p.e2), ld(&p.ng));
+        let (v0, e1, e2) = (ld(&p.v0), ld(&p.e1), ld(&p.e2));
+        let ng = cross4(&e1, &e2);
         let [dx, dy, dz] = self.d;
         let c = [v0[0] - self.o[0], v0[1] - self.o[1], v0[2] - self.o[2]];
         // r = d × c, component by component as glam computes it

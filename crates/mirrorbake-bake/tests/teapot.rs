@@ -440,8 +440,8 @@ fn ray_from_outside(mesh: &Mesh, i: usize) -> (Vec3, Vec3) {
 
 #[test]
 fn a_big_trees_escape_cuts_hold_twice_the_boxes() {
-    // Past 8 MB of tree (teapot:56's is 15.3 MB, 200 k triangles) a vertex's cut may hold 64
-    // boxes, below it 32 (the teapot's is 2.0 MB)
+    // Past 8 MB of tree (teapot:56's is about 12.3 MB, 200 k triangles) a vertex's cut may
+    // hold 64 boxes, below it 32 (the teapot's is about 1.6 MB)
     for (name, boxes) in [("teapot", 32), ("teapot:56", 64)] {
         let bvh = Bvh::build_with(&mirrorbake_assets::load_mesh(name).unwrap(), true);
         if bvh.is_wide() {

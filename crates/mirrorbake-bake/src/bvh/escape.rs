@@ -44,8 +44,8 @@ use mirrorbake_core::glam::Vec3;
 /// Boxes a cut may hold, its near leaves' included, on a tree of up to [`BIG_TREE_BYTES`]:
 /// each other box costs every ray about two instructions (8 rays a test).
 const CUT_BOXES: usize = 32;
-/// A tree past this many bytes (nodes and leaves: some 100 k triangles; `teapot:40`'s is 7.9 MB,
-/// `teapot:56`'s 15.3 MB) is deeper around each vertex, so more of its vertices need more than
+/// A tree past this many bytes (nodes and leaves: some 130 k triangles; `teapot:40`'s is about
+/// 6.4 MB, `teapot:56`'s 12.3 MB) is deeper around each vertex, so more of its vertices need more than
 /// [`CUT_BOXES`] boxes and would get no cut (36–55 % of `teapot:177`'s against 11 % of the
 /// teapot's): such a tree's cuts may hold [`START_BOXES`] (64). There they let 41–45 % of the
 /// first rays go instead of 25–28 %, and the 1 M-vertex trace takes 0.96 × the time (slices of

@@ -22,9 +22,9 @@ pub(super) const START_BOXES: usize = START_NODES * W8;
 const START_WALKS: usize = 8;
 
 /// An 8-wide node, laid out as [`super::Node`]: `b[2 * axis]` the children's minima,
-/// `b[2 * axis + 1]` their maxima.
+/// `b[2 * axis + 1]` their maxima. 256 bytes either way; aligned to 64, four whole cache lines.
 #[derive(Clone, Copy)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub(super) struct Node8 {
     pub(super) b: [[f32; W8]; 6],
     pub(super) child: [u32; W8],
@@ -241,6 +241,24 @@ pub(super) mod avx2 {
         }
     }
 
+    /// What [`prefetch`] asks for of a node, a leaf or a triangle's corners: their first two
+    /// cache lines. Measured on `teapot:177` slices (1 thread, two builds at once): asking for
+    /// the pushed children and the closest hit's corners took the trace 0.93–0.97 × the time,
+    /// asking for every line of them was slower than two, one line no faster than none.
+    const PREFETCH_BYTES: usize = 128;
+
+    /// Asks for the cache lines of the `T` at `p` (a hint: `p` need not point at one), up to
+    /// [`PREFETCH_BYTES`] of it.
+    #[inline(always)]
+    unsafe fn prefetch<T>(p: *const T) {
+        let bytes: *const i8 = p.cast();
+        let mut offset = 0;
+        while offset < std::mem::size_of::<T>().min(PREFETCH_BYTES) {
+            _mm_prefetch::<_MM_HINT_T0>(bytes.wrapping_add(offset));
+            offset += 64;
+        }
+    }
+
     /// The slab test of `r` against the eight boxes of `node` over t in [0, t_max]: the hit mask
     /// and the entry distances (the 4-wide test's operations, eight lanes at a time).
     #[inline]
@@ -353,6 +371,16 @@ pub(super) mod avx2 {
     }
 
     impl Bvh {
+        /// Asks for child `c`'s node or leaf in the cache (its first [`PREFETCH_BYTES`]).
+        #[inline(always)]
+        unsafe fn prefetch_child(&self, wide: &Wide, c: u32) {
+            if c & LEAF != 0 {
+                prefetch(self.leaves.as_ptr().wrapping_add((c & !LEAF) as usize));
+            } else {
+                prefetch(wide.nodes.as_ptr().wrapping_add(c as usize));
+            }
+        }
+
         /// The closest-hit walk of the 8-wide tree: [`Bvh::closest`] step for step (descend
         /// nearest child first, push the rest farthest first, pop only what is nearer than the
         /// closest hit), with eight lanes. Kept a copy rather than made generic over the width:
@@ -420,7 +448,13 @@ pub(super) mod avx2 {
                         cur = node.child[mask.trailing_zeros() as usize];
                         continue;
                     }
-                    // Two or more hits: sorted by entry distance, farthest pushed first
+                    // Two or more hits: sorted by entry distance, farthest pushed first, each
+                    // asked for now, as the walk will come back to it after the nearest
+                    let mut m = mask;
+                    while m != 0 {
+                        self.prefetch_child(wide, node.child[m.trailing_zeros() as usize]);
+                        m &= m - 1;
+                    }
                     cur = push_hits_nearest_last(node, mask, tn, stack, &mut sp);
                 }
                 if !skip.contains(&cur) {
@@ -432,6 +466,9 @@ pub(super) mod avx2 {
                         if ANY {
                             break 'walk;
                         }
+                        // The hit's corners, which the tracer reads next: on a big mesh a
+                        // cache miss, here overlapped with the rest of the walk
+                        prefetch(self.corners.as_ptr().wrapping_add(best_id as usize));
                     }
                 }
                 match pop_nearer(stack, &mut sp, best_t) {
