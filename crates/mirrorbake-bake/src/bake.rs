@@ -148,9 +148,9 @@ pub fn check_memory(vertices: usize, params: &BakeParams) -> Result<(), BakeErro
     Ok(())
 }
 
-/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's), in tiles of
-/// `tile` vertices ([`bake_tile`]; `None`: [`tile_for`] the tree).
-fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool, tile: Option<usize>) -> Result<(Table, BakeReport), BakeError> {
+/// The bake of `vertices` (a valid, non-empty range, or all of an empty mesh's), in tiles and
+/// groups of paths as `walks` says ([`bake_tile`]; `None`: [`walks_for`] the tree).
+fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options: &BakeOptions, masks: bool, walks: Option<Walks>) -> Result<(Table, BakeReport), BakeError> {
     let start = Instant::now();
     check_params(params)?;
     if options.threads == Some(0) {
@@ -174,7 +174,7 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
     // Trace every vertex's samples
     let trace_start = Instant::now();
     let tracer = Tracer::with_offset_scale(mesh, &bvh, params.offset_scale);
-    let tile_len = tile.unwrap_or_else(|| tile_for(&bvh)).max(1);
+    let walks = walks.unwrap_or_else(|| walks_for(&bvh));
     let mut k = vec![0u8; v_count * s];
     let mut exit = vec![0u16; v_count * s];
     let rays = AtomicU64::new(0);
@@ -208,12 +208,12 @@ fn bake_range(mesh: &Mesh, params: &BakeParams, vertices: Range<usize>, options:
             }
             let mut chunk_rays = 0u64;
             let mut firsts: Vec<FirstRays> = vec![];
-            for tile in chunk.chunks_mut(tile_len) {
+            for tile in chunk.chunks_mut(walks.tile.max(1)) {
                 // Checked before every tile, so a Ctrl-C stops the bake within a few vertices' work
                 if cancelled() {
                     return;
                 }
-                bake_tile(&tracer, params, &sample_dirs, tile, &mut chunk_rays, &mut firsts);
+                bake_tile(&tracer, params, &sample_dirs, tile, walks.together, &mut chunk_rays, &mut firsts);
             }
             rays.fetch_add(chunk_rays, Ordering::Relaxed);
             let now = done.fetch_add(chunk.len() as u64, Ordering::Relaxed) + chunk.len() as u64;
@@ -281,19 +281,33 @@ fn spread_key(i: usize, n: usize) -> usize {
 /// sample, and a sorting network").
 const TILE: usize = 16;
 
-/// The tree size from which a bake takes [`TILE`] vertices sample by sample: below it the tree
-/// stays in the caches anyway, and the teapot's trace (2 MB of tree) was 2 % slower in tiles
-/// (the 16 vertices' rays and cuts, some 130 KB, do not stay in the first-level cache).
+/// Paths a bake on a tree larger than [`TILE_TREE_BYTES`] follows at once
+/// ([`Tracer::follow_many`]: their walks interleaved, each one's waits on memory overlapping
+/// the others' work). `bake teapot:177 --vertices 500000..510000 --threads 1`, two builds at
+/// once: 2 at a time 0.79 × the trace of one at a time, 4 a further 0.87 ×, 6 and 8 no better
+/// than 4; on the teapot's tree, which stays in the caches, 4 were no faster and the bunny's
+/// 11 % slower (docs/figures.md, "Four walks at once").
+const LANES: usize = 4;
+
+/// The tree size from which a bake takes [`TILE`] vertices sample by sample and follows
+/// [`LANES`] paths at once: below it the tree stays in the caches anyway, and the teapot's
+/// trace (2 MB of tree) was 2 % slower in tiles (the 16 vertices' rays and cuts, some 130 KB,
+/// do not stay in the first-level cache).
 const TILE_TREE_BYTES: usize = 8 << 20;
 
-/// The tile a bake on `bvh` takes: [`TILE`] vertices on a tree larger than [`TILE_TREE_BYTES`],
-/// else one (vertex by vertex). The table does not depend on it.
-fn tile_for(bvh: &Bvh) -> usize {
-    if bvh.walk_bytes() > TILE_TREE_BYTES {
-        TILE
-    } else {
-        1
-    }
+/// How a bake takes its vertices' paths: `tile` vertices sample by sample ([`bake_tile`]),
+/// and `together`, [`LANES`] paths at once. The table does not depend on either.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Walks {
+    tile: usize,
+    together: bool,
+}
+
+/// The walks a bake on `bvh` takes: [`TILE`] vertices and [`LANES`] paths at once on a tree
+/// larger than [`TILE_TREE_BYTES`], else vertex by vertex and path by path.
+fn walks_for(bvh: &Bvh) -> Walks {
+    let big = bvh.walk_bytes() > TILE_TREE_BYTES;
+    Walks { tile: if big { TILE } else { 1 }, together: big }
 }
 
 /// A vertex and its row of the table.
@@ -331,33 +345,58 @@ fn spatial_order(positions: &[Vec3]) -> Vec<u32> {
 /// the vertex and followed on the object, written to the vertex's row. Sample by sample across
 /// the tile rather than vertex by vertex: neighbouring vertices' rays for one sample leave in
 /// nearly the same direction and follow nearly the same path, so each path finds the last
-/// one's nodes and leaves in the cache (a big mesh's tree is many times the cache).
-fn bake_tile(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], tile: &mut [Row], rays: &mut u64, firsts: &mut Vec<FirstRays>) {
+/// one's nodes and leaves in the cache (a big mesh's tree is many times the cache). With
+/// `together`, [`LANES`] paths at a time, in the order of the loops: neighbouring vertices'
+/// paths for one sample, or one vertex's for neighbouring samples.
+#[allow(clippy::too_many_arguments)]
+fn bake_tile(tracer: &Tracer, params: &BakeParams, sample_dirs: &[Vec3], tile: &mut [Row], together: bool, rays: &mut u64, firsts: &mut Vec<FirstRays>) {
     firsts.resize_with(firsts.len().max(tile.len()), FirstRays::default);
     for (first, row) in firsts.iter_mut().zip(tile.iter()) {
         first.prepare(tracer, sample_dirs, row.vertex);
     }
+    let write = |row: &mut Row, s: usize, end: PathEnd| match end {
+        PathEnd::Exit { k, dir } => {
+            row.k[s] = k;
+            row.exit[s] = if k >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
+        }
+        PathEnd::Trapped => {
+            row.k[s] = TRAPPED;
+            row.exit[s] = 0;
+        }
+    };
+    let group = if together { LANES } else { 1 };
+    let mut waiting: arrayvec::ArrayVec<(usize, usize), LANES> = arrayvec::ArrayVec::new();
+    let run = |waiting: &mut arrayvec::ArrayVec<(usize, usize), LANES>, tile: &mut [Row], rays: &mut u64| {
+        if waiting.len() == LANES {
+            let paths: [(usize, usize); LANES] = std::array::from_fn(|i| waiting[i]);
+            let ends = tracer.follow_many(paths.map(|(i, s)| (firsts[i].origin, firsts[i].dirs[s], &firsts[i].skip)), params.max_bounces, rays);
+            for ((i, s), end) in paths.into_iter().zip(ends) {
+                write(&mut tile[i], s, end);
+            }
+        } else {
+            // One at a time, and the last few of a tile
+            for &(i, s) in waiting.iter() {
+                let f = &firsts[i];
+                write(&mut tile[i], s, tracer.follow_skipping(f.origin, f.dirs[s], params.max_bounces, rays, &f.skip));
+            }
+        }
+        waiting.clear();
+    };
     for s in 0..sample_dirs.len() {
-        for (first, row) in firsts.iter().zip(tile.iter_mut()) {
+        for (i, first) in firsts[..tile.len()].iter().enumerate() {
             if first.escapes(s) {
                 // The path the walk would have traced: one ray, no hit (k = 1)
                 *rays += 1;
-                row.k[s] = 1;
-                row.exit[s] = 0;
+                write(&mut tile[i], s, PathEnd::Exit { k: 1, dir: first.dirs[s] });
                 continue;
             }
-            match tracer.follow_skipping(first.origin, first.dirs[s], params.max_bounces, rays, &first.skip) {
-                PathEnd::Exit { k: ks, dir } => {
-                    row.k[s] = ks;
-                    row.exit[s] = if ks >= 2 { params.quantizer.encode(dir) as u16 } else { 0 };
-                }
-                PathEnd::Trapped => {
-                    row.k[s] = TRAPPED;
-                    row.exit[s] = 0;
-                }
+            waiting.push((i, s));
+            if waiting.len() == group {
+                run(&mut waiting, tile, rays);
             }
         }
     }
+    run(&mut waiting, tile, rays);
 }
 
 /// Physical memory, from /proc/meminfo where there is one; 16 GiB otherwise.
@@ -407,25 +446,28 @@ mod tests {
     }
 
     #[test]
-    fn the_table_is_the_same_in_tiles_of_any_size() {
+    fn the_table_is_the_same_in_tiles_of_any_size_and_paths_followed_together() {
         // Vertex by vertex (what a small mesh takes), in the big meshes' tiles, and in tiles
         // that do not divide a chunk, on a shard that starts and ends inside chunks
         let mesh = mirrorbake_assets::builtin::teapot::teapot_with_segments(6);
         let params = BakeParams::paper();
         let options = BakeOptions { threads: Some(2), ..Default::default() };
-        let bake_in = |tile| bake_range(&mesh, &params, 37..1_101, &options, false, Some(tile)).unwrap().0.to_bytes();
-        let one = bake_in(1);
-        assert_eq!(bake_in(TILE), one);
-        assert_eq!(bake_in(5), one);
-        assert_eq!(bake_in(1_000), one);
+        let bake_in = |tile, together| bake_range(&mesh, &params, 37..1_101, &options, false, Some(Walks { tile, together })).unwrap().0.to_bytes();
+        let one = bake_in(1, false);
+        for together in [false, true] {
+            assert_eq!(bake_in(TILE, together), one, "tiles of {TILE}, together: {together}");
+            assert_eq!(bake_in(5, together), one, "tiles of 5, together: {together}");
+            assert_eq!(bake_in(1_000, together), one, "tiles of 1000, together: {together}");
+        }
+        assert_eq!(bake_in(1, true), one, "vertex by vertex, paths together");
     }
 
     #[test]
-    fn only_a_tree_past_the_caches_is_baked_in_tiles() {
+    fn only_a_tree_past_the_caches_is_baked_in_tiles_and_paths_together() {
         let small = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(20));
-        assert!(small.walk_bytes() < TILE_TREE_BYTES && tile_for(&small) == 1, "the teapot's tree: {} bytes", small.walk_bytes());
+        assert!(small.walk_bytes() < TILE_TREE_BYTES && walks_for(&small) == Walks { tile: 1, together: false }, "the teapot's tree: {} bytes", small.walk_bytes());
         let big = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(64));
-        assert!(big.walk_bytes() > TILE_TREE_BYTES && tile_for(&big) == TILE, "teapot:64's tree: {} bytes", big.walk_bytes());
+        assert!(big.walk_bytes() > TILE_TREE_BYTES && walks_for(&big) == Walks { tile: TILE, together: true }, "teapot:64's tree: {} bytes", big.walk_bytes());
     }
 
     #[test]

@@ -287,32 +287,44 @@ impl Bvh {
 
     /// As [`Bvh::intersect`], not testing the leaves in `skip` (see [`Bvh::leaves_below`]).
     #[inline]
-    pub fn intersect_skipping(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        t_max: f32,
-        skip: &LeafSkip,
-    ) -> Option<Hit> {
-        let (slot, t) = if let Some(hit) = self.closest_wide::<false>(origin, dir, t_max, skip) {
-            hit
+    pub fn intersect_skipping(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &LeafSkip) -> Option<Hit> {
+        let found = if let Some(found) = self.closest_wide(origin, dir, t_max, skip, false) {
+            found
         } else if self.stack_need <= STACK {
-            self.closest(
-                origin,
-                dir,
-                t_max,
-                &skip.leaves,
-                &mut [const { MaybeUninit::uninit() }; STACK],
-            )
+            self.closest(origin, dir, t_max, &skip.leaves, &mut [const { MaybeUninit::uninit() }; STACK])
         } else {
-            self.closest(
-                origin,
-                dir,
-                t_max,
-                &skip.leaves,
-                &mut vec![MaybeUninit::uninit(); self.stack_need],
-            )
+            self.closest(origin, dir, t_max, &skip.leaves, &mut vec![MaybeUninit::uninit(); self.stack_need])
         };
+        self.hit_of(found, origin, dir, t_max)
+    }
+
+    /// `N` rays' walks at once, on the 8-wide tree (`Bvh::closest8_many`), each `(origin, dir,
+    /// skip, any)` over t in (0, ∞), those not `live` skipped (`None`): for a closest-hit query
+    /// ([`Bvh::intersect_skipping`]) its hit, for an any-hit one ([`Bvh::occluded_skipping`])
+    /// `Some` of a hit (the first it found) if it hits anything. The same answers as those
+    /// calls, which it makes one after the other without the 8-wide tree.
+    #[inline]
+    pub fn trace_many<const N: usize>(&self, rays: &[(Vec3, Vec3, &LeafSkip, bool); N], live: [bool; N]) -> [Option<Hit>; N] {
+        if let Some(found) = self.closest_wide_many(rays, live) {
+            return std::array::from_fn(|i| self.hit_of(found[i], rays[i].0, rays[i].1, f32::INFINITY));
+        }
+        std::array::from_fn(|i| {
+            let (origin, dir, skip, any) = rays[i];
+            if !live[i] {
+                None
+            } else if !any {
+                self.intersect_skipping(origin, dir, f32::INFINITY, skip)
+            } else if self.occluded_skipping(origin, dir, f32::INFINITY, skip) {
+                Some(Hit { triangle: u32::MAX, t: 0.0, b1: 0.0, b2: 0.0 })
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The hit a walk found, `(leaf lane, t)` (u32::MAX: none), with its barycentrics.
+    #[inline]
+    fn hit_of(&self, (slot, t): (u32, f32), origin: Vec3, dir: Vec3, t_max: f32) -> Option<Hit> {
         if slot == u32::MAX {
             return None;
         }
@@ -325,12 +337,7 @@ impl Bvh {
         let tri = RtTriangle { v0: lanes(&leaf.v0), e1, e2, ng: e1.cross(e2) };
         let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, t_max);
         let bary = tri.compute_barycentric(&ray);
-        Some(Hit {
-            triangle: leaf.id[lane],
-            t,
-            b1: bary.x,
-            b2: bary.y,
-        })
+        Some(Hit { triangle: leaf.id[lane], t, b1: bary.x, b2: bary.y })
     }
 
     /// The leaves that no ray from `origin` with `dir · n ≥ 0` can hit, among those whose box
@@ -405,7 +412,7 @@ impl Bvh {
     /// [`Bvh::intersect_skipping`] would find a hit, at the cost of an any-hit walk.
     #[inline]
     pub fn occluded_skipping(&self, origin: Vec3, dir: Vec3, t_max: f32, skip: &LeafSkip) -> bool {
-        if let Some((slot, _)) = self.closest_wide::<true>(origin, dir, t_max, skip) {
+        if let Some((slot, _)) = self.closest_wide(origin, dir, t_max, skip, true) {
             return slot != u32::MAX;
         }
         if !skip.is_empty() {

@@ -54,6 +54,12 @@ impl<'a> Tracer<'a> {
     #[inline]
     pub fn hit_point_skipping(&self, origin: Vec3, dir: Vec3, skip: &LeafSkip) -> Option<SurfacePoint> {
         let hit = self.bvh.intersect_skipping(origin, dir, f32::INFINITY, skip)?;
+        Some(self.surface_point(hit, dir))
+    }
+
+    /// The surface point of a ray's hit, its normals facing `-dir`.
+    #[inline]
+    fn surface_point(&self, hit: Hit, dir: Vec3) -> SurfacePoint {
         // The mesh's point and normals (Mesh::shading_normal), from the BVH's copy of them
         let c = self.bvh.corners(hit.triangle);
         let p = interpolate(c.p, hit.b1, hit.b2);
@@ -64,7 +70,7 @@ impl<'a> Tracer<'a> {
             ng = -ng;
             n = -n;
         }
-        Some(SurfacePoint { p, n, ng, hit })
+        SurfacePoint { p, n, ng, hit }
     }
 
     /// The origin for a ray leaving `p` along `dir`: offset along `ng` toward dir's side.
@@ -90,10 +96,17 @@ impl<'a> Tracer<'a> {
     /// reflection on the object (the 2nd, 3rd, …; not at a hit past the K-th), `dir` the ray
     /// arriving there: what a material's Fresnel term needs (|dir · sp.n| is the cosine).
     #[inline]
-    pub fn follow_with(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip, mut on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
-        let mut k = 1u8;
+    pub fn follow_with(&self, origin: Vec3, dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip, on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
+        self.follow_from(origin, dir, 1, max_bounces, rays, first_skip, on_reflection)
+    }
+
+    /// The path from its k-th reflection on: the ray after it leaves `origin` along `dir`, not
+    /// testing the leaves in `skip`, the rays after that testing everything.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn follow_from(&self, mut origin: Vec3, mut dir: Vec3, mut k: u8, max_bounces: u8, rays: &mut u64, skip: &LeafSkip, mut on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
         let none = LeafSkip::default();
-        let mut skip = first_skip;
+        let mut skip = skip;
         loop {
             *rays += 1;
             if k >= max_bounces {
@@ -105,12 +118,54 @@ impl<'a> Tracer<'a> {
                 return PathEnd::Exit { k, dir };
             };
             on_reflection(&sp, dir);
-            // Reflect about the shading normal, used even when r points below the surface.
-            let r = reflect(dir, sp.n).normalize();
-            origin = self.offset_origin(sp.p, sp.ng, r);
-            dir = r;
+            (origin, dir) = self.reflect_at(&sp, dir);
             k += 1;
             skip = &none;
+        }
+    }
+
+    /// The ray reflected at `sp` (arriving along `dir`): its origin, offset, and direction.
+    #[inline]
+    fn reflect_at(&self, sp: &SurfacePoint, dir: Vec3) -> (Vec3, Vec3) {
+        // Reflect about the shading normal, used even when r points below the surface.
+        let r = reflect(dir, sp.n).normalize();
+        (self.offset_origin(sp.p, sp.ng, r), r)
+    }
+
+    /// `N` paths followed at once, each `(origin, dir, first_skip)` as
+    /// [`Tracer::follow_skipping`] takes them: bounce by bounce, the rays' walks interleaved
+    /// ([`Bvh::trace_many`]), so that each one's waits on memory overlap the others' work; a
+    /// path that ends drops out. The same ends as `N` `follow_skipping` calls, and as many rays.
+    pub fn follow_many<const N: usize>(&self, paths: [(Vec3, Vec3, &LeafSkip); N], max_bounces: u8, rays: &mut u64) -> [PathEnd; N] {
+        let none = LeafSkip::default();
+        let mut queries = paths.map(|(origin, dir, skip)| (origin, dir, skip, false));
+        let mut end = [None; N];
+        let mut k = 1u8;
+        loop {
+            let live = end.map(|e| e.is_none());
+            let count = live.iter().filter(|&&l| l).count();
+            if count == 0 {
+                return end.map(|e| e.expect("every path ended"));
+            }
+            *rays += count as u64;
+            let last = k >= max_bounces;
+            for q in &mut queries {
+                q.3 = last;
+            }
+            let found = self.bvh.trace_many(&queries, live);
+            for i in (0..N).filter(|&i| live[i]) {
+                let dir = queries[i].1;
+                end[i] = match found[i] {
+                    Some(_) if last => Some(PathEnd::Trapped),
+                    None => Some(PathEnd::Exit { k, dir }),
+                    Some(hit) => {
+                        (queries[i].0, queries[i].1) = self.reflect_at(&self.surface_point(hit, dir), dir);
+                        queries[i].2 = &none;
+                        None
+                    }
+                };
+            }
+            k += 1;
         }
     }
 }

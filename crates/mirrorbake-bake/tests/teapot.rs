@@ -501,3 +501,98 @@ fn a_first_ray_the_escape_cut_lets_go_hits_nothing_and_the_walk_from_the_cut_fin
     }
     assert!(shares[1] > shares[0], "cuts of 64 boxes let go {:.3} of the teapot's escaping rays, cuts of 32 {:.3}", shares[1], shares[0]);
 }
+
+#[test]
+fn rays_walked_together_find_what_each_finds_alone() {
+    // Bvh::trace_many interleaves up to four walks (the bake's later rays and the first rays a
+    // cut does not let go); each must find what its own walk finds: the same triangle at the
+    // same distance bit for bit, or for an any-hit query whether it hits, and nothing for a
+    // ray that is not live. Mixed in groups: first rays from different vertices (their own
+    // cuts and leaf skips), later rays from hit points, any-hit queries. On the 4-wide tree
+    // (no AVX2, or MIRRORBAKE_BVH_WIDTH=4) the same calls are made one after another
+    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
+    let params = BakeParams::paper();
+    let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
+    let none = LeafSkip::default();
+    for bvh in [Bvh::build_with(&mesh, true), Bvh::build_with(&mesh, false)] {
+        let tracer = Tracer::with_offset_scale(&mesh, &bvh, params.offset_scale);
+        let mut firsts: Vec<FirstRays> = (0..4).map(|_| FirstRays::default()).collect();
+        let (mut groups, mut hits, mut any_hits) = (0usize, 0usize, 0usize);
+        for v in (0..mesh.vertex_count() - 4 * 97).step_by(23) {
+            for (i, first) in firsts.iter_mut().enumerate() {
+                first.prepare(&tracer, &dirs, v + 97 * i);
+            }
+            for s in (0..dirs.len()).step_by(5) {
+                let mut rays: [(Vec3, Vec3, &LeafSkip, bool); 4] = std::array::from_fn(|i| {
+                    let f = &firsts[i];
+                    (f.origin, f.dirs[(s + 61 * i) % dirs.len()], &f.skip, false)
+                });
+                // Lane 1 a later ray from its first ray's hit; lane 2 an any-hit query; lane 3
+                // not live every other group
+                if let Some(h) = bvh.intersect_skipping(rays[1].0, rays[1].1, f32::INFINITY, rays[1].2) {
+                    let ng = mesh.face_normal(h.triangle as usize);
+                    let r = reflect(rays[1].1, ng).normalize();
+                    let q = rays[1].0 + h.t * rays[1].1 + tracer.offset * if r.dot(ng) >= 0.0 { ng } else { -ng };
+                    rays[1] = (q, r, &none, false);
+                }
+                rays[2].3 = true;
+                let live = [true, true, true, s % 2 == 0];
+                let together = bvh.trace_many(&rays, live);
+                for (i, &(o, d, skip, any)) in rays.iter().enumerate() {
+                    let at = format!("wide {}, vertex {}, sample {s}, lane {i}", bvh.is_wide(), v + 97 * i);
+                    if !live[i] {
+                        assert!(together[i].is_none(), "{at}: not live, yet a hit");
+                    } else if any {
+                        assert_eq!(together[i].is_some(), bvh.occluded_skipping(o, d, f32::INFINITY, skip), "{at}: any hit");
+                        any_hits += usize::from(together[i].is_some());
+                    } else {
+                        let alone = bvh.intersect_skipping(o, d, f32::INFINITY, skip);
+                        assert_eq!(together[i].map(|h| (h.triangle, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits())), alone.map(|h| (h.triangle, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits())), "{at}");
+                        hits += usize::from(alone.is_some());
+                    }
+                }
+                groups += 1;
+            }
+        }
+        assert!(hits > 2_000 && any_hits > 500, "both answers must be exercised: {hits} closest hits, {any_hits} any hits in {groups} groups");
+    }
+}
+
+#[test]
+fn paths_followed_together_end_as_each_ends_alone() {
+    // Tracer::follow_many runs paths bounce by bounce, their walks interleaved, dropping each
+    // path as it ends: paths of different lengths side by side (escaping, bouncing, trapped)
+    // must end as each does alone, with the same rays counted, at K = 1, 2 and 8
+    let mesh = mirrorbake_assets::load_mesh("teapot").unwrap();
+    let params = BakeParams::paper();
+    let dirs: Vec<Vec3> = (0..params.layout.count() as u32).map(|i| params.layout.direction(i)).collect();
+    for bvh in [Bvh::build_with(&mesh, true), Bvh::build_with(&mesh, false)] {
+        let tracer = Tracer::with_offset_scale(&mesh, &bvh, params.offset_scale);
+        let mut first = FirstRays::default();
+        for max_bounces in [1u8, 2, 8] {
+            let (mut mixed, mut trapped) = (0usize, 0usize);
+            for v in (0..mesh.vertex_count()).step_by(11) {
+                first.prepare(&tracer, &dirs, v);
+                for s in 0..64 {
+                    let paths: [(Vec3, Vec3, &LeafSkip); 4] = std::array::from_fn(|i| (first.origin, first.dirs[s + 64 * i], &first.skip));
+                    let mut rays_together = 0;
+                    let together = tracer.follow_many(paths, max_bounces, &mut rays_together);
+                    let mut rays_alone = 0;
+                    let alone = paths.map(|(o, d, skip)| tracer.follow_skipping(o, d, max_bounces, &mut rays_alone, skip));
+                    assert_eq!(together, alone, "wide {}, K = {max_bounces}, vertex {v}, samples {s} + 64 i", bvh.is_wide());
+                    assert_eq!(rays_together, rays_alone, "wide {}, K = {max_bounces}, vertex {v}, samples {s} + 64 i: rays", bvh.is_wide());
+                    let ks: Vec<u8> = together.iter().map(|e| match e {
+                        mirrorbake_bake::PathEnd::Exit { k, .. } => *k,
+                        mirrorbake_bake::PathEnd::Trapped => TRAPPED,
+                    }).collect();
+                    mixed += usize::from(ks.iter().any(|&k| k != ks[0]));
+                    trapped += ks.iter().filter(|&&k| k == TRAPPED).count();
+                }
+            }
+            assert!(mixed > 500, "K = {max_bounces}: paths of different lengths together only {mixed} times");
+            if max_bounces == 8 {
+                assert!(trapped > 500, "K = 8: only {trapped} trapped paths");
+            }
+        }
+    }
+}

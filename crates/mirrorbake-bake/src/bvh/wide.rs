@@ -381,126 +381,290 @@ pub(super) mod avx2 {
             }
         }
 
+        /// Where a walk of `r` starts: the root, or with `start` (a vertex's escape cut, as
+        /// nodes whose children are the cut's boxes) the boxes it enters, nearest taken first,
+        /// the rest pushed farthest first, or `None` if it enters none (no hit: those boxes
+        /// hold every triangle the ray can hit). A ray that enters more than [`START_WALKS`]
+        /// walks from the root instead, where whole subtrees of them are passed over with one
+        /// box test once a hit is found.
+        #[inline(always)]
+        unsafe fn start8(wide: &Wide, r: &Ray8, t_max: f32, start: &[Node8], stack: &mut [MaybeUninit<(u32, f32)>], sp: &mut usize) -> Option<u32> {
+            if start.is_empty() {
+                return Some(wide.root);
+            }
+            let mut hits = [(0u32, [0.0f32; W8]); START_NODES];
+            let mut n = 0;
+            for (node, hit) in start.iter().zip(&mut hits) {
+                let (mask, tn) = boxes8(node, r, t_max);
+                *hit = (mask, to_array(tn));
+                n += hit.0.count_ones() as usize;
+            }
+            if n == 0 {
+                return None;
+            }
+            if n > START_WALKS {
+                return Some(wide.root);
+            }
+            let mut order = [(0u32, 0.0f32); START_BOXES];
+            let mut n = 0;
+            for (node, (mask, tn)) in start.iter().zip(&hits) {
+                n = insert_hits(&mut order, n, &node.child, *mask, tn);
+            }
+            Some(push_all_but_nearest(&order[..n], stack, sp))
+        }
+
+        /// A node's boxes against `r`: the child to go on into, the nearest the ray enters
+        /// (those farther pushed, farthest first), or `None` if it enters none.
+        #[inline(always)]
+        unsafe fn visit_node(&self, wide: &Wide, cur: u32, r: &Ray8, best_t: f32, stack: &mut [MaybeUninit<(u32, f32)>], sp: &mut usize) -> Option<u32> {
+            let node = &wide.nodes[cur as usize];
+            let (mask, tn) = boxes8(node, r, best_t);
+            if mask == 0 {
+                return None;
+            }
+            if mask & (mask - 1) == 0 {
+                return Some(node.child[mask.trailing_zeros() as usize]);
+            }
+            // Two or more hits: sorted by entry distance, farthest pushed first, each asked for
+            // now, as the walk will come back to it after the nearest
+            let mut m = mask;
+            while m != 0 {
+                self.prefetch_child(wide, node.child[m.trailing_zeros() as usize]);
+                m &= m - 1;
+            }
+            Some(push_hits_nearest_last(node, mask, tn, stack, sp))
+        }
+
+        /// A leaf's triangles against `r4` (unless it is in `skip`): whether one is hit nearer
+        /// than `best` (leaf lane, t, triangle), which it then becomes.
+        #[inline(always)]
+        fn visit_leaf(&self, cur: u32, r4: &RayData, skip: &[u32], best: &mut (u32, f32, u32)) -> bool {
+            if skip.contains(&cur) {
+                return false;
+            }
+            let leaf = &self.leaves[(cur & !LEAF) as usize];
+            let Some((lane, t)) = r4.nearer_triangle(leaf, best.1, best.2) else { return false };
+            *best = ((cur & !LEAF) * W as u32 + lane as u32, t, leaf.id[lane]);
+            true
+        }
+
         /// The closest-hit walk of the 8-wide tree: [`Bvh::closest`] step for step (descend
         /// nearest child first, push the rest farthest first, pop only what is nearer than the
-        /// closest hit), with eight lanes. Kept a copy rather than made generic over the width:
-        /// the SIMD types differ and the AVX2 code must sit inside a `target_feature` function.
+        /// closest hit), with eight lanes: (leaf lane, t) of the hit, or (u32::MAX, t_max).
+        /// Kept a copy rather than made generic over the width: the SIMD types differ and the
+        /// AVX2 code must sit inside a `target_feature` function. [`Bvh::closest8_many`] walks
+        /// several rays at once by the same visits.
         ///
-        /// With `ANY` it returns at the first hit it finds (the any-hit query: its leaf lane and
-        /// t, not the closest). Until that hit it is the closest-hit walk step for step, so the
-        /// two agree exactly on whether anything is hit.
-        ///
-        /// With `start` (a vertex's escape cut, as nodes whose children are the cut's boxes) it
-        /// tests the ray against those boxes first: no hit if it enters none, the walk from the
-        /// boxes it enters if there are at most [`START_WALKS`], else the walk from the root.
+        /// With `ray.any` it ends at the first hit it finds (the any-hit query: its leaf lane
+        /// and t, not the closest). Until that hit it is the closest-hit walk step for step, so
+        /// the two agree exactly on whether anything is hit. With `ray.start`, it starts as
+        /// [`Bvh::start8`] says.
         ///
         /// # Safety
         /// The CPU must have AVX2 ([`wide_enabled`]); `stack` needs `wide.stack_need` entries,
         /// and [`START_WALKS`] more with a `start` (its boxes lie below the root, so it needs
         /// fewer, but the bound is cheap).
         #[target_feature(enable = "avx2")]
-        pub(in crate::bvh) unsafe fn closest8<const ANY: bool>(&self, wide: &Wide, origin: Vec3, dir: Vec3, t_max: f32, skip: &[u32], start: &[Node8], stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
-            let r4 = RayData::new(origin, dir);
-            let r = Ray8::new(origin, dir);
-            let mut best_t = t_max;
-            let mut best = u32::MAX;
-            let mut best_id = u32::MAX;
+        pub(in crate::bvh) unsafe fn closest8(&self, wide: &Wide, ray: &Ray8Query, stack: &mut [MaybeUninit<(u32, f32)>]) -> (u32, f32) {
+            let r4 = RayData::new(ray.origin, ray.dir);
+            let r = Ray8::new(ray.origin, ray.dir);
+            let mut best = (u32::MAX, ray.t_max, u32::MAX);
             let mut sp = 0usize;
-            let mut cur = wide.root;
-            if !start.is_empty() {
-                // From the boxes of a vertex's escape cut (which hold every triangle the ray can
-                // hit): the ones it enters, nearest taken first, the rest pushed farthest first.
-                // A ray that enters many of them walks from the root instead, where whole
-                // subtrees of them are passed over with one box test once a hit is found
-                let mut hits = [(0u32, [0.0f32; W8]); START_NODES];
-                let mut n = 0;
-                for (node, hit) in start.iter().zip(&mut hits) {
-                    let (mask, tn) = boxes8(node, &r, best_t);
-                    *hit = (mask, to_array(tn));
-                    n += hit.0.count_ones() as usize;
-                }
-                if n == 0 {
-                    return (best, best_t);
-                }
-                if n <= START_WALKS {
-                    let mut order = [(0u32, 0.0f32); START_BOXES];
-                    let mut n = 0;
-                    for (node, (mask, tn)) in start.iter().zip(&hits) {
-                        n = insert_hits(&mut order, n, &node.child, *mask, tn);
-                    }
-                    cur = push_all_but_nearest(&order[..n], stack, &mut sp);
-                }
-            }
+            // A loop over locals rather than Walk8's steps: 7 % faster on the teapot, 16 % on
+            // the bunny, whose trees stay in the caches
+            let Some(mut cur) = Self::start8(wide, &r, best.1, ray.start, stack, &mut sp) else { return (best.0, best.1) };
             'walk: loop {
                 while cur & LEAF == 0 {
-                    let node = &wide.nodes[cur as usize];
-                    let (mask, tn) = boxes8(node, &r, best_t);
-                    if mask == 0 {
-                        match pop_nearer(stack, &mut sp, best_t) {
+                    match self.visit_node(wide, cur, &r, best.1, stack, &mut sp) {
+                        Some(c) => cur = c,
+                        None => match pop_nearer(stack, &mut sp, best.1) {
                             Some(c) => {
                                 cur = c;
                                 continue 'walk;
                             }
                             None => break 'walk,
-                        }
-                    }
-                    if mask & (mask - 1) == 0 {
-                        cur = node.child[mask.trailing_zeros() as usize];
-                        continue;
-                    }
-                    // Two or more hits: sorted by entry distance, farthest pushed first, each
-                    // asked for now, as the walk will come back to it after the nearest
-                    let mut m = mask;
-                    while m != 0 {
-                        self.prefetch_child(wide, node.child[m.trailing_zeros() as usize]);
-                        m &= m - 1;
-                    }
-                    cur = push_hits_nearest_last(node, mask, tn, stack, &mut sp);
-                }
-                if !skip.contains(&cur) {
-                    let leaf = &self.leaves[(cur & !LEAF) as usize];
-                    if let Some((lane, t)) = r4.nearer_triangle(leaf, best_t, best_id) {
-                        best_t = t;
-                        best = (cur & !LEAF) * W as u32 + lane as u32;
-                        best_id = leaf.id[lane];
-                        if ANY {
-                            break 'walk;
-                        }
-                        // The hit's corners, which the tracer reads next: on a big mesh a
-                        // cache miss, here overlapped with the rest of the walk
-                        prefetch(self.corners.as_ptr().wrapping_add(best_id as usize));
+                        },
                     }
                 }
-                match pop_nearer(stack, &mut sp, best_t) {
+                if self.visit_leaf(cur, &r4, ray.skip, &mut best) {
+                    if ray.any {
+                        break 'walk;
+                    }
+                    // The hit's corners, which the tracer reads next: on a big mesh a cache
+                    // miss, here overlapped with the rest of the walk
+                    prefetch(self.corners.as_ptr().wrapping_add(best.2 as usize));
+                }
+                match pop_nearer(stack, &mut sp, best.1) {
                     Some(c) => cur = c,
                     None => break 'walk,
                 }
             }
-            (best, best_t)
+            (best.0, best.1)
+        }
+
+        /// A walk of `ray` begun ([`Bvh::start8`]), for [`Bvh::step8`] to take on.
+        #[inline(always)]
+        unsafe fn walk8<'s>(wide: &Wide, ray: &Ray8Query<'s>, stack: &'s mut [MaybeUninit<(u32, f32)>]) -> Walk8<'s> {
+            let r = Ray8::new(ray.origin, ray.dir);
+            let mut sp = 0;
+            let cur = if ray.live { Self::start8(wide, &r, ray.t_max, ray.start, stack, &mut sp) } else { None };
+            Walk8 { r4: RayData::new(ray.origin, ray.dir), r, best: (u32::MAX, ray.t_max, u32::MAX), cur: cur.unwrap_or(0), sp, any: ray.any, done: cur.is_none(), skip: ray.skip, stack }
+        }
+
+        /// One step of walk `w` (not done): a node's boxes, or a leaf's triangles, as
+        /// [`Bvh::closest8`] takes them. Inlined into its callers, which enable AVX2.
+        #[inline(always)]
+        unsafe fn step8(&self, wide: &Wide, w: &mut Walk8) {
+            if w.cur & LEAF == 0 {
+                match self.visit_node(wide, w.cur, &w.r, w.best.1, w.stack, &mut w.sp) {
+                    Some(c) => w.cur = c,
+                    None => w.pop(),
+                }
+                return;
+            }
+            if self.visit_leaf(w.cur, &w.r4, w.skip, &mut w.best) {
+                if w.any {
+                    w.done = true;
+                    return;
+                }
+                prefetch(self.corners.as_ptr().wrapping_add(w.best.2 as usize));
+            }
+            w.pop();
+        }
+
+        /// `N` rays' walks at once, a step of each in turn: each walk waits on its nodes and
+        /// leaves coming from memory (a big mesh's tree is many times the caches), and the
+        /// others' steps run meanwhile. Gives each ray what [`Bvh::closest8`] gives it; a ray
+        /// that is not `live` is not walked.
+        ///
+        /// # Safety
+        /// As [`Bvh::walk8`], for each stack.
+        #[target_feature(enable = "avx2")]
+        pub(in crate::bvh) unsafe fn closest8_many<const N: usize>(&self, wide: &Wide, rays: &[Ray8Query; N], stacks: &mut [[MaybeUninit<(u32, f32)>; STACK]; N]) -> [(u32, f32); N] {
+            // Loops, not closures: a closure does not inherit the AVX2 feature, so the walk would
+            // not be inlined into it, and each walk would be built apart and moved (measured:
+            // a tenth of the bake's time in memmove)
+            let mut walks: [MaybeUninit<Walk8>; N] = [const { MaybeUninit::uninit() }; N];
+            for ((w, ray), stack) in walks.iter_mut().zip(rays).zip(stacks.iter_mut()) {
+                w.write(Self::walk8(wide, ray, stack));
+            }
+            // SAFETY: every element was written just above
+            let walks = &mut *walks.as_mut_ptr().cast::<[Walk8; N]>();
+            // While all are under way, with no branch per walk; then those left
+            loop {
+                let mut all = true;
+                for w in walks.iter() {
+                    all &= !w.done;
+                }
+                if !all {
+                    break;
+                }
+                for w in walks.iter_mut() {
+                    self.step8(wide, w);
+                }
+            }
+            loop {
+                let mut live = false;
+                for w in walks.iter_mut() {
+                    if !w.done {
+                        self.step8(wide, w);
+                        live = true;
+                    }
+                }
+                if !live {
+                    break;
+                }
+            }
+            let mut out = [(u32::MAX, 0.0); N];
+            for (o, w) in out.iter_mut().zip(walks.iter()) {
+                *o = (w.best.0, w.best.1);
+            }
+            out
+        }
+    }
+
+    /// A ray for the 8-wide walk: along `origin + t·dir`, t in (0, t_max), not testing the
+    /// leaves in `skip`, from an escape cut's `start` nodes if any; `any` for the any-hit query.
+    pub(in crate::bvh) struct Ray8Query<'s> {
+        pub origin: Vec3,
+        pub dir: Vec3,
+        pub t_max: f32,
+        pub skip: &'s [u32],
+        pub start: &'s [Node8],
+        pub any: bool,
+        /// Whether to walk it at all ([`Bvh::closest8_many`]'s rays that are not are done).
+        pub live: bool,
+    }
+
+    /// A walk under way ([`Bvh::walk8`], [`Bvh::step8`]): the ray, the closest hit so far, the
+    /// node or leaf to visit next and the stack of those pushed.
+    pub(in crate::bvh) struct Walk8<'s> {
+        r4: RayData,
+        r: Ray8,
+        /// The closest hit so far: leaf lane (u32::MAX: none), t and triangle.
+        best: (u32, f32, u32),
+        cur: u32,
+        sp: usize,
+        any: bool,
+        done: bool,
+        skip: &'s [u32],
+        stack: &'s mut [MaybeUninit<(u32, f32)>],
+    }
+
+    impl Walk8<'_> {
+        /// Takes the next pushed node nearer than the closest hit, or ends the walk.
+        #[inline(always)]
+        fn pop(&mut self) {
+            match pop_nearer(self.stack, &mut self.sp, self.best.1) {
+                Some(c) => self.cur = c,
+                None => self.done = true,
+            }
         }
     }
 }
 
 impl Bvh {
     /// The closest hit by the 8-wide walk (as [`Bvh::closest`]: leaf lane and t), when this BVH
-    /// has the 8-wide tree: `None` otherwise. With `ANY`, the first hit found instead.
+    /// has the 8-wide tree: `None` otherwise. With `any`, the first hit found instead.
     #[inline]
-    pub(super) fn closest_wide<const ANY: bool>(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &super::LeafSkip) -> Option<(u32, f32)> {
+    pub(super) fn closest_wide(&self, origin: mirrorbake_core::glam::Vec3, dir: mirrorbake_core::glam::Vec3, t_max: f32, skip: &super::LeafSkip, any: bool) -> Option<(u32, f32)> {
         #[cfg(target_arch = "x86_64")]
         if let Some(w) = &self.wide {
+            let ray = avx2::Ray8Query { origin, dir, t_max, skip: &skip.leaves, start: &skip.start, any, live: true };
             // SAFETY: `wide` is built only when the CPU has AVX2 (wide_enabled); the stacks
             // have the entries the tree needs, and those a start from a cut adds
             let need = w.stack_need + if skip.start.is_empty() { 0 } else { START_WALKS };
-            let (leaves, start) = (&skip.leaves[..], &skip.start[..]);
             return Some(unsafe {
                 if need <= STACK {
-                    self.closest8::<ANY>(w, origin, dir, t_max, leaves, start, &mut [const { MaybeUninit::uninit() }; STACK])
+                    self.closest8(w, &ray, &mut [const { MaybeUninit::uninit() }; STACK])
                 } else {
-                    self.closest8::<ANY>(w, origin, dir, t_max, leaves, start, &mut vec![MaybeUninit::uninit(); need])
+                    self.closest8(w, &ray, &mut vec![MaybeUninit::uninit(); need])
                 }
             });
         }
-        let _ = (origin, dir, t_max, skip);
+        let _ = (origin, dir, t_max, skip, any);
+        None
+    }
+
+    /// `N` rays' [`Bvh::closest_wide`] at once (`Bvh::closest8_many`), each `(origin, dir,
+    /// skip, any)` with t in (0, ∞), those not `live` not walked: `None` without the 8-wide
+    /// tree, or where a walk could need more than the call stack's entries.
+    #[inline]
+    pub(super) fn closest_wide_many<const N: usize>(&self, rays: &[(mirrorbake_core::glam::Vec3, mirrorbake_core::glam::Vec3, &super::LeafSkip, bool); N], live: [bool; N]) -> Option<[(u32, f32); N]> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(w) = &self.wide {
+            if w.stack_need + START_WALKS > STACK {
+                return None;
+            }
+            let q: [_; N] = std::array::from_fn(|i| {
+                let (origin, dir, skip, any) = rays[i];
+                avx2::Ray8Query { origin, dir, t_max: f32::INFINITY, skip: &skip.leaves, start: &skip.start, any, live: live[i] }
+            });
+            let mut stacks = [[const { MaybeUninit::uninit() }; STACK]; N];
+            // SAFETY: as closest_wide; each stack has the entries any walk here needs
+            return Some(unsafe { self.closest8_many(w, &q, &mut stacks) });
+        }
+        let _ = (rays, live);
         None
     }
 }
