@@ -281,19 +281,23 @@ fn spread_key(i: usize, n: usize) -> usize {
 /// sample, and a sorting network").
 const TILE: usize = 16;
 
-/// Paths a bake on a tree larger than [`TILE_TREE_BYTES`] follows at once
+/// Paths a bake on a tree larger than [`LANES_TREE_BYTES`] follows at once
 /// ([`Tracer::follow_many`]: their walks interleaved, each one's waits on memory overlapping
 /// the others' work). `bake teapot:177 --vertices 500000..510000 --threads 1`, two builds at
 /// once: 2 at a time 0.79 × the trace of one at a time, 4 a further 0.87 ×, 6 and 8 no better
-/// than 4; on the teapot's tree, which stays in the caches, 4 were no faster and the bunny's
-/// 11 % slower (docs/figures.md, "Four walks at once").
+/// than 4 (docs/figures.md, "Four walks at once").
 const LANES: usize = 4;
 
-/// The tree size from which a bake takes [`TILE`] vertices sample by sample and follows
-/// [`LANES`] paths at once: below it the tree stays in the caches anyway, and the teapot's
-/// trace (2 MB of tree) was 2 % slower in tiles (the 16 vertices' rays and cuts, some 130 KB,
-/// do not stay in the first-level cache).
+/// The tree size from which a bake takes [`TILE`] vertices sample by sample: below it the tree
+/// stays in the caches anyway, and the teapot's trace (2 MB of tree) was 2 % slower in tiles
+/// (the 16 vertices' rays and cuts, some 130 KB, do not stay in the first-level cache).
 const TILE_TREE_BYTES: usize = 8 << 20;
+
+/// The tree size from which a bake follows [`LANES`] paths at once: past a core's second-level
+/// cache (1 MB on the EPYC here). The teapot's 1.6 MB tree: 1.07 × the bake's rays/s (`bench
+/// bake`, alone, two rounds); the bunny's and `teapot:6`'s, some 0.2 MB: 0.95–0.98 × and
+/// 1.02–1.05 ×, so they go one path at a time.
+const LANES_TREE_BYTES: usize = 1 << 20;
 
 /// How a bake takes its vertices' paths: `tile` vertices sample by sample ([`bake_tile`]),
 /// and `together`, [`LANES`] paths at once. The table does not depend on either.
@@ -303,11 +307,12 @@ struct Walks {
     together: bool,
 }
 
-/// The walks a bake on `bvh` takes: [`TILE`] vertices and [`LANES`] paths at once on a tree
-/// larger than [`TILE_TREE_BYTES`], else vertex by vertex and path by path.
+/// The walks a bake on `bvh` takes: [`TILE`] vertices on a tree larger than
+/// [`TILE_TREE_BYTES`], else vertex by vertex; [`LANES`] paths at once on one larger than
+/// [`LANES_TREE_BYTES`], else path by path.
 fn walks_for(bvh: &Bvh) -> Walks {
-    let big = bvh.walk_bytes() > TILE_TREE_BYTES;
-    Walks { tile: if big { TILE } else { 1 }, together: big }
+    let bytes = bvh.walk_bytes();
+    Walks { tile: if bytes > TILE_TREE_BYTES { TILE } else { 1 }, together: bytes > LANES_TREE_BYTES }
 }
 
 /// A vertex and its row of the table.
@@ -464,8 +469,10 @@ mod tests {
 
     #[test]
     fn only_a_tree_past_the_caches_is_baked_in_tiles_and_paths_together() {
+        let tiny = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(6));
+        assert!(tiny.walk_bytes() < LANES_TREE_BYTES && walks_for(&tiny) == Walks { tile: 1, together: false }, "teapot:6's tree: {} bytes", tiny.walk_bytes());
         let small = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(20));
-        assert!(small.walk_bytes() < TILE_TREE_BYTES && walks_for(&small) == Walks { tile: 1, together: false }, "the teapot's tree: {} bytes", small.walk_bytes());
+        assert!(small.walk_bytes() < TILE_TREE_BYTES && walks_for(&small) == Walks { tile: 1, together: true }, "the teapot's tree: {} bytes", small.walk_bytes());
         let big = Bvh::build(&mirrorbake_assets::builtin::teapot::teapot_with_segments(64));
         assert!(big.walk_bytes() > TILE_TREE_BYTES && walks_for(&big) == Walks { tile: TILE, together: true }, "teapot:64's tree: {} bytes", big.walk_bytes());
     }
