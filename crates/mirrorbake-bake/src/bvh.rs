@@ -99,7 +99,8 @@ const REINSERTION_BATCH_RATIO: f32 = 1.0;
 /// stored but formed by [`cross4`] where it is needed, the same bits), structure of
 /// arrays; a leaf with fewer repeats its last triangle (a duplicate never wins a closest hit).
 /// 160 bytes: ng would make it 208, and on a big mesh a walk waits on its leaves' cache lines
-/// more than it spends on the six products (docs/figures.md, "Fewer bytes per leaf").
+/// more than it spends on the six products (docs/figures.md, "Four walks at once, and fewer
+/// bytes per leaf").
 #[derive(Clone, Copy)]
 #[repr(C, align(16))]
 struct Tri4 {
@@ -300,8 +301,9 @@ impl Bvh {
 
     /// `N` rays' walks at once, on the 8-wide tree (`Bvh::closest8_many`), each `(origin, dir,
     /// skip, any)` over t in (0, ∞), those not `live` skipped (`None`): for a closest-hit query
-    /// ([`Bvh::intersect_skipping`]) its hit, for an any-hit one ([`Bvh::occluded_skipping`])
-    /// `Some` of a hit (the first it found) if it hits anything. The same answers as those
+    /// ([`Bvh::intersect_skipping`]) its hit; for an any-hit one ([`Bvh::occluded_skipping`])
+    /// `Some` if it hits anything, and then only that means anything (the first hit the walk
+    /// found, or nothing in particular without the 8-wide tree). The same answers as those
     /// calls, which it makes one after the other without the 8-wide tree.
     #[inline]
     pub fn trace_many<const N: usize>(&self, rays: &[(Vec3, Vec3, &LeafSkip, bool); N], live: [bool; N]) -> [Option<Hit>; N] {

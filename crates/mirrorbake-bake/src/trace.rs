@@ -96,17 +96,10 @@ impl<'a> Tracer<'a> {
     /// reflection on the object (the 2nd, 3rd, …; not at a hit past the K-th), `dir` the ray
     /// arriving there: what a material's Fresnel term needs (|dir · sp.n| is the cosine).
     #[inline]
-    pub fn follow_with(&self, origin: Vec3, dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip, on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
-        self.follow_from(origin, dir, 1, max_bounces, rays, first_skip, on_reflection)
-    }
-
-    /// The path from its k-th reflection on: the ray after it leaves `origin` along `dir`, not
-    /// testing the leaves in `skip`, the rays after that testing everything.
-    #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn follow_from(&self, mut origin: Vec3, mut dir: Vec3, mut k: u8, max_bounces: u8, rays: &mut u64, skip: &LeafSkip, mut on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
+    pub fn follow_with(&self, mut origin: Vec3, mut dir: Vec3, max_bounces: u8, rays: &mut u64, first_skip: &LeafSkip, mut on_reflection: impl FnMut(&SurfacePoint, Vec3)) -> PathEnd {
+        let mut k = 1u8;
         let none = LeafSkip::default();
-        let mut skip = skip;
+        let mut skip = first_skip;
         loop {
             *rays += 1;
             if k >= max_bounces {
