@@ -436,15 +436,18 @@ pub(super) mod avx2 {
         }
 
         /// A leaf's triangles against `r4` (unless it is in `skip`): whether one is hit nearer
-        /// than `best` (leaf lane, t, triangle), which it then becomes.
+        /// than `best` (leaf lane, t, triangle), which it then becomes. Its corners, which the
+        /// tracer reads next, are asked for then: on a big mesh a cache miss, so overlapped
+        /// with the rest of the walk.
         #[inline(always)]
-        fn visit_leaf(&self, cur: u32, r4: &RayData, skip: &[u32], best: &mut (u32, f32, u32)) -> bool {
+        unsafe fn visit_leaf(&self, cur: u32, r4: &RayData, skip: &[u32], best: &mut (u32, f32, u32)) -> bool {
             if skip.contains(&cur) {
                 return false;
             }
             let leaf = &self.leaves[(cur & !LEAF) as usize];
             let Some((lane, t)) = r4.nearer_triangle(leaf, best.1, best.2) else { return false };
             *best = ((cur & !LEAF) * W as u32 + lane as u32, t, leaf.id[lane]);
+            prefetch(self.corners.as_ptr().wrapping_add(best.2 as usize));
             true
         }
 
@@ -486,13 +489,8 @@ pub(super) mod avx2 {
                         },
                     }
                 }
-                if self.visit_leaf(cur, &r4, ray.skip, &mut best) {
-                    if ray.any {
-                        break 'walk;
-                    }
-                    // The hit's corners, which the tracer reads next: on a big mesh a cache
-                    // miss, here overlapped with the rest of the walk
-                    prefetch(self.corners.as_ptr().wrapping_add(best.2 as usize));
+                if self.visit_leaf(cur, &r4, ray.skip, &mut best) && ray.any {
+                    break 'walk;
                 }
                 match pop_nearer(stack, &mut sp, best.1) {
                     Some(c) => cur = c,
@@ -522,12 +520,9 @@ pub(super) mod avx2 {
                 }
                 return;
             }
-            if self.visit_leaf(w.cur, &w.r4, w.skip, &mut w.best) {
-                if w.any {
-                    w.done = true;
-                    return;
-                }
-                prefetch(self.corners.as_ptr().wrapping_add(w.best.2 as usize));
+            if self.visit_leaf(w.cur, &w.r4, w.skip, &mut w.best) && w.any {
+                w.done = true;
+                return;
             }
             w.pop();
         }
